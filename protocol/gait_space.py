@@ -1,0 +1,139 @@
+"""Gait parameter spaces: names, units, bounds and defaults, as data both sides read.
+
+The base station searches a space without knowing what the numbers mean; the robot agent validates every
+candidate against the same space before it moves a joint. A space is immutable and knows how to turn a
+parameter mapping into a vector in its own order and back.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from protocol.errors import ProtocolError
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One gait parameter: SI unit, closed bounds [low, high] and the hand-tuned default."""
+
+    name: str
+    unit: str
+    low: float
+    high: float
+    default: float
+    doc: str
+
+    def __post_init__(self) -> None:
+        if not self.low <= self.default <= self.high:
+            raise ValueError(f"{self.name}: default {self.default} outside [{self.low}, {self.high}]")
+
+
+@dataclass(frozen=True)
+class GaitSpace:
+    """An ordered set of parameters for one gait kind (the walk engine that interprets them)."""
+
+    kind: str
+    parameters: tuple[Parameter, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    @property
+    def lows(self) -> np.ndarray:
+        return np.array([p.low for p in self.parameters])
+
+    @property
+    def highs(self) -> np.ndarray:
+        return np.array([p.high for p in self.parameters])
+
+    @property
+    def defaults(self) -> dict[str, float]:
+        return {p.name: p.default for p in self.parameters}
+
+    def __len__(self) -> int:
+        return len(self.parameters)
+
+    def parameter(self, name: str) -> Parameter:
+        for p in self.parameters:
+            if p.name == name:
+                return p
+        raise ProtocolError(f"unknown {self.kind} gait parameter {name!r}; known: {', '.join(self.names)}")
+
+    def validate(self, params: Mapping[str, object]) -> dict[str, float]:
+        """Return the parameters as floats in space order, or raise ProtocolError naming the first bad one.
+
+        Every parameter must be present, numeric, finite and within its bounds; unknown names are refused.
+        """
+        if not isinstance(params, Mapping):
+            raise ProtocolError(f"{self.kind} gait parameters must be a mapping, got {type(params).__name__}")
+        unknown = sorted(set(map(str, params)) - set(self.names))
+        if unknown:
+            raise ProtocolError(
+                f"unknown {self.kind} gait parameter {unknown[0]!r}; known: {', '.join(self.names)}"
+            )
+        out: dict[str, float] = {}
+        for p in self.parameters:
+            if p.name not in params:
+                raise ProtocolError(
+                    f"missing {self.kind} gait parameter {p.name!r} ({p.unit}, allowed [{p.low}, {p.high}])"
+                )
+            value = params[p.name]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ProtocolError(f"{p.name} must be a number in [{p.low}, {p.high}] {p.unit}, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value) or not p.low <= value <= p.high:
+                raise ProtocolError(f"{p.name} must be in [{p.low}, {p.high}] {p.unit}, got {value!r}")
+            out[p.name] = value
+        return out
+
+    def to_vector(self, params: Mapping[str, object]) -> np.ndarray:
+        """Validated parameters as a float vector in space order."""
+        return np.array(list(self.validate(params).values()))
+
+    def from_vector(self, vector: np.ndarray) -> dict[str, float]:
+        """A vector in space order as a validated parameter mapping (values must already be in bounds)."""
+        vector = np.asarray(vector, dtype=float)
+        if vector.shape != (len(self),):
+            raise ProtocolError(f"{self.kind} gait vector must have {len(self)} entries, got shape {vector.shape}")
+        return self.validate(dict(zip(self.names, vector.tolist(), strict=True)))
+
+    def clip(self, vector: np.ndarray) -> np.ndarray:
+        """The vector with every entry clipped into its bounds."""
+        return np.clip(np.asarray(vector, dtype=float), self.lows, self.highs)
+
+
+# The foot-locus trot of seed 000 (Fig. 2), parameterised in the spirit of the UNSW PWalk and Kohl-Stone walks.
+# Foot positions are relative to the shoulder (front) or hip (rear) joint, in the body frame: x forward,
+# y outward from the body's centre line, z up. Defaults are the project's hand-tuned gait (about 27 cm/s).
+LOCUS = GaitSpace(
+    kind="locus",
+    parameters=(
+        Parameter("period_s", "s", 0.25, 1.0, 0.52, "time for one full locus (two steps of a trot)"),
+        Parameter("stride_m", "m", 0.0, 0.12, 0.058, "length of the stance stroke along x"),
+        Parameter("front_lift_m", "m", 0.0, 0.05, 0.022, "height of the front feet's swing above the stance line"),
+        Parameter("rear_lift_m", "m", 0.0, 0.05, 0.022, "height of the rear feet's swing above the stance line"),
+        Parameter("front_x_m", "m", -0.04, 0.07, 0.02, "centre of the front locus, forward of the shoulder"),
+        Parameter("rear_x_m", "m", -0.07, 0.04, -0.02, "centre of the rear locus, forward of the hip"),
+        Parameter("front_y_m", "m", -0.01, 0.04, 0.01, "front feet outward of the shoulder"),
+        Parameter("rear_y_m", "m", -0.01, 0.04, 0.005, "rear feet outward of the hip"),
+        Parameter("front_height_m", "m", 0.06, 0.13, 0.095, "shoulder height above the stance line"),
+        Parameter("rear_height_m", "m", 0.06, 0.14, 0.105, "hip height above the stance line"),
+        Parameter("duty_factor", "1", 0.35, 0.8, 0.5, "fraction of the period a foot is on the ground"),
+        Parameter("locus_shape", "1", 0.0, 1.0, 0.3, "swing shape: 0 half-ellipse, 1 rectangle"),
+    ),
+)
+
+GAIT_SPACES: dict[str, GaitSpace] = {LOCUS.kind: LOCUS}
+
+
+def gait_space(kind: str) -> GaitSpace:
+    """The space of one gait kind, or ProtocolError listing the known kinds."""
+    try:
+        return GAIT_SPACES[kind]
+    except KeyError:
+        raise ProtocolError(f"unknown gait kind {kind!r}; known: {', '.join(GAIT_SPACES)}") from None
