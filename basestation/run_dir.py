@@ -1,0 +1,291 @@
+"""One evolution run on disk: its configuration, durable results, checkpoint, log, summary and plots.
+
+Layout of a run directory:
+
+- config.json: the run's configuration, written once at creation;
+- results.jsonl: one JSON object per evaluated candidate, appended and fsynced before the base station
+  acknowledges the agent, so an acknowledged result survives a crash; a torn last line (crash mid-write,
+  never acknowledged) is ignored by readers and cut off by the next writer;
+- checkpoint.json: replaced atomically; the flow control stores the strategy state taken right after ask()
+  and the ids of that generation's candidates, so a resume re-dispatches only those without a result;
+- events.log: plain text, one timestamped line per event (rejected messages, lost agents, repairs);
+- summary.json, best_gait.json, generations.csv, fitness.png: written at the end, or by a report.
+
+Whole-file writes go to a temporary file that is fsynced and renamed over the target, then the directory is
+fsynced, so a reader sees the old file or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from rich.table import Table
+
+from protocol import gait_space
+
+CONFIG, RESULTS, CHECKPOINT, EVENTS = "config.json", "results.jsonl", "checkpoint.json", "events.log"
+SUMMARY, BEST_GAIT, GENERATIONS_CSV, FITNESS_PNG = (
+    "summary.json",
+    "best_gait.json",
+    "generations.csv",
+    "fitness.png",
+)
+GENERATION_COLUMNS = ("generation", "best_speed_m_s", "mean_speed_m_s", "worst_speed_m_s", "evaluations")
+
+
+@dataclass(frozen=True)
+class Results:
+    """The records of results.jsonl, and the torn last line that was ignored (None if the file was whole)."""
+
+    records: list[dict[str, Any]]
+    torn_line: str | None
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """Replace path by data: temp file in the same directory, fsync, rename, fsync the directory."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _json_bytes(obj: object, what: str, indent: int | None = 2) -> bytes:
+    """Strict JSON (no NaN or infinity), or ValueError naming what was being written."""
+    try:
+        text = json.dumps(obj, indent=indent, allow_nan=False, separators=None if indent else (",", ":"))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} is not JSON-serialisable: {exc}") from None
+    return text.encode()
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON: {exc}") from None
+
+
+def _parse_results(raw: bytes, path: Path) -> tuple[list[dict[str, Any]], str | None, int]:
+    """Records, the torn tail (text after the last newline, or None) and the byte length before that tail.
+
+    Every line the writer finished ends with a newline; a tail without one is a write cut short by a crash,
+    never acknowledged, so it is not a result. A finished line that is not a JSON object is corruption.
+    """
+    *lines, tail = raw.split(b"\n")
+    records = []
+    for number, line in enumerate(lines, start=1):
+        try:
+            record = json.loads(line)
+        except ValueError as exc:
+            raise ValueError(f"{path} line {number} is corrupt: {exc}") from None
+        if not isinstance(record, dict):
+            raise ValueError(f"{path} line {number} is not a JSON object: {line[:80]!r}")
+        records.append(record)
+    torn = tail.decode(errors="replace") if tail else None
+    return records, torn, len(raw) - len(tail)
+
+
+class RunDir:
+    """A run directory; make one with RunDir.create(path, config) or RunDir.open(path)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._tail_checked = False
+
+    @classmethod
+    def create(cls, path: str | os.PathLike[str], config: Mapping[str, Any]) -> RunDir:
+        """A new run directory with its config.json; refuses any existing path but an empty directory."""
+        path = Path(path)
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise ValueError(
+                f"run directory {path} already exists and is not empty; choose a new path or resume that run"
+            )
+        data = _json_bytes(dict(config), "run config")
+        path.mkdir(parents=True, exist_ok=True)
+        _write_atomic(path / CONFIG, data)
+        run = cls(path)
+        run._append_line(RESULTS, b"")
+        return run
+
+    @classmethod
+    def open(cls, path: str | os.PathLike[str]) -> RunDir:
+        """An existing run directory (to resume or report on), or ValueError saying why it is not one."""
+        path = Path(path)
+        if not path.is_dir():
+            raise ValueError(f"no run directory at {path}")
+        if not (path / CONFIG).is_file():
+            raise ValueError(f"{path} is not a run directory: it has no {CONFIG}")
+        return cls(path)
+
+    @property
+    def config(self) -> dict[str, Any]:
+        return _read_json(self.path / CONFIG)
+
+    def _append_line(self, name: str, data: bytes) -> None:
+        """Append bytes to a file in the run directory and fsync it (and the directory if it was created)."""
+        target = self.path / name
+        created = not target.exists()
+        with open(target, "ab") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        if created:
+            _fsync_dir(self.path)
+
+    def append_result(self, record: Mapping[str, Any]) -> None:
+        """Append one result as a JSON line; returns only once it is on disk (fsync)."""
+        if not isinstance(record, Mapping):
+            raise ValueError(f"a result record must be a mapping, got {type(record).__name__}")
+        line = _json_bytes(dict(record), "result record", indent=None) + b"\n"
+        if not self._tail_checked:
+            self._cut_torn_tail()
+        self._append_line(RESULTS, line)
+
+    def _cut_torn_tail(self) -> None:
+        """Before the first append, truncate a torn last line left by a crash, and log what was cut."""
+        target = self.path / RESULTS
+        if target.exists():
+            raw = target.read_bytes()
+            _, torn, whole = _parse_results(raw, target)
+            if torn is not None:
+                with open(target, "r+b") as f:
+                    f.truncate(whole)
+                    os.fsync(f.fileno())
+                self.log(f"cut torn last line of {RESULTS} ({len(raw) - whole} bytes): {torn[:200]!r}")
+        self._tail_checked = True
+
+    def results(self) -> Results:
+        """All recorded results in order; a torn last line is ignored and returned as Results.torn_line."""
+        target = self.path / RESULTS
+        if not target.exists():
+            return Results([], None)
+        records, torn, _ = _parse_results(target.read_bytes(), target)
+        return Results(records, torn)
+
+    def save_checkpoint(self, checkpoint: Mapping[str, Any]) -> None:
+        """Replace checkpoint.json atomically and durably."""
+        _write_atomic(self.path / CHECKPOINT, _json_bytes(dict(checkpoint), "checkpoint"))
+
+    def load_checkpoint(self) -> dict[str, Any] | None:
+        """The last saved checkpoint, or None if the run has none yet."""
+        target = self.path / CHECKPOINT
+        return _read_json(target) if target.exists() else None
+
+    def log(self, message: str) -> None:
+        """Append one line "<UTC ISO time> <message>" to events.log (not fsynced: a log, not a record)."""
+        stamp = datetime.now(UTC).isoformat(timespec="milliseconds")
+        with open(self.path / EVENTS, "a", encoding="utf-8") as f:
+            f.write(f"{stamp} {' | '.join(str(message).splitlines())}\n")
+
+    def write_summary(self, summary: Mapping[str, Any]) -> Path:
+        """summary.json: the run's outcome (whatever the caller puts in it), written atomically."""
+        target = self.path / SUMMARY
+        _write_atomic(target, _json_bytes(dict(summary), "summary"))
+        return target
+
+    def write_best_gait(self, kind: str, params: Mapping[str, float], speed_m_s: float) -> Path:
+        """best_gait.json in the format `robot-agent trial --gait FILE` loads; params validated for kind."""
+        valid = gait_space(kind).validate(params)
+        if (
+            isinstance(speed_m_s, bool)
+            or not isinstance(speed_m_s, int | float)
+            or not math.isfinite(speed_m_s)
+        ):
+            raise ValueError(f"speed_m_s must be a finite number, got {speed_m_s!r}")
+        target = self.path / BEST_GAIT
+        gait = {"gait_kind": kind, "params": valid, "speed_m_s": float(speed_m_s)}
+        _write_atomic(target, _json_bytes(gait, "best gait"))
+        return target
+
+    def write_generations_csv(self, rows: Iterable[Mapping[str, Any]]) -> Path:
+        """generations.csv with GENERATION_COLUMNS (speeds in m/s); each row must have them all."""
+        rows = _check_rows(rows)
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, GENERATION_COLUMNS, extrasaction="ignore", lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        target = self.path / GENERATIONS_CSV
+        _write_atomic(target, buffer.getvalue().encode())
+        return target
+
+    def plot_fitness(self, rows: Iterable[Mapping[str, Any]]) -> Path:
+        """fitness.png: best and mean speed per generation, in cm/s for the reader."""
+        from matplotlib.figure import Figure  # Figure without pyplot: Agg canvas, no global state
+        from matplotlib.ticker import MaxNLocator
+
+        rows = _check_rows(rows)
+        if not rows:
+            raise ValueError("no completed generation to plot")
+        generations = [r["generation"] for r in rows]
+        fig = Figure(figsize=(7, 4), layout="constrained")
+        ax = fig.add_subplot()
+        ax.plot(generations, [100 * r["best_speed_m_s"] for r in rows], "o-", label="best")
+        ax.plot(generations, [100 * r["mean_speed_m_s"] for r in rows], "s--", label="population mean")
+        ax.set_xlabel("generation")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_ylabel("walking speed (cm/s)")
+        ax.set_title(f"Gait evolution: {self.path.name}")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=100)
+        target = self.path / FITNESS_PNG
+        _write_atomic(target, buffer.getvalue())
+        return target
+
+
+def _check_rows(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    rows = list(rows)
+    for k, row in enumerate(rows):
+        missing = [c for c in GENERATION_COLUMNS if c not in row]
+        if missing:
+            raise ValueError(
+                f"generation row {k} lacks {', '.join(missing)}; needs {', '.join(GENERATION_COLUMNS)}"
+            )
+    return rows
+
+
+def generations_table(rows: Iterable[Mapping[str, Any]], title: str = "Generations") -> Table:
+    """A rich Table of the per-generation rows (speeds in cm/s), new bests marked with *."""
+    table = Table(title=title)
+    table.add_column("generation", justify="right")
+    for name in ("best cm/s", "mean cm/s", "worst cm/s", "evaluations"):
+        table.add_column(name, justify="right")
+    record = -math.inf
+    for row in _check_rows(rows):
+        best = row["best_speed_m_s"]
+        mark = " *" if best > record else "  "
+        record = max(record, best)
+        table.add_row(
+            str(row["generation"]),
+            f"{100 * best:.1f}{mark}",
+            f"{100 * row['mean_speed_m_s']:.1f}  ",
+            f"{100 * row['worst_speed_m_s']:.1f}  ",
+            str(row["evaluations"]),
+        )
+    return table

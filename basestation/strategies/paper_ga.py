@@ -1,0 +1,322 @@
+"""The genetic algorithm of seed 000 (Xu & Chen 2009): a small steady population that keeps its survivors.
+
+Fig. 4 flow: every member carries an "evaluated" flag and its fitness. ask() returns only the members not
+yet evaluated; once all are evaluated (tell), the population is sorted by fitness and the worst
+round(r_os * N) members are replaced by children of the survivors. Survivors keep their fitness and are
+never evaluated again, so after generation 0 each generation costs round(r_os * N) trials.
+
+Operators, with ``low``/``high`` a parameter's bounds and every result clipped into them:
+
+- mutation (eq. 1): ``g' = g + theta * rand * a * (high - low)``, theta a random sign, rand ~ U[0, 1);
+- interpolation crossover (eq. 2): ``child = f*w + m*(1-w) + (f-m)*delta`` with f the fitter and m the less
+  fit parent, w ~ U(0, 1) and delta ~ U(0, delta_max), one w and one delta per child, so that the child lies
+  on the line through the parents, between m and f + (f-m)*delta_max (before clipping).
+
+Where the paper is silent, these choices (each a constructor option):
+
+- generation 0 is the initial gait (``initial_gait``, default the space's defaults) plus N-1 mutants of it,
+  each gene mutated by eq. 1 with probability ``initial_gene_prob`` (default 1: every gene, so that the first
+  population spreads around the hand-tuned gait instead of mostly copying it);
+- parents (``selection``): "uniform" (default) draws two distinct survivors uniformly; "rank" weights
+  survivors by rank (best weight n, worst weight 1);
+- a child is a crossover of two parents with probability r_c, else a copy of one survivor; with a single
+  survivor every child is a copy;
+- mutation (``mutation_scope``): "all" (default) mutates every child after crossover or copying, each gene
+  with probability r_mut; "copies" mutates copies only;
+- duplicates (``avoid_duplicates``, default on): a child equal to a current member gets one random gene
+  mutated by eq. 1 (up to 10 tries), so no trial is spent re-measuring a known gait;
+- ties in fitness keep the older member (stable sort), and the number of children rounds half up.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Self
+
+import numpy as np
+
+from basestation.strategies.base import Strategy, match_told
+from protocol import GaitSpace
+
+_DEDUPE_TRIES = 10
+
+
+@dataclass(frozen=True)
+class Member:
+    """One gait of the population: vector (read-only, space order), fitness once evaluated, provenance."""
+
+    vector: np.ndarray
+    fitness: float | None
+    evaluated: bool
+    born: int  # generation in which it was created
+    origin: str  # "initial", "mutant", "crossover" or "copy"
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "vector": self.vector.tolist(),
+            "fitness": self.fitness,
+            "evaluated": self.evaluated,
+            "born": self.born,
+            "origin": self.origin,
+        }
+
+
+def _member(vector: np.ndarray, born: int, origin: str, fitness: float | None = None) -> Member:
+    vector = np.array(vector, dtype=float)
+    vector.setflags(write=False)
+    return Member(vector, fitness, fitness is not None, born, origin)
+
+
+def mutate(
+    vector: np.ndarray,
+    lows: np.ndarray,
+    highs: np.ndarray,
+    a: float,
+    rng: np.random.Generator,
+    gene_prob: float = 1.0,
+) -> np.ndarray:
+    """Eq. 1 on each gene with probability gene_prob: a step of at most a * (high - low), clipped."""
+    n = len(vector)
+    chosen = rng.random(n) < gene_prob
+    theta = rng.integers(0, 2, size=n) * 2.0 - 1.0
+    step = theta * rng.random(n) * a * (highs - lows)
+    return np.clip(vector + np.where(chosen, step, 0.0), lows, highs)
+
+
+def crossover(
+    fitter: np.ndarray,
+    other: np.ndarray,
+    lows: np.ndarray,
+    highs: np.ndarray,
+    delta_max: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Eq. 2: interpolate between the parents and extrapolate by delta towards/beyond the fitter, clipped."""
+    w = rng.random()
+    delta = rng.uniform(0.0, delta_max)
+    return np.clip(fitter * w + other * (1.0 - w) + (fitter - other) * delta, lows, highs)
+
+
+def _fraction(name: str, value: object, low_open: bool, high_open: bool) -> float:
+    """A number in the unit interval, open or closed at either end, or ValueError saying which."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    if ok:
+        ok = (value > 0.0 if low_open else value >= 0.0) and (value < 1.0 if high_open else value <= 1.0)
+    if not ok:
+        interval = f"{'(' if low_open else '['}0, 1{')' if high_open else ']'}"
+        raise ValueError(f"{name} must be in {interval}, got {value!r}")
+    return float(value)
+
+
+def _choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+    return str(value)
+
+
+class PaperGA(Strategy):
+    """The seed-000 GA; defaults are the paper's Table 1 (N=10, r_os=0.5, r_mut=0.05, a=0.2, r_c=0.6).
+
+    ``population`` is N, ``a`` the mutation amplitude as a fraction of each parameter's range, and
+    ``n_children`` = round(r_os * N) the trials per generation after the first.
+    """
+
+    name = "ga"
+
+    def __init__(
+        self,
+        space: GaitSpace,
+        seed: int,
+        *,
+        population: int = 10,
+        r_os: float = 0.5,
+        r_mut: float = 0.05,
+        a: float = 0.2,
+        r_c: float = 0.6,
+        delta_max: float = 0.5,
+        selection: str = "uniform",
+        mutation_scope: str = "all",
+        avoid_duplicates: bool = True,
+        initial_gene_prob: float = 1.0,
+        initial_gait: Mapping[str, float] | None = None,
+        max_generations: int | None = None,
+    ) -> None:
+        super().__init__(space, seed)
+        if isinstance(population, bool) or not isinstance(population, numbers.Integral) or population < 2:
+            raise ValueError(f"population must be an integer >= 2, got {population!r}")
+        self.n_children = math.floor(_fraction("r_os", r_os, True, True) * population + 0.5)
+        if not 1 <= self.n_children <= population - 1:
+            raise ValueError(
+                f"r_os * population must leave at least one survivor and one child, got r_os={r_os} and "
+                f"population={population} ({self.n_children} children)"
+            )
+        if not isinstance(avoid_duplicates, bool):
+            raise ValueError(f"avoid_duplicates must be true or false, got {avoid_duplicates!r}")
+        if max_generations is not None and (
+            isinstance(max_generations, bool)
+            or not isinstance(max_generations, numbers.Integral)
+            or max_generations < 1
+        ):
+            raise ValueError(f"max_generations must be None or an integer >= 1, got {max_generations!r}")
+        start = space.to_vector(space.defaults if initial_gait is None else initial_gait)
+        self._options: dict[str, Any] = {
+            "population": int(population),
+            "r_os": float(r_os),
+            "r_mut": _fraction("r_mut", r_mut, False, False),
+            "a": _fraction("a", a, True, False),
+            "r_c": _fraction("r_c", r_c, False, False),
+            "delta_max": _fraction("delta_max", delta_max, False, False),
+            "selection": _choice("selection", selection, ("uniform", "rank")),
+            "mutation_scope": _choice("mutation_scope", mutation_scope, ("all", "copies")),
+            "avoid_duplicates": avoid_duplicates,
+            "initial_gene_prob": _fraction("initial_gene_prob", initial_gene_prob, True, False),
+            "initial_gait": None if initial_gait is None else space.from_vector(start),
+            "max_generations": None if max_generations is None else int(max_generations),
+        }
+        self._lows, self._highs = space.lows, space.highs
+        self._generation = 0
+        self._history: list[dict[str, float | int]] = []
+        self._members = [_member(start, 0, "initial")]
+        vectors = [start]
+        for _ in range(population - 1):
+            child = mutate(start, self._lows, self._highs, self._options["a"], self._rng, initial_gene_prob)
+            child = self._distinct(child, vectors)
+            vectors.append(child)
+            self._members.append(_member(child, 0, "mutant"))
+
+    @property
+    def options(self) -> dict[str, Any]:
+        return dict(self._options)
+
+    @property
+    def generation(self) -> int:
+        return self._generation
+
+    @property
+    def population(self) -> tuple[Member, ...]:
+        """The members (immutable snapshots); after a generation: survivors, best first, then children."""
+        return tuple(self._members)
+
+    @property
+    def history(self) -> list[dict[str, float | int]]:
+        """Per completed generation: generation, best, mean and worst fitness of the full population, and
+        evaluations (trials spent on that generation)."""
+        return [dict(row) for row in self._history]
+
+    def ask(self) -> list[np.ndarray]:
+        return [m.vector.copy() for m in self._members if not m.evaluated]
+
+    def tell(self, vectors: Sequence[np.ndarray], fitnesses: Sequence[float]) -> None:
+        """Record the fitness of every asked vector (any order), then breed the next generation."""
+        pending = [i for i, m in enumerate(self._members) if not m.evaluated]
+        matches = match_told([self._members[i].vector for i in pending], vectors, fitnesses)
+        for k, fitness in zip(matches, fitnesses, strict=True):
+            i = pending[k]
+            self._members[i] = replace(self._members[i], fitness=float(fitness), evaluated=True)
+        fits = np.array([m.fitness for m in self._members])
+        self._history.append(
+            {
+                "generation": self._generation,
+                "best": float(fits.max()),
+                "mean": float(fits.mean()),
+                "worst": float(fits.min()),
+                "evaluations": len(pending),
+            }
+        )
+        order = sorted(range(len(self._members)), key=lambda i: -fits[i])
+        survivors = [self._members[i] for i in order[: len(self._members) - self.n_children]]
+        self._generation += 1
+        self._members = survivors + self._breed(survivors)
+
+    def stop(self) -> bool:
+        limit = self._options["max_generations"]
+        return limit is not None and self._generation >= limit
+
+    def best(self) -> tuple[np.ndarray, float] | None:
+        evaluated = [m for m in self._members if m.evaluated]
+        if not evaluated:
+            return None
+        top = max(evaluated, key=lambda m: m.fitness)
+        return top.vector.copy(), float(top.fitness)
+
+    def _breed(self, survivors: list[Member]) -> list[Member]:
+        """The children of one generation (survivors sorted best first)."""
+        opts, rng = self._options, self._rng
+        vectors = [s.vector for s in survivors]
+        children = []
+        for _ in range(self.n_children):
+            if len(survivors) >= 2 and rng.random() < opts["r_c"]:
+                i, j = sorted(self._parents(len(survivors), 2))
+                child = crossover(vectors[i], vectors[j], self._lows, self._highs, opts["delta_max"], rng)
+                origin = "crossover"
+            else:
+                child = vectors[self._parents(len(survivors), 1)[0]].copy()
+                origin = "copy"
+            if opts["mutation_scope"] == "all" or origin == "copy":
+                child = mutate(child, self._lows, self._highs, opts["a"], rng, opts["r_mut"])
+            child = self._distinct(child, vectors)
+            vectors.append(child)
+            children.append(_member(child, self._generation, origin))
+        return children
+
+    def _parents(self, n_survivors: int, k: int) -> list[int]:
+        """k distinct survivor indices, uniformly or weighted by rank (index 0 is the best)."""
+        weights = None
+        if self._options["selection"] == "rank":
+            ranks = np.arange(n_survivors, 0, -1, dtype=float)
+            weights = ranks / ranks.sum()
+        return [int(i) for i in self._rng.choice(n_survivors, size=k, replace=False, p=weights)]
+
+    def _distinct(self, child: np.ndarray, others: list[np.ndarray]) -> np.ndarray:
+        """The child, with one random gene re-mutated while it equals another member (bounded tries)."""
+        if not self._options["avoid_duplicates"]:
+            return child
+        for _ in range(_DEDUPE_TRIES):
+            if not any(np.array_equal(child, o) for o in others):
+                break
+            j = int(self._rng.integers(len(child)))
+            child = child.copy()
+            child[j] = mutate(
+                child[j : j + 1], self._lows[j : j + 1], self._highs[j : j + 1], self._options["a"], self._rng
+            )[0]
+        return child
+
+    def state(self) -> dict[str, Any]:
+        return {
+            **self._base_state(),
+            "generation": self._generation,
+            "members": [m.to_json() for m in self._members],
+            "history": self.history,
+        }
+
+    @classmethod
+    def from_state(cls, space: GaitSpace, state: Mapping[str, Any]) -> Self:
+        obj = cls._from_base_state(space, state)
+        try:
+            generation, rows, history = int(state["generation"]), state["members"], state["history"]
+            members = [
+                _member(
+                    r["vector"], int(r["born"]), r["origin"], float(r["fitness"]) if r["evaluated"] else None
+                )
+                for r in rows
+            ]
+            history = [dict(row) for row in history]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"malformed GA state: {exc!r}") from None
+        if (
+            len(members) != obj._options["population"]
+            or all(m.evaluated for m in members)
+            or any(
+                m.vector.shape != (len(space),) or not np.array_equal(space.clip(m.vector), m.vector)
+                for m in members
+            )
+        ):
+            raise ValueError(
+                f"GA state must hold {obj._options['population']} members of {len(space)} in-bounds "
+                f"entries, at least one not yet evaluated"
+            )
+        obj._generation, obj._members, obj._history = generation, members, history
+        return obj
