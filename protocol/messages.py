@@ -1,0 +1,351 @@
+"""The messages that cross the network, as frozen dataclasses validated on construction.
+
+Each field carries its check in its metadata, so one small loop validates (and normalises) every message,
+whether a sender builds it or the codec decodes it: a bad value raises ProtocolError naming the field, the
+value received and what is allowed. Floats accept ints and are stored as float; lists are stored as tuples.
+PROTOCOL.md documents every field; keep the two in step.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from reprlib import repr as show
+from typing import Any, ClassVar
+
+import numpy as np
+
+from protocol.errors import ProtocolError
+from protocol.keys import ID_ALLOWED, check_id
+
+PROTOCOL_VERSION = 1
+MAX_MESSAGE_BYTES = 64 * 1024
+MAX_PARAMS = 64
+MAX_NAMES = 32
+INT_MAX = 2**63 - 1
+CUT_REASONS = ("fall", "course", "time", "hopeless", "diverged")
+ACK_STATUSES = ("accepted", "duplicate", "late", "rejected")
+FITNESS_KINDS = ("vision", "true")
+
+
+def _got(value: object) -> str:
+    return f"{show(value)} ({type(value).__name__})"
+
+
+def _fmt(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else repr(x)
+
+
+# ----- checks: callables (where, value) -> normalised value or ProtocolError; `allowed` says what passes
+
+
+@dataclass(frozen=True)
+class _Number:
+    low: float = -math.inf
+    high: float = math.inf
+    unit: str = ""
+    integer: bool = False
+    open_low: bool = False
+
+    @property
+    def allowed(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        if self.integer:
+            return f"an integer in [{_fmt(self.low)}, {_fmt(self.high)}]{unit}"
+        if math.isinf(self.low) and math.isinf(self.high):
+            return "a finite number"
+        return f"finite and in {'(' if self.open_low else '['}{_fmt(self.low)}, {_fmt(self.high)}]{unit}"
+
+    def __call__(self, where: str, value: object) -> Any:
+        kind = numbers.Integral if self.integer else numbers.Real
+        if isinstance(value, bool) or not isinstance(value, kind):
+            noun = "" if self.integer else "a number, "
+            raise ProtocolError(f"{where} must be {noun}{self.allowed}, got {_got(value)}")
+        finite = isinstance(value, numbers.Integral) or math.isfinite(value)  # huge ints do not fit a float
+        above = value > self.low if self.open_low else value >= self.low
+        if not (finite and above and value <= self.high):
+            raise ProtocolError(f"{where} must be {self.allowed}, got {show(value)}")
+        return int(value) if self.integer else float(value)
+
+
+@dataclass(frozen=True)
+class _Text:
+    max_len: int = 128
+    choices: tuple[str, ...] | None = None
+
+    @property
+    def allowed(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(map(repr, self.choices))
+        return f"a string of at most {self.max_len} characters"
+
+    def __call__(self, where: str, value: object) -> str:
+        if (
+            not isinstance(value, str)
+            or len(value) > self.max_len
+            or (self.choices and value not in self.choices)
+        ):
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        try:
+            value.encode()
+        except UnicodeEncodeError:
+            raise ProtocolError(
+                f"{where} must be valid Unicode (no lone surrogates), got {show(value)}"
+            ) from None
+        return value
+
+
+class _Bool:
+    allowed = "true or false"
+
+    def __call__(self, where: str, value: object) -> bool:
+        if not isinstance(value, bool | np.bool_):  # numpy comparisons give np.bool_; bool is all that's sent
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        return bool(value)
+
+
+class _Id:
+    allowed = ID_ALLOWED
+
+    def __call__(self, where: str, value: object) -> str:
+        return check_id(where, value)
+
+
+@dataclass(frozen=True)
+class _Optional:
+    inner: Any
+
+    @property
+    def allowed(self) -> str:
+        return f"None or {self.inner.allowed}"
+
+    def __call__(self, where: str, value: object) -> Any:
+        if value is None:
+            return None
+        try:
+            return self.inner(where, value)
+        except ProtocolError:
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}") from None
+
+
+class _Names:
+    allowed = f"a list of 1-{MAX_NAMES} names, each {_Id.allowed}"
+
+    def __call__(self, where: str, value: object) -> tuple[str, ...]:
+        if not isinstance(value, list | tuple) or not 1 <= len(value) <= MAX_NAMES:
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        return tuple(check_id(f"{where}[{i}]", name) for i, name in enumerate(value))
+
+
+class _Params:
+    allowed = f"a map of at most {MAX_PARAMS} parameter names ({_Id.allowed}) to finite numbers"
+    _value = _Number()
+
+    def __call__(self, where: str, value: object) -> dict[str, float]:
+        if not isinstance(value, Mapping) or len(value) > MAX_PARAMS:
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        return {check_id(f"{where} key", k): self._value(f"{where}[{k!r}]", v) for k, v in value.items()}
+
+
+@dataclass(frozen=True)
+class _Nested:
+    """A record inside a message; on the wire a plain map of its fields (no "v" or "type")."""
+
+    record: type[_Record]
+
+    @property
+    def allowed(self) -> str:
+        return f"a {self.record.__name__} map"
+
+    def __call__(self, where: str, value: object) -> Any:
+        if isinstance(value, self.record):
+            return value
+        if not isinstance(value, Mapping):
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        return self.record(**from_fields(self.record, value, where))
+
+
+BOOL, ID, OPT_ID = _Bool(), _Id(), _Optional(_Id())
+TEXT, LONG_TEXT = _Text(128), _Text(1000)
+SPEED = _Number(-10.0, 10.0, "m/s")
+DURATION = _Number(0.0, 3600.0, "s")
+COUNT = _Number(0, 2**31 - 1, integer=True)
+ATTEMPT = _Number(1, 2**31 - 1, integer=True)
+
+
+def _meta(check: Any) -> dict[str, Any]:
+    """A field's metadata: the check that validates and normalises its value."""
+    return {"check": check}
+
+
+def from_fields(cls: type[_Record], data: Mapping[Any, Any], where: str) -> dict[str, Any]:
+    """Check that data has exactly the fields of cls and return them validated and normalised."""
+    names = [f.name for f in fields(cls)]
+    for key in data:
+        if key not in names:
+            raise ProtocolError(f"{where} has unknown field {show(key)}; its fields are {', '.join(names)}")
+    out = {}
+    for f in fields(cls):
+        if f.name not in data:
+            raise ProtocolError(f"{where} is missing field {f.name!r} ({f.metadata['check'].allowed})")
+        out[f.name] = f.metadata["check"](f"{where}.{f.name}", data[f.name])
+    cls._check_together(out, where)
+    return out
+
+
+class _Record:
+    """Validates and normalises every field on construction, so an invalid instance cannot exist."""
+
+    def __post_init__(self) -> None:
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        for name, value in from_fields(type(self), values, type(self).__name__).items():
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def _check_together(cls, values: dict[str, Any], where: str) -> None:
+        """Constraints between fields; none by default."""
+
+
+class Message(_Record):
+    """A top-level message: encoded as a map with "v" (PROTOCOL_VERSION), "type" (TYPE) and its fields."""
+
+    TYPE: ClassVar[str]
+
+
+# ----- the messages
+
+
+@dataclass(frozen=True)
+class Announce(Message):
+    """Who an agent is and what it can run: put on its announce key, and carried by every WorkRequest."""
+
+    TYPE: ClassVar[str] = "announce"
+    agent_id: str = field(metadata=_meta(ID))
+    gait_kinds: tuple[str, ...] = field(metadata=_meta(_Names()))
+    robots: tuple[str, ...] = field(metadata=_meta(_Names()))
+    host: str = field(metadata=_meta(TEXT))
+    pid: int = field(metadata=_meta(COUNT))
+    software_version: str = field(metadata=_meta(TEXT))
+
+
+@dataclass(frozen=True)
+class WorkRequest(Message):
+    """An agent asking for work (the payload of its get() on the work key); announce.agent_id == agent_id."""
+
+    TYPE: ClassVar[str] = "work_request"
+    agent_id: str = field(metadata=_meta(ID))
+    announce: Announce = field(metadata=_meta(_Nested(Announce)))
+
+    @classmethod
+    def _check_together(cls, values: dict[str, Any], where: str) -> None:
+        if values["announce"].agent_id != values["agent_id"]:
+            raise ProtocolError(
+                f"{where}.announce.agent_id must equal {where}.agent_id {values['agent_id']!r}, "
+                f"got {values['announce'].agent_id!r}"
+            )
+
+
+@dataclass(frozen=True)
+class TrialSettings(_Record):
+    """How to run one speed trial (SI units; see PROTOCOL.md).
+
+    The robot walks course_m metres within time_limit_s seconds after a ramp_s start-up. camera_hz = 0 means
+    no camera, so fitness "vision" (speed from the robot's own vision) needs camera_hz > 0; "true" uses
+    ground truth.
+    must_beat_m_s is the speed a candidate must beat to survive selection (None: no "hopeless" cut).
+    """
+
+    robot: str = field(default="ers7", metadata=_meta(ID))
+    course_m: float = field(default=1.0, metadata=_meta(_Number(0.0, 10.0, "m", open_low=True)))
+    time_limit_s: float = field(default=12.0, metadata=_meta(_Number(0.0, 600.0, "s", open_low=True)))
+    ramp_s: float = field(default=1.0, metadata=_meta(_Number(0.0, 60.0, "s")))
+    seed: int = field(default=0, metadata=_meta(_Number(0, INT_MAX, integer=True)))
+    camera_hz: float = field(default=30.0, metadata=_meta(_Number(0.0, 60.0, "Hz")))
+    fitness: str = field(default="vision", metadata=_meta(_Text(choices=FITNESS_KINDS)))
+    must_beat_m_s: float | None = field(default=None, metadata=_meta(_Optional(SPEED)))
+
+    @classmethod
+    def _check_together(cls, values: dict[str, Any], where: str) -> None:
+        if values["fitness"] == "vision" and values["camera_hz"] == 0:
+            raise ProtocolError(f"{where}.camera_hz must be > 0 Hz when fitness is 'vision', got 0.0")
+
+
+@dataclass(frozen=True)
+class Candidate(Message):
+    """One gait to evaluate, handed to exactly one agent under a lease of lease_s seconds.
+
+    params are the gait kind's parameters in SI units (the agent validates them against its gait space);
+    attempt counts dispatches of this candidate, from 1, and is echoed in the Result.
+    """
+
+    TYPE: ClassVar[str] = "candidate"
+    run_id: str = field(metadata=_meta(ID))
+    generation: int = field(metadata=_meta(COUNT))
+    candidate_id: str = field(metadata=_meta(ID))
+    gait_kind: str = field(metadata=_meta(ID))
+    params: dict[str, float] = field(metadata=_meta(_Params()))
+    trial: TrialSettings = field(metadata=_meta(_Nested(TrialSettings)))
+    attempt: int = field(metadata=_meta(ATTEMPT))
+    lease_s: float = field(metadata=_meta(_Number(0.0, 86400.0, "s", open_low=True)))
+
+
+@dataclass(frozen=True)
+class Idle(Message):
+    """The reply to a WorkRequest when there is no work now: ask again in retry_after_s seconds.
+
+    done means the run is finished and will hand out nothing more: look for another run.
+    """
+
+    TYPE: ClassVar[str] = "idle"
+    retry_after_s: float = field(metadata=_meta(DURATION))
+    done: bool = field(metadata=_meta(BOOL))
+
+
+@dataclass(frozen=True)
+class Result(Message):
+    """The outcome of one trial of one candidate attempt.
+
+    speed_m_s is the measured fitness speed and true_speed_m_s the simulator's ground truth (both m/s);
+    duration_s is the simulated walking time and wall_s the wall-clock time the trial took (both s).
+    """
+
+    TYPE: ClassVar[str] = "result"
+    run_id: str = field(metadata=_meta(ID))
+    candidate_id: str = field(metadata=_meta(ID))
+    attempt: int = field(metadata=_meta(ATTEMPT))
+    agent_id: str = field(metadata=_meta(ID))
+    speed_m_s: float = field(metadata=_meta(SPEED))
+    true_speed_m_s: float = field(metadata=_meta(SPEED))
+    fell: bool = field(metadata=_meta(BOOL))
+    cut_reason: str | None = field(metadata=_meta(_Optional(_Text(choices=CUT_REASONS))))
+    duration_s: float = field(metadata=_meta(DURATION))
+    wall_s: float = field(metadata=_meta(DURATION))
+
+
+@dataclass(frozen=True)
+class ErrorReport(Message):
+    """Sent instead of a Result when an agent refuses or fails a candidate; code is a short machine tag."""
+
+    TYPE: ClassVar[str] = "error"
+    run_id: str = field(metadata=_meta(ID))
+    candidate_id: str | None = field(metadata=_meta(OPT_ID))
+    agent_id: str = field(metadata=_meta(ID))
+    code: str = field(metadata=_meta(ID))
+    message: str = field(metadata=_meta(LONG_TEXT))
+
+
+@dataclass(frozen=True)
+class Ack(Message):
+    """The base station's answer to a submitted Result or ErrorReport."""
+
+    TYPE: ClassVar[str] = "ack"
+    candidate_id: str | None = field(metadata=_meta(OPT_ID))
+    status: str = field(metadata=_meta(_Text(choices=ACK_STATUSES)))
+    reason: str = field(metadata=_meta(LONG_TEXT))
+
+
+MESSAGE_TYPES: dict[str, type[Message]] = {
+    cls.TYPE: cls for cls in (Announce, WorkRequest, Candidate, Idle, Result, ErrorReport, Ack)
+}
