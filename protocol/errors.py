@@ -2,4 +2,4 @@
 
 
 class ProtocolError(ValueError):
-    """A message, key or gait that does not follow the protocol. The text says what was wrong and what is allowed."""
+    """A message, key or gait that breaks the protocol; the text says what was wrong and what is allowed."""

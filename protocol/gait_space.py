@@ -84,8 +84,13 @@ class GaitSpace:
                 )
             value = params[p.name]
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ProtocolError(f"{p.name} must be a number in [{p.low}, {p.high}] {p.unit}, got {value!r}")
-            value = float(value)
+                raise ProtocolError(
+                    f"{p.name} must be a number in [{p.low}, {p.high}] {p.unit}, got {value!r}"
+                )
+            try:
+                value = float(value)
+            except OverflowError:
+                value = math.inf
             if not math.isfinite(value) or not p.low <= value <= p.high:
                 raise ProtocolError(f"{p.name} must be in [{p.low}, {p.high}] {p.unit}, got {value!r}")
             out[p.name] = value
@@ -99,7 +104,9 @@ class GaitSpace:
         """A vector in space order as a validated parameter mapping (values must already be in bounds)."""
         vector = np.asarray(vector, dtype=float)
         if vector.shape != (len(self),):
-            raise ProtocolError(f"{self.kind} gait vector must have {len(self)} entries, got shape {vector.shape}")
+            raise ProtocolError(
+                f"{self.kind} gait vector must have {len(self)} entries, got shape {vector.shape}"
+            )
         return self.validate(dict(zip(self.names, vector.tolist(), strict=True)))
 
     def clip(self, vector: np.ndarray) -> np.ndarray:
@@ -107,24 +114,30 @@ class GaitSpace:
         return np.clip(np.asarray(vector, dtype=float), self.lows, self.highs)
 
 
-# The foot-locus trot of seed 000 (Fig. 2), parameterised in the spirit of the UNSW PWalk and Kohl-Stone walks.
+# The foot-locus trot of seed 000 (Fig. 2), in the spirit of the UNSW PWalk and Kohl-Stone walks.
 # Foot positions are relative to the shoulder (front) or hip (rear) joint, in the body frame: x forward,
 # y outward from the body's centre line, z up. Defaults are the project's hand-tuned gait (about 27 cm/s).
 LOCUS = GaitSpace(
     kind="locus",
     parameters=(
-        Parameter("period_s", "s", 0.25, 1.0, 0.52, "time for one full locus (two steps of a trot)"),
-        Parameter("stride_m", "m", 0.0, 0.12, 0.058, "length of the stance stroke along x"),
-        Parameter("front_lift_m", "m", 0.0, 0.05, 0.022, "height of the front feet's swing above the stance line"),
-        Parameter("rear_lift_m", "m", 0.0, 0.05, 0.022, "height of the rear feet's swing above the stance line"),
+        Parameter("period_s", "s", 0.25, 1.0, 0.45, "time for one full locus (two steps of a trot)"),
+        Parameter("stride_m", "m", 0.0, 0.12, 0.065, "length of the stance stroke along x"),
+        Parameter(
+            "front_lift_m", "m", 0.0, 0.05, 0.022, "height of the front feet's swing above the stance line"
+        ),
+        Parameter(
+            "rear_lift_m", "m", 0.0, 0.05, 0.022, "height of the rear feet's swing above the stance line"
+        ),
         Parameter("front_x_m", "m", -0.04, 0.07, 0.02, "centre of the front locus, forward of the shoulder"),
         Parameter("rear_x_m", "m", -0.07, 0.04, -0.02, "centre of the rear locus, forward of the hip"),
         Parameter("front_y_m", "m", -0.01, 0.04, 0.01, "front feet outward of the shoulder"),
         Parameter("rear_y_m", "m", -0.01, 0.04, 0.005, "rear feet outward of the hip"),
-        Parameter("front_height_m", "m", 0.06, 0.13, 0.095, "shoulder height above the stance line"),
+        Parameter("front_height_m", "m", 0.06, 0.13, 0.10, "shoulder height above the stance line"),
         Parameter("rear_height_m", "m", 0.06, 0.14, 0.105, "hip height above the stance line"),
         Parameter("duty_factor", "1", 0.35, 0.8, 0.5, "fraction of the period a foot is on the ground"),
-        Parameter("locus_shape", "1", 0.0, 1.0, 0.3, "swing shape: 0 half-ellipse, 1 rectangle"),
+        Parameter(
+            "locus_shape", "1", 0.0, 1.0, 0.3, "swing shape: 0 half-ellipse-like arc, 1 rounded rectangle"
+        ),
     ),
 )
 

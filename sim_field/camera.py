@@ -1,0 +1,90 @@
+"""Offscreen rendering tuned for the CPU: the robot's head camera and a following camera for videos.
+
+With shadows, reflections and skybox off and the model's ``<quality shadowsize="0" offsamples="0"/>``, a
+208 x 160 head-camera frame costs about 1.5 ms on Mesa's CPU renderer instead of about 55 ms (FACTS.md).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from sim_field import ers7
+from sim_field.world import World
+
+_FLAGS_OFF = (
+    mujoco.mjtRndFlag.mjRND_SHADOW,
+    mujoco.mjtRndFlag.mjRND_REFLECTION,
+    mujoco.mjtRndFlag.mjRND_SKYBOX,
+    mujoco.mjtRndFlag.mjRND_FOG,
+    mujoco.mjtRndFlag.mjRND_HAZE,
+)
+
+
+class RenderError(RuntimeError):
+    """Offscreen rendering is not available (no EGL/OSMesa context)."""
+
+
+class _Renderer:
+    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update."""
+
+    def __init__(self, world: World, width: int, height: int) -> None:
+        self.world = world
+        try:
+            self._renderer = mujoco.Renderer(world.model, height=height, width=width)
+        except Exception as exc:  # mujoco raises bare Exception/RuntimeError types from the GL layer
+            raise RenderError(
+                f"offscreen rendering failed ({exc}); set MUJOCO_GL=egl (or osmesa) and install Mesa"
+            ) from exc
+        self._option = mujoco.MjvOption()
+
+    def _render(self, camera: int | str | mujoco.MjvCamera) -> np.ndarray:
+        self._renderer.update_scene(self.world.data, camera=camera, scene_option=self._option)
+        for flag in _FLAGS_OFF:
+            self._renderer.scene.flags[flag] = False
+        return self._renderer.render()
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class HeadCamera(_Renderer):
+    """The robot's own camera: 56.9 x 45.2 degrees at 208 x 160, looking out of the head."""
+
+    def __init__(self, world: World) -> None:
+        super().__init__(world, ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)
+
+    def frame(self) -> np.ndarray:
+        """The current view, (160, 208, 3) uint8 RGB."""
+        return self._render("head_camera")
+
+
+class FollowCamera(_Renderer):
+    """A camera that follows the robot's torso from behind and above, for videos."""
+
+    def __init__(
+        self,
+        world: World,
+        width: int = 480,
+        height: int = 360,
+        distance_m: float = 0.9,
+        azimuth_deg: float = 140.0,
+        elevation_deg: float = -22.0,
+    ) -> None:
+        super().__init__(world, width, height)
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        self._camera.trackbodyid = world.model.body("torso").id
+        self._camera.distance = distance_m
+        self._camera.azimuth = azimuth_deg
+        self._camera.elevation = elevation_deg
+
+    def frame(self) -> np.ndarray:
+        """The current view, (height, width, 3) uint8 RGB."""
+        return self._render(self._camera)
