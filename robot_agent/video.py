@@ -40,7 +40,5 @@ class VideoRecorder:
         if path.suffix.lower() == ".gif":
             iio.imwrite(path, np.stack(self.frames), duration=1000.0 / self.fps, loop=0)
         else:
-            iio.imwrite(
-                path, np.stack(self.frames), fps=self.fps, codec="libx264", plugin="pyav" if False else None
-            )
+            iio.imwrite(path, np.stack(self.frames), fps=self.fps, macro_block_size=8)
         return path

@@ -1,0 +1,83 @@
+"""The ``robot-agent`` command: run a trial locally, or serve a base station's trials over Zenoh."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from protocol import LOCUS, ProtocolError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+err = Console(stderr=True)
+
+
+@app.callback()
+def main() -> None:
+    """Simulated robot agents for gaitevo."""
+
+
+def load_gait_file(path: Path) -> dict[str, float]:
+    """Parameters from a gait JSON file: either {"params": {...}} (as in best_gait.json) or a flat mapping.
+
+    Raises ProtocolError naming what is wrong (missing file, bad JSON, bad parameter).
+    """
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ProtocolError(f"cannot read gait file {str(path)!r}: {exc.strerror}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ProtocolError(f"gait file {str(path)!r} is not valid JSON: {exc}") from None
+    if isinstance(data, dict) and isinstance(data.get("params"), dict):
+        kind = data.get("gait_kind", LOCUS.kind)
+        if kind != LOCUS.kind:
+            raise ProtocolError(f"gait file {str(path)!r} has gait_kind {kind!r}; this command runs 'locus'")
+        data = data["params"]
+    return LOCUS.validate(data)
+
+
+@app.command()
+def trial(
+    gait: Path | None = typer.Option(None, help="Gait JSON file (flat parameters or best_gait.json)."),
+    seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
+    video: Path | None = typer.Option(None, help="Write a video of the walk (.mp4 or .gif)."),
+    course_m: float = typer.Option(1.0, help="Length of the measured course, m."),
+    time_limit_s: float = typer.Option(12.0, help="Longest walk before the trial is cut, s."),
+) -> None:
+    """Run one speed trial of a gait (the default hand-tuned gait without --gait) and print the result."""
+    from robot_agent.trial import Trial, TrialConfig
+
+    try:
+        params = load_gait_file(gait) if gait else LOCUS.defaults
+        config = TrialConfig(course_m=course_m, time_limit_s=time_limit_s)
+    except (ProtocolError, ValueError) as exc:
+        err.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(2) from None
+    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
+        err.print(f"[red]error:[/red] --video must end in .mp4 or .gif, got {video.name!r}")
+        raise typer.Exit(2)
+    runner = Trial(config)
+    recorder = None
+    if video is not None:
+        from robot_agent.video import VideoRecorder
+
+        recorder = VideoRecorder(runner.world)
+    result = runner.run(params, seed=seed, on_control_step=recorder)
+    if recorder is not None:
+        recorder.save(video)
+    if as_json:
+        print(json.dumps(result.to_dict()))
+        return
+    console = Console()
+    status = "fell" if result.fell else (result.cut_reason or "completed the course")
+    console.print(
+        f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] (true {result.true_speed_m_s * 100:.1f} cm/s), "
+        f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s"
+    )
+    if video is not None:
+        console.print(f"video written to {video}")
