@@ -11,7 +11,7 @@ from rich.console import Console
 from protocol import LOCUS, ProtocolError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
-err = Console(stderr=True)
+err = Console(stderr=True, soft_wrap=True)  # error lines stay whole, for people and scripts
 
 
 @app.callback()

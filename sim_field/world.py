@@ -99,6 +99,7 @@ class World:
         self._gyro = self._sensor_slice("gyro")
         self._touch = np.array([self._sensor_slice(f"{leg}_touch").start for leg in ers7.LEGS])
         self._root_qpos = model.joint("root").qposadr[0]
+        mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
     def _sensor_slice(self, name: str) -> slice:
         s = self.model.sensor(name)

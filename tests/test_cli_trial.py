@@ -1,0 +1,70 @@
+"""`robot-agent trial` as a user runs it: JSON output, videos, and clear errors for bad gait files."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from protocol import LOCUS
+
+AGENT = [str(Path(sys.executable).with_name("robot-agent"))]
+
+
+def _run(*args, timeout=60):
+    return subprocess.run([*AGENT, "trial", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_default_trial_prints_json_with_the_calibrated_speed():
+    proc = _run("--json")
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    assert {"speed_m_s", "true_speed_m_s", "fell", "duration_s"} <= result.keys()
+    assert 0.24 <= result["true_speed_m_s"] <= 0.30 and result["fell"] is False
+
+
+def test_a_best_gait_file_runs_and_a_video_is_written(tmp_path):
+    gait = tmp_path / "best_gait.json"
+    gait.write_text(json.dumps({"gait_kind": "locus", "params": LOCUS.defaults, "speed_m_s": 0.27}))
+    video = tmp_path / "walk.gif"
+    proc = _run("--gait", str(gait), "--video", str(video), "--json", "--time-limit-s", "1.5", "--seed", "3")
+    assert proc.returncode == 0, proc.stderr
+    assert video.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+
+
+def _params(**changes):
+    params = dict(LOCUS.defaults)
+    for name, value in changes.items():
+        if value is None:
+            del params[name]
+        else:
+            params[name] = value
+    return params
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (_params(stride_m=None), "missing locus gait parameter 'stride_m'"),
+        (_params(speed_boost=1.0), "unknown locus gait parameter 'speed_boost'"),
+        (_params(period_s="fast"), "period_s must be a number in [0.25, 1.0] s, got 'fast'"),
+        (_params(period_s=1.7), "period_s must be in [0.25, 1.0] s, got 1.7"),
+        (_params(duty_factor=0.1), "duty_factor must be in [0.35, 0.8] 1, got 0.1"),
+    ],
+)
+def test_a_bad_gait_file_exits_2_naming_the_parameter(tmp_path, content, message):
+    gait = tmp_path / "gait.json"
+    gait.write_text(json.dumps(content))
+    proc = _run("--gait", str(gait))
+    assert proc.returncode == 2
+    assert message in " ".join(proc.stderr.split())
+
+
+def test_a_missing_or_malformed_gait_file_exits_2(tmp_path):
+    proc = _run("--gait", str(tmp_path / "nope.json"))
+    assert proc.returncode == 2 and "cannot read gait file" in proc.stderr
+    bad = tmp_path / "bad.json"
+    bad.write_text("{period_s: 0.4")
+    proc = _run("--gait", str(bad))
+    assert proc.returncode == 2 and "not valid JSON" in proc.stderr

@@ -1,0 +1,75 @@
+"""The speed trial: the calibrated default gait, determinism, and each way a trial ends early."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from protocol import LOCUS
+from robot_agent.trial import Trial, TrialConfig
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return Trial()
+
+
+def _same(a, b):
+    return dataclasses.replace(a, wall_s=0.0) == dataclasses.replace(b, wall_s=0.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_default_gait_walks_the_papers_starting_speed(trial, seed):
+    result = trial.run(LOCUS.defaults, seed=seed)
+    assert not result.fell and result.cut_reason is None
+    assert 0.24 <= result.true_speed_m_s <= 0.30
+
+
+def test_same_gait_and_seed_give_the_same_result_bit_for_bit(trial):
+    params = dict(LOCUS.defaults, period_s=0.4, stride_m=0.08)
+    a, b = trial.run(params, seed=7), trial.run(params, seed=7)
+    assert _same(a, b)
+    assert _same(Trial().run(params, seed=7), a)  # a fresh world too
+    assert not _same(trial.run(params, seed=8), a)  # the seed matters
+
+
+def test_a_gait_that_does_not_move_is_cut_at_the_time_limit():
+    result = Trial(TrialConfig(time_limit_s=3.0)).run(dict(LOCUS.defaults, stride_m=0.0), seed=0)
+    assert result.cut_reason == "time" and not result.fell
+    assert abs(result.true_speed_m_s) < 0.02
+    assert result.duration_s == pytest.approx(3.0)
+
+
+def test_a_robot_knocked_over_is_a_fall(trial):
+    def push(world, t):
+        if 1.5 < t < 1.7:
+            world.data.xfrc_applied[world.model.body("torso").id, :3] = (0.0, 40.0, 0.0)
+            world.data.xfrc_applied[world.model.body("torso").id, 3:] = (3.0, 0.0, 0.0)
+        else:
+            world.data.xfrc_applied[:] = 0.0
+
+    result = trial.run(LOCUS.defaults, seed=0, on_control_step=push)
+    assert result.fell and result.cut_reason == "fall"
+    assert result.duration_s < 3.0
+
+
+def test_a_diverging_simulation_ends_the_trial_with_the_reason(trial):
+    def blow_up(world, t):
+        if t > 1.2:
+            world.data.qvel[0] = np.nan
+
+    result = trial.run(LOCUS.defaults, seed=0, on_control_step=blow_up)
+    assert result.cut_reason == "diverged" and "non-finite" in result.detail
+    assert result.speed_m_s == 0.0 and result.duration_s < 1.3
+
+
+def test_the_course_length_is_respected(trial):
+    short = Trial(TrialConfig(course_m=0.5)).run(LOCUS.defaults, seed=0)
+    full = trial.run(LOCUS.defaults, seed=0)
+    assert short.duration_s < full.duration_s
+    assert short.true_speed_m_s == pytest.approx(full.true_speed_m_s, rel=0.1)
+
+
+def test_bad_trial_settings_are_refused():
+    with pytest.raises(ValueError, match=r"course_m must be in \[0.05, 10.0\], got -1"):
+        TrialConfig(course_m=-1)
