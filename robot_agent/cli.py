@@ -76,7 +76,8 @@ def trial(
     console = Console()
     status = "fell" if result.fell else (result.cut_reason or "completed the course")
     console.print(
-        f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] (true {result.true_speed_m_s * 100:.1f} cm/s), "
+        f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] "
+        f"(true {result.true_speed_m_s * 100:.1f} cm/s), "
         f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s"
     )
     if video is not None:

@@ -1,8 +1,8 @@
 """The foot-locus walk engine of seed 000 (Fig. 2): each foot follows a closed locus in the body frame.
 
 A trot: diagonal legs (lf+rh, rf+lh) move in phase, half a period apart. Within a period a foot spends
-the duty factor on the ground, sliding backwards along a straight stance stroke of length ``stride_m``, and the rest
-in the air, returning along an arc of height ``front_lift_m``/``rear_lift_m``. ``locus_shape`` moves the
+the duty factor on the ground, sliding backwards along a straight stance stroke of length ``stride_m``,
+and the rest in the air, returning along an arc of height ``front_lift_m``/``rear_lift_m``. ``locus_shape`` moves the
 arc from a half-ellipse-like bump (0) towards a rounded rectangle (1), the "modified elliptical" locus; the
 swing is timed with half-cosine ramps, so no target asks a joint for an unbounded speed. Foot targets go
 through the analytic IK (robot_agent.kinematics); a target beyond the leg's reach is moved to the nearest
