@@ -2,11 +2,12 @@
 
 A trot: diagonal legs (lf+rh, rf+lh) move in phase, half a period apart. Within a period a foot spends
 the duty factor on the ground, sliding backwards along a straight stance stroke of length ``stride_m``,
-and the rest in the air, returning along an arc of height ``front_lift_m``/``rear_lift_m``. ``locus_shape`` moves the
-arc from a half-ellipse-like bump (0) towards a rounded rectangle (1), the "modified elliptical" locus; the
-swing is timed with half-cosine ramps, so no target asks a joint for an unbounded speed. Foot targets go
-through the analytic IK (robot_agent.kinematics); a target beyond the leg's reach is moved to the nearest
-reachable point along its ray, so every gait in the space yields joint targets within the joint limits.
+and the rest in the air, returning along an arc of height ``front_lift_m``/``rear_lift_m``.
+``locus_shape`` moves the arc from a half-ellipse-like bump (0) towards a rounded rectangle (1), the
+"modified elliptical" locus; the swing is timed with half-cosine ramps, so no target asks a joint for an
+unbounded speed. Foot targets go through the analytic IK (robot_agent.kinematics); a target beyond the
+leg's reach is moved to the nearest reachable point along its ray, so every gait in the space yields joint
+targets within the joint limits.
 
 The engine is open loop: joint targets are a function of time alone, so a whole trial's targets are computed
 at once, vectorised.

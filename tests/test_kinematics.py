@@ -17,7 +17,8 @@ def _random_gaits(n: int, seed: int = 0) -> list[dict[str, float]]:
 
 def test_ik_round_trip_over_the_whole_parameter_range():
     """For gaits drawn from the whole space (bounds included), FK(IK(target)) hits every reachable target."""
-    gaits = _random_gaits(150) + [
+    gaits = [
+        *_random_gaits(150),
         LOCUS.from_vector(LOCUS.lows),
         LOCUS.from_vector(LOCUS.highs),
         LOCUS.defaults,
