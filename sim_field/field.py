@@ -165,10 +165,12 @@ def field_assets() -> str:
 
 def field_body(ball: bool = False, ball_pos: tuple[float, float] = (0.0, 0.0)) -> str:
     """The static field (carpet, lines, goals, beacons) and optionally a free ball, as worldbody MJCF."""
+    # A plane's third size is its render grid spacing: a fine grid (0.05 m) costs over 2 ms a frame on the
+    # CPU, one quad per metre costs nothing visible with the flat headlight.
     geoms = [
-        f'<geom name="carpet" type="plane" size="{CARPET_X / 2} {CARPET_Y / 2} 0.05" material="carpet" '
+        f'<geom name="carpet" type="plane" size="{CARPET_X / 2} {CARPET_Y / 2} 1" material="carpet" '
         f'condim="3" friction="1.0 0.005 0.0001"/>',
-        '<geom name="surround" type="plane" size="8 7 0.05" pos="0 0 -0.002" material="surround" '
+        '<geom name="surround" type="plane" size="8 7 1" pos="0 0 -0.002" material="surround" '
         'contype="0" conaffinity="0"/>',
     ]
     geoms += [_line(*seg) for seg in line_segments()]
