@@ -94,7 +94,7 @@ def test_initial_population_is_the_default_gait_and_its_mutants():
     np.testing.assert_array_equal(asked[0], default)
     span = LOCUS.highs - LOCUS.lows
     for x in asked[1:]:
-        assert np.all(x != default), "initial_gene_prob=1 mutates every gene"
+        assert np.all(x != default), "mutant_gene_prob=1 mutates every gene"
         assert np.all(np.abs(x - default) <= 0.2 * span + 1e-12)
     assert [m.origin for m in ga.population] == ["initial"] + ["mutant"] * 9
     assert ga.best() is None and ga.generation == 0
@@ -153,27 +153,37 @@ def test_crossover_children_lie_between_survivor_pairs():
         assert any(on_segment(member.vector, survivors[i], survivors[j], 0.3) for i, j in pairs)
 
 
-def test_duplicate_avoidance_mutates_copies():
-    ga = PaperGA(LOCUS, seed=5, r_c=0.0, r_mut=0.0)
+def test_non_crossover_children_are_mutants_of_one_survivor():
+    ga = PaperGA(LOCUS, seed=5, r_c=0.0)
+    run(ga, 1)
+    survivors = [m.vector for m in ga.population[:5]]
+    span = LOCUS.highs - LOCUS.lows
+    for member in ga.population[5:]:
+        assert member.origin == "mutant"
+        assert any(
+            np.all(member.vector != s) and np.all(np.abs(member.vector - s) <= 0.2 * span + 1e-12)
+            for s in survivors
+        )
+
+
+def test_duplicate_avoidance_changes_one_gene_of_a_copy():
+    ga = PaperGA(LOCUS, seed=5, r_c=0.0, mutant_gene_prob=0.0)
     run(ga, 1)
     vectors = [m.vector for m in ga.population]
-    assert all(m.origin == "copy" for m in ga.population[5:])
     for i, v in enumerate(vectors):
         assert not any(np.array_equal(v, w) for w in vectors[:i])
         if i >= 5:  # a copy of one survivor with exactly one gene changed
             assert min(np.sum(v != s) for s in vectors[:5]) == 1
-    plain = PaperGA(LOCUS, seed=5, r_c=0.0, r_mut=0.0, avoid_duplicates=False)
+    plain = PaperGA(LOCUS, seed=5, r_c=0.0, mutant_gene_prob=0.0, avoid_duplicates=False)
     run(plain, 1)
     survivors = [m.vector for m in plain.population[:5]]
     assert all(any(np.array_equal(c, s) for s in survivors) for c in plain.ask())
 
 
 @settings(max_examples=25, deadline=None)
-@given(
-    spaces(), st.integers(0, 2**32), st.sampled_from(["uniform", "rank"]), st.sampled_from(["all", "copies"])
-)
-def test_every_asked_vector_is_within_bounds(space, seed, selection, scope):
-    ga = PaperGA(space, seed, population=6, a=1.0, r_mut=0.5, selection=selection, mutation_scope=scope)
+@given(spaces(), st.integers(0, 2**32), st.sampled_from(["uniform", "rank"]), st.sampled_from([0.05, 1.0]))
+def test_every_asked_vector_is_within_bounds(space, seed, selection, gene_prob):
+    ga = PaperGA(space, seed, population=6, a=1.0, r_mut=0.5, selection=selection, mutant_gene_prob=gene_prob)
     rng = np.random.default_rng(seed)
     for _ in range(4):
         xs = ga.ask()
@@ -191,7 +201,7 @@ def test_same_seed_same_run_other_seed_other_run():
     assert not np.array_equal(ra[0][1], rc[0][1])
 
 
-@pytest.mark.parametrize("options", [{}, {"selection": "rank", "mutation_scope": "copies", "population": 7}])
+@pytest.mark.parametrize("options", [{}, {"selection": "rank", "mutant_gene_prob": 0.05, "population": 7}])
 def test_state_round_trip_mid_run_continues_identically(options):
     ga = make_strategy("ga", LOCUS, 9, **options)
     run(ga, 3)
@@ -232,7 +242,7 @@ def test_from_state_refuses_other_space_or_strategy():
         ({"r_c": float("nan")}, "r_c must be in"),
         ({"delta_max": 2}, "delta_max must be in"),
         ({"selection": "best"}, "selection must be one of 'uniform', 'rank', got 'best'"),
-        ({"mutation_scope": 1}, "mutation_scope must be one of"),
+        ({"mutant_gene_prob": 1.5}, r"mutant_gene_prob must be in \[0, 1\], got 1.5"),
         ({"avoid_duplicates": "yes"}, "avoid_duplicates must be true or false"),
         ({"max_generations": 0}, "max_generations must be None or an integer >= 1"),
         (

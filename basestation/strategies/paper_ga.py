@@ -12,17 +12,20 @@ Operators, with ``low``/``high`` a parameter's bounds and every result clipped i
   fit parent, w ~ U(0, 1) and delta ~ U(0, delta_max), one w and one delta per child, so that the child lies
   on the line through the parents, between m and f + (f-m)*delta_max (before clipping).
 
-Where the paper is silent, these choices (each a constructor option):
+Where the paper is silent, these choices (each a constructor option). The defaults were chosen by
+measurement: ``benchmarks/ga_choices.py`` runs 24 generations for 20 seeds on the simulated quadruped.
 
-- generation 0 is the initial gait (``initial_gait``, default the space's defaults) plus N-1 mutants of it,
-  each gene mutated by eq. 1 with probability ``initial_gene_prob`` (default 1: every gene, so that the first
-  population spreads around the hand-tuned gait instead of mostly copying it);
+- a *mutant* is a gait with each gene mutated by eq. 1 with probability ``mutant_gene_prob`` (default 1:
+  every gene). Generation 0 is the initial gait (``initial_gait``, default the space's defaults) plus N-1
+  mutants of it, so the first population spreads around the hand-tuned gait;
+- a child is a crossover of two parents with probability r_c, then each of its genes is mutated with
+  probability r_mut; otherwise (probability 1 - r_c) it is a mutant of one survivor. With
+  ``mutant_gene_prob=r_mut`` the non-crossover child is instead a lightly mutated copy, the other reading of
+  the seed; measured, that reading lets the population of ten collapse early (0.43 m/s reached in 2 of 20
+  seeds against 14 of 20);
+- delta (``delta_max``, default 1): the seed's text gives delta "between 0 and 1";
 - parents (``selection``): "uniform" (default) draws two distinct survivors uniformly; "rank" weights
-  survivors by rank (best weight n, worst weight 1);
-- a child is a crossover of two parents with probability r_c, else a copy of one survivor; with a single
-  survivor every child is a copy;
-- mutation (``mutation_scope``): "all" (default) mutates every child after crossover or copying, each gene
-  with probability r_mut; "copies" mutates copies only;
+  survivors by rank (best weight n, worst weight 1); with a single survivor every child is a mutant;
 - duplicates (``avoid_duplicates``, default on): a child equal to a current member gets one random gene
   mutated by eq. 1 (up to 10 tries), so no trial is spent re-measuring a known gait;
 - ties in fitness keep the older member (stable sort), and the number of children rounds half up.
@@ -52,7 +55,7 @@ class Member:
     fitness: float | None
     evaluated: bool
     born: int  # generation in which it was created
-    origin: str  # "initial", "mutant", "crossover" or "copy"
+    origin: str  # "initial", "mutant" or "crossover"
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -136,11 +139,10 @@ class PaperGA(Strategy):
         r_mut: float = 0.05,
         a: float = 0.2,
         r_c: float = 0.6,
-        delta_max: float = 0.5,
+        delta_max: float = 1.0,
         selection: str = "uniform",
-        mutation_scope: str = "all",
+        mutant_gene_prob: float = 1.0,
         avoid_duplicates: bool = True,
-        initial_gene_prob: float = 1.0,
         initial_gait: Mapping[str, float] | None = None,
         max_generations: int | None = None,
     ) -> None:
@@ -170,9 +172,8 @@ class PaperGA(Strategy):
             "r_c": _fraction("r_c", r_c, False, False),
             "delta_max": _fraction("delta_max", delta_max, False, False),
             "selection": _choice("selection", selection, ("uniform", "rank")),
-            "mutation_scope": _choice("mutation_scope", mutation_scope, ("all", "copies")),
+            "mutant_gene_prob": _fraction("mutant_gene_prob", mutant_gene_prob, False, False),
             "avoid_duplicates": avoid_duplicates,
-            "initial_gene_prob": _fraction("initial_gene_prob", initial_gene_prob, True, False),
             "initial_gait": None if initial_gait is None else space.from_vector(start),
             "max_generations": None if max_generations is None else int(max_generations),
         }
@@ -182,7 +183,7 @@ class PaperGA(Strategy):
         self._members = [_member(start, 0, "initial")]
         vectors = [start]
         for _ in range(population - 1):
-            child = mutate(start, self._lows, self._highs, self._options["a"], self._rng, initial_gene_prob)
+            child = self._mutant(start)
             child = self._distinct(child, vectors)
             vectors.append(child)
             self._members.append(_member(child, 0, "mutant"))
@@ -251,16 +252,20 @@ class PaperGA(Strategy):
             if len(survivors) >= 2 and rng.random() < opts["r_c"]:
                 i, j = sorted(self._parents(len(survivors), 2))
                 child = crossover(vectors[i], vectors[j], self._lows, self._highs, opts["delta_max"], rng)
+                child = mutate(child, self._lows, self._highs, opts["a"], rng, opts["r_mut"])
                 origin = "crossover"
             else:
-                child = vectors[self._parents(len(survivors), 1)[0]].copy()
-                origin = "copy"
-            if opts["mutation_scope"] == "all" or origin == "copy":
-                child = mutate(child, self._lows, self._highs, opts["a"], rng, opts["r_mut"])
+                child = self._mutant(vectors[self._parents(len(survivors), 1)[0]])
+                origin = "mutant"
             child = self._distinct(child, vectors)
             vectors.append(child)
             children.append(_member(child, self._generation, origin))
         return children
+
+    def _mutant(self, vector: np.ndarray) -> np.ndarray:
+        """A mutant of a gait: each gene mutated by eq. 1 with probability mutant_gene_prob."""
+        opts = self._options
+        return mutate(vector, self._lows, self._highs, opts["a"], self._rng, opts["mutant_gene_prob"])
 
     def _parents(self, n_survivors: int, k: int) -> list[int]:
         """k distinct survivor indices, uniformly or weighted by rank (index 0 is the best)."""
