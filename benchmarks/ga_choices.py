@@ -53,7 +53,7 @@ def main() -> None:
         print(f"options {json.dumps(options)}")
         print(f"  best per seed (m/s): {' '.join(f'{b:.3f}' for b in best)}")
         print(f"  reached {TARGET_M_S} m/s: {reached} of {args.seeds}; median best {np.median(best):.3f} m/s")
-        marks = list(range(3, args.generations, 4)) + [args.generations - 1]
+        marks = [*range(3, args.generations, 4), args.generations - 1]
         curve = " ".join(f"g{g + 1}:{np.median(curves[:, g]):.3f}" for g in marks)
         print(f"  median best-so-far: {curve}")
 

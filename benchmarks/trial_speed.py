@@ -15,8 +15,8 @@ import statistics
 
 os.environ.setdefault("LP_NUM_THREADS", "1")  # one llvmpipe render thread: set before any GL context
 
-from protocol import LOCUS  # noqa: E402
-from robot_agent.trial import Trial, TrialConfig  # noqa: E402
+from protocol import LOCUS
+from robot_agent.trial import Trial, TrialConfig
 
 TARGETS = {0.0: 50.0, 30.0: 15.0}  # camera Hz -> real-time factor the issue asks for
 
