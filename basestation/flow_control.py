@@ -1,0 +1,371 @@
+"""Flow control: which agent walks which candidate, under which lease, and what becomes of what comes back.
+
+``Dispatcher`` is the bookkeeping, a plain thread-safe class without Zenoh (unit-tested on its own);
+``ZenohLink`` puts it on the network. Policies:
+
+- Agents pull. A WorkRequest gets the first queued candidate the agent can run (gait kind and robot from its
+  Announce; not one it refused before) under a lease of ``lease_s`` seconds, else Idle(retry_after_s).
+- A lease ends when its result arrives, when it expires (a hung agent keeps its liveliness token), when the
+  agent's token disappears, or when the agent asks for work again while holding it (it gave up). The
+  candidate then goes back to the front of the queue; its next dispatch is attempt + 1 and counts as a
+  re-dispatch. Trial seeds belong to the candidate, so every attempt walks the same trial.
+- The first valid outcome for a candidate wins, whichever attempt it comes from: a result whose lease
+  expired is still accepted while the candidate has none. Afterwards the same outcome again is "duplicate"
+  and any other attempt's outcome is "late"; both are ignored.
+- An outcome is valid when it is for this run, names a known candidate and an (attempt, agent) pair that
+  was dispatched (outcomes recorded before a restart are matched against their record instead). Anything
+  else, and anything that does not decode, is rejected with its reason, counted and logged.
+- Error reports: ``unknown_gait_kind`` / ``unknown_robot`` depend on the agent, so the candidate is
+  re-queued for other agents; any other code is recorded as the candidate's (worst-ranked) outcome.
+- An accepted outcome is recorded durably (the ``record`` callable, e.g. RunDir.append_result) before the
+  Ack is returned. Submissions are serialised by their own lock; work requests never wait for a disk.
+
+Callbacks must return quickly, so the dispatcher never touches the network or the log itself: events to
+publish and lines to log are queued and drained by the main loop (``drain``).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+from protocol import (
+    Ack,
+    Candidate,
+    ErrorReport,
+    Idle,
+    ProtocolError,
+    Result,
+    TrialSettings,
+    WorkRequest,
+    decode,
+)
+
+REQUEUE_CODES = ("unknown_gait_kind", "unknown_robot")
+
+
+class Rejected(Exception):
+    """A request the base station answers with a Zenoh error reply (its text is the reason)."""
+
+
+@dataclass(frozen=True)
+class Pending:
+    """One candidate to evaluate: its id, generation, gait and trial settings (trial.seed is its own)."""
+
+    candidate_id: str
+    generation: int
+    gait_kind: str
+    params: dict[str, float]
+    trial: TrialSettings
+
+
+@dataclass
+class _Entry:
+    item: Pending
+    dispatches: list[str] = field(default_factory=list)  # agent of attempt k at index k - 1
+    holder: str | None = None
+    deadline: float | None = None
+    record: dict[str, Any] | None = None
+    refused_by: set[str] = field(default_factory=set)
+
+
+@dataclass(frozen=True)
+class Stats:
+    """A snapshot for displays: counts of this base-station session, agents alive per liveliness."""
+
+    queued: int
+    leased: int
+    accepted: int
+    redispatched: int
+    rejected: int
+    agents_alive: int
+
+
+def outcome_record(item: Pending, outcome: Result | ErrorReport, attempt: int) -> dict[str, Any]:
+    """The results.jsonl line for an accepted outcome: the candidate, who walked it and what came back."""
+    record: dict[str, Any] = {
+        "candidate_id": item.candidate_id,
+        "generation": item.generation,
+        "attempt": attempt,
+        "agent_id": outcome.agent_id,
+        "gait_kind": item.gait_kind,
+        "params": dict(item.params),
+        "seed": item.trial.seed,
+        "recorded_at": datetime.now(UTC).isoformat(timespec="milliseconds"),
+    }
+    if isinstance(outcome, Result):
+        record["outcome"] = "result"
+        for name in ("speed_m_s", "true_speed_m_s", "fell", "cut_reason", "duration_s", "wall_s"):
+            record[name] = getattr(outcome, name)
+    else:
+        record.update(outcome="error", error_code=outcome.code, error_message=outcome.message)
+    return record
+
+
+def _last_attempt(entry: _Entry, agent_id: str) -> int:
+    """The latest attempt of the entry dispatched to the agent (1-based)."""
+    return max(k for k, holder in enumerate(entry.dispatches, start=1) if holder == agent_id)
+
+
+class Dispatcher:
+    """Leases, queue and outcomes of one run; ``record(dict)`` must store an outcome durably or raise."""
+
+    def __init__(
+        self,
+        run_id: str,
+        record: Callable[[dict[str, Any]], None],
+        *,
+        lease_s: float = 30.0,
+        retry_after_s: float = 0.05,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.run_id, self.lease_s, self.retry_after_s = run_id, float(lease_s), float(retry_after_s)
+        self._record, self._clock = record, clock
+        self._entries: dict[str, _Entry] = {}
+        self._queue: deque[str] = deque()
+        self._leased: set[str] = set()
+        self._alive: set[str] = set()
+        self._events: deque[tuple[str, Any]] = deque()
+        self._lock = threading.Lock()
+        self._changed = threading.Condition(self._lock)
+        self._submit_lock = threading.Lock()
+        self._finished = False
+        self.accepted = self.redispatched = self.rejected = 0
+
+    # ----- the main loop's side
+
+    def add(self, items: Iterable[Pending], records: Mapping[str, Mapping[str, Any]] | None = None) -> None:
+        """Register candidates; those with a record (from results.jsonl) are done, the others are queued."""
+        records = records or {}
+        with self._lock:
+            for item in items:
+                entry = _Entry(
+                    item, record=dict(records[item.candidate_id]) if item.candidate_id in records else None
+                )
+                self._entries[item.candidate_id] = entry
+                if entry.record is None:
+                    self._queue.append(item.candidate_id)
+            self._changed.notify_all()
+
+    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
+        """The records of those of the given candidates that have one."""
+        with self._lock:
+            entries = [(cid, self._entries[cid].record) for cid in candidate_ids]
+        return {cid: record for cid, record in entries if record is not None}
+
+    def wait(self, timeout_s: float) -> None:
+        """Sleep until something changes (an outcome, a dispatch, an agent) or timeout_s passes."""
+        with self._changed:
+            self._changed.wait(timeout_s)
+
+    def expire(self) -> int:
+        """Re-queue every candidate whose lease deadline has passed; returns how many."""
+        with self._lock:
+            return self._expire(self._clock())
+
+    def agent_up(self, agent_id: str) -> None:
+        with self._lock:
+            if agent_id not in self._alive:
+                self._alive.add(agent_id)
+                self._log(f"agent {agent_id} is alive")
+            self._changed.notify_all()
+
+    def agent_down(self, agent_id: str) -> None:
+        """The agent's liveliness token disappeared: its leases go back to the queue at once."""
+        with self._lock:
+            self._alive.discard(agent_id)
+            lost = self._release(lambda e: e.holder == agent_id)
+            self._log(f"agent {agent_id} is gone" + (f"; re-queued {', '.join(lost)}" if lost else ""))
+            self._changed.notify_all()
+
+    def finish(self) -> None:
+        """The run is over: every later work request gets Idle(done=True)."""
+        with self._lock:
+            self._finished = True
+
+    def note(self, line: str) -> None:
+        """Queue a line for the run's events.log (safe from any thread)."""
+        with self._lock:
+            self._log(line)
+
+    def drain(self) -> list[tuple[str, Any]]:
+        """Queued events, oldest first: ("candidate", Candidate), ("result", Result) or ("log", str)."""
+        with self._lock:
+            events = list(self._events)
+            self._events.clear()
+        return events
+
+    def stats(self) -> Stats:
+        with self._lock:
+            return Stats(
+                len(self._queue),
+                len(self._leased),
+                self.accepted,
+                self.redispatched,
+                self.rejected,
+                len(self._alive),
+            )
+
+    # ----- the network's side: each returns the reply, never raises anything but Rejected
+
+    def handle_work(self, payload: bytes) -> Candidate | Idle:
+        """The reply to a work get(): a Candidate under a new lease, or Idle; Rejected if undecodable."""
+        try:
+            request = decode(payload, WorkRequest)
+        except ProtocolError as exc:
+            with self._lock:
+                self._reject(f"work request: {exc}")
+            raise Rejected(str(exc)) from None
+        assert isinstance(request, WorkRequest)
+        agent, announce = request.agent_id, request.announce
+        with self._lock:
+            if self._finished:
+                return Idle(retry_after_s=self.retry_after_s, done=True)
+            now = self._clock()
+            self._expire(now)
+            given_up = self._release(lambda e: e.holder == agent)
+            if given_up:
+                self._log(f"agent {agent} asked for work while holding {', '.join(given_up)}; re-queued")
+            for cid in self._queue:
+                entry = self._entries[cid]
+                item = entry.item
+                if (
+                    item.gait_kind in announce.gait_kinds
+                    and item.trial.robot in announce.robots
+                    and agent not in entry.refused_by
+                ):
+                    break
+            else:
+                return Idle(retry_after_s=self.retry_after_s, done=False)
+            self._queue.remove(cid)
+            entry.dispatches.append(agent)
+            entry.holder, entry.deadline = agent, now + self.lease_s
+            self._leased.add(cid)
+            attempt = len(entry.dispatches)
+            if attempt > 1:
+                self.redispatched += 1
+            candidate = Candidate(
+                run_id=self.run_id,
+                generation=item.generation,
+                candidate_id=cid,
+                gait_kind=item.gait_kind,
+                params=item.params,
+                trial=item.trial,
+                attempt=attempt,
+                lease_s=self.lease_s,
+            )
+            self._events.append(("candidate", candidate))
+            self._changed.notify_all()
+            return candidate
+
+    def handle_submission(self, payload: bytes) -> Ack:
+        """The Ack for a submitted Result or ErrorReport, once an accepted one is recorded durably.
+
+        Rejected (a Zenoh error reply, so the agent retries) only when recording itself failed.
+        """
+        try:
+            outcome = decode(payload, (Result, ErrorReport))
+        except ProtocolError as exc:
+            with self._lock:
+                self._reject(f"submission: {exc}")
+            return Ack(candidate_id=None, status="rejected", reason=str(exc)[:1000])
+        assert isinstance(outcome, Result | ErrorReport)
+        cid = outcome.candidate_id
+        with self._submit_lock:
+            with self._lock:
+                verdict = self._judge(outcome)
+                if verdict is not None:
+                    return verdict
+                entry = self._entries[cid]
+                if isinstance(outcome, ErrorReport) and outcome.code in REQUEUE_CODES:
+                    entry.refused_by.add(outcome.agent_id)
+                    self._release(lambda e: e is entry and e.holder == outcome.agent_id)
+                    self._log(
+                        f"agent {outcome.agent_id} cannot run {cid} ({outcome.code}: {outcome.message})"
+                    )
+                    return Ack(candidate_id=cid, status="accepted", reason="re-queued for another agent")
+                attempt = (
+                    outcome.attempt if isinstance(outcome, Result) else _last_attempt(entry, outcome.agent_id)
+                )
+                record = outcome_record(entry.item, outcome, attempt)
+            try:
+                self._record(record)
+            except (OSError, ValueError) as exc:
+                with self._lock:
+                    self._log(f"cannot record the outcome of {cid}: {exc}")
+                raise Rejected(f"the base station could not record the outcome: {exc}") from None
+            with self._lock:
+                entry.record = record
+                if cid in self._queue:
+                    self._queue.remove(cid)
+                self._leased.discard(cid)
+                entry.holder = entry.deadline = None
+                self.accepted += 1
+                if isinstance(outcome, Result):
+                    self._events.append(("result", outcome))
+                else:
+                    self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
+                self._changed.notify_all()
+        return Ack(candidate_id=cid, status="accepted", reason="")
+
+    # ----- internals, called with self._lock held
+
+    def _judge(self, outcome: Result | ErrorReport) -> Ack | None:
+        """The Ack for an outcome that is not to be recorded (rejected, duplicate, late), else None."""
+        cid, agent = outcome.candidate_id, outcome.agent_id
+        if outcome.run_id != self.run_id:
+            return self._reject_ack(
+                cid, f"outcome is for run {outcome.run_id!r}; this is run {self.run_id!r}"
+            )
+        if cid is None or cid not in self._entries:
+            what = "names no candidate" if cid is None else f"names unknown candidate {cid!r}"
+            detail = f" ({outcome.code}: {outcome.message})" if isinstance(outcome, ErrorReport) else ""
+            return self._reject_ack(cid, f"outcome from {agent} {what}{detail}")
+        entry = self._entries[cid]
+        rec = entry.record
+        attempt = outcome.attempt if isinstance(outcome, Result) else None
+        if rec is not None and rec["agent_id"] == agent and attempt in (None, rec["attempt"]):
+            return Ack(candidate_id=cid, status="duplicate", reason="")
+        if attempt is None:
+            valid = agent in entry.dispatches
+        else:
+            valid = attempt <= len(entry.dispatches) and entry.dispatches[attempt - 1] == agent
+        if not valid:
+            return self._reject_ack(cid, f"{cid} attempt {attempt or '?'} was not dispatched to {agent}")
+        if rec is not None:
+            reason = f"{cid} already has the outcome of attempt {rec['attempt']} by {rec['agent_id']}"
+            return Ack(candidate_id=cid, status="late", reason=reason)
+        return None
+
+    def _reject_ack(self, cid: str | None, reason: str) -> Ack:
+        self._reject(reason)
+        return Ack(candidate_id=cid, status="rejected", reason=reason[:1000])
+
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        self._log(f"rejected {reason}")
+
+    def _log(self, line: str) -> None:
+        self._events.append(("log", line))
+
+    def _release(self, which: Callable[[_Entry], bool]) -> list[str]:
+        """End the matching leases and put their candidates at the front of the queue; their ids."""
+        ids = [cid for cid in sorted(self._leased) if which(self._entries[cid])]
+        for cid in reversed(ids):
+            entry = self._entries[cid]
+            entry.holder = entry.deadline = None
+            self._leased.discard(cid)
+            self._queue.appendleft(cid)
+        return ids
+
+    def _expire(self, now: float) -> int:
+        expired = self._release(lambda e: e.deadline is not None and e.deadline <= now)
+        if expired:
+            self._log(f"lease expired for {', '.join(expired)}; re-queued")
+            self._changed.notify_all()
+        return len(expired)

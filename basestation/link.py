@@ -1,0 +1,112 @@
+"""The dispatcher on the network: the run's two queryables, the agents' liveliness and the event publishers.
+
+The only module of the base station that imports zenoh. Callbacks decode, ask the Dispatcher and reply at
+once (queries are always dropped, via ``with query``); events are published from the main loop with
+congestion control "block", so no callback ever waits on the network.
+"""
+
+from __future__ import annotations
+
+import json
+
+import zenoh
+
+from basestation.flow_control import Dispatcher, Rejected
+from protocol import (
+    ANY_AGENT_TOKEN,
+    ProtocolError,
+    agent_id_from_token_key,
+    encode,
+    event_key,
+    result_key,
+    work_key,
+)
+from protocol.transport import ZenohSettings
+
+
+class LinkError(RuntimeError):
+    """The Zenoh session could not be opened as configured (bad configuration, endpoint in use, ...)."""
+
+
+def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
+    """The zenoh.Config for settings; LinkError if the JSON5 or a value is refused."""
+    try:
+        config = zenoh.Config.from_json5(settings.base_json5) if settings.base_json5 else zenoh.Config()
+        for path, value in settings.inserts.items():
+            config.insert_json5(path, json.dumps(value))
+    except zenoh.ZError as exc:
+        raise LinkError(f"invalid Zenoh configuration: {exc}") from None
+    return config
+
+
+def _payload(query: zenoh.Query) -> bytes:
+    return query.payload.to_bytes() if query.payload is not None else b""
+
+
+class StationLink:
+    """Opens the base station's session and serves one Dispatcher on its run's keys; close() when done."""
+
+    def __init__(self, dispatcher: Dispatcher, settings: ZenohSettings) -> None:
+        self.dispatcher = dispatcher
+        run_id = dispatcher.run_id
+        self._work_key, self._result_key = work_key(run_id), result_key(run_id)
+        self._event_keys = {kind: event_key(run_id, kind) for kind in ("candidate", "result")}
+        try:
+            self.session = zenoh.open(zenoh_config(settings))
+        except zenoh.ZError as exc:
+            raise LinkError(f"cannot open the Zenoh session: {exc}") from None
+        try:
+            self._declared = [
+                self.session.declare_queryable(self._work_key, self._on_work),
+                self.session.declare_queryable(self._result_key, self._on_result),
+                self.session.liveliness().declare_subscriber(ANY_AGENT_TOKEN, self._on_token, history=True),
+            ]
+            self._publishers = {
+                kind: self.session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
+                for kind, key in self._event_keys.items()
+            }
+        except zenoh.ZError as exc:
+            self.session.close()
+            raise LinkError(f"cannot declare the base station's keys: {exc}") from None
+
+    def _on_work(self, query: zenoh.Query) -> None:
+        with query:
+            try:
+                reply = self.dispatcher.handle_work(_payload(query))
+                query.reply(self._work_key, encode(reply))
+            except Rejected as exc:
+                query.reply_err(str(exc).encode())
+            except Exception as exc:  # a callback must never raise into Zenoh: log and carry on
+                self.dispatcher.note(f"work query failed: {type(exc).__name__}: {exc}")
+
+    def _on_result(self, query: zenoh.Query) -> None:
+        with query:
+            try:
+                query.reply(self._result_key, encode(self.dispatcher.handle_submission(_payload(query))))
+            except Rejected as exc:
+                query.reply_err(str(exc).encode())
+            except Exception as exc:  # a callback must never raise into Zenoh: log and carry on
+                self.dispatcher.note(f"result query failed: {type(exc).__name__}: {exc}")
+
+    def _on_token(self, sample: zenoh.Sample) -> None:
+        try:
+            agent_id = agent_id_from_token_key(str(sample.key_expr))
+        except ProtocolError as exc:
+            self.dispatcher.note(f"ignored liveliness token: {exc}")
+            return
+        if sample.kind == zenoh.SampleKind.PUT:
+            self.dispatcher.agent_up(agent_id)
+        else:
+            self.dispatcher.agent_down(agent_id)
+
+    def publish(self, kind: str, message: object) -> None:
+        """Put a dispatched Candidate ("candidate") or accepted Result ("result") on its event key."""
+        self._publishers[kind].put(encode(message))
+
+    def close(self) -> None:
+        """Undeclare everything and close the session (an open session with callbacks hangs the exit)."""
+        for publisher in self._publishers.values():
+            publisher.undeclare()
+        for entity in self._declared:
+            entity.undeclare()
+        self.session.close()

@@ -1,0 +1,264 @@
+"""Flow control without a network: leases, re-dispatch, duplicate and late outcomes, rejections, fitness."""
+
+import math
+
+import msgpack
+import pytest
+
+from basestation import outcomes as oc
+from basestation.flow_control import Dispatcher, Pending, Rejected
+from protocol import (
+    LOCUS,
+    Ack,
+    Announce,
+    Candidate,
+    ErrorReport,
+    Idle,
+    ProtocolError,
+    Result,
+    TrialSettings,
+    WorkRequest,
+    decode,
+    encode,
+)
+from protocol.transport import agent_settings, basestation_settings, local_connect_endpoint
+
+RUN = "run-1"
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def pending(k: int, generation: int = 0) -> Pending:
+    return Pending(oc.candidate_id(generation, k), generation, "locus", LOCUS.defaults, TrialSettings(seed=k))
+
+
+def request(agent: str, kinds=("locus",), robots=("ers7",)) -> bytes:
+    announce = Announce(
+        agent_id=agent, gait_kinds=kinds, robots=robots, host="h", pid=1, software_version="t"
+    )
+    return encode(WorkRequest(agent_id=agent, announce=announce))
+
+
+def result(candidate: Candidate, agent: str, speed: float = 0.3, fell: bool = False) -> bytes:
+    return encode(
+        Result(
+            run_id=RUN,
+            candidate_id=candidate.candidate_id,
+            attempt=candidate.attempt,
+            agent_id=agent,
+            speed_m_s=speed,
+            true_speed_m_s=speed,
+            fell=fell,
+            cut_reason="fall" if fell else None,
+            duration_s=5.0,
+            wall_s=0.05,
+        )
+    )
+
+
+@pytest.fixture
+def setup():
+    clock, recorded = Clock(), []
+    dispatcher = Dispatcher(RUN, recorded.append, lease_s=30.0, retry_after_s=0.02, clock=clock)
+    return dispatcher, clock, recorded
+
+
+def test_each_candidate_goes_to_one_agent_then_idle(setup):
+    dispatcher, _, recorded = setup
+    dispatcher.add([pending(0), pending(1)])
+    a = dispatcher.handle_work(request("a"))
+    b = dispatcher.handle_work(request("b"))
+    assert isinstance(a, Candidate) and isinstance(b, Candidate)
+    assert {a.candidate_id, b.candidate_id} == {"g000-c00", "g000-c01"}
+    assert (a.attempt, a.lease_s, a.run_id, a.trial.seed) == (1, 30.0, RUN, 0)
+    assert dispatcher.handle_work(request("c")) == Idle(retry_after_s=0.02, done=False)
+    assert dispatcher.handle_submission(result(a, "a")).status == "accepted"
+    assert [r["candidate_id"] for r in recorded] == ["g000-c00"]
+    assert recorded[0]["speed_m_s"] == 0.3 and recorded[0]["params"] == LOCUS.defaults
+    assert set(dispatcher.outcomes(["g000-c00", "g000-c01"])) == {"g000-c00"}
+    events = dispatcher.drain()
+    assert [kind for kind, _ in events] == ["candidate", "candidate", "result"]
+    dispatcher.finish()
+    assert dispatcher.handle_work(request("c")).done
+
+
+def test_agents_get_only_what_they_can_run(setup):
+    dispatcher, _, _ = setup
+    dispatcher.add([pending(0)])
+    assert isinstance(dispatcher.handle_work(request("x", kinds=("cpg",))), Idle)
+    assert isinstance(dispatcher.handle_work(request("y", robots=("biped",))), Idle)
+    assert isinstance(dispatcher.handle_work(request("z")), Candidate)
+
+
+def test_an_expired_lease_is_redispatched_and_the_first_outcome_wins(setup):
+    dispatcher, clock, recorded = setup
+    dispatcher.add([pending(0)])
+    first = dispatcher.handle_work(request("slow"))
+    clock.now += 29.0
+    assert isinstance(dispatcher.handle_work(request("b")), Idle)  # lease still running
+    clock.now += 2.0
+    second = dispatcher.handle_work(request("b"))
+    assert (second.candidate_id, second.attempt) == (first.candidate_id, 2)
+    assert dispatcher.redispatched == 1
+    # the expired attempt's result arrives first: accepted (the candidate had none), the other is late
+    assert dispatcher.handle_submission(result(first, "slow")).status == "accepted"
+    late = decode(result(second, "b"))
+    ack = dispatcher.handle_submission(encode(late))
+    assert ack.status == "late" and "attempt 1 by slow" in ack.reason
+    assert dispatcher.handle_submission(result(first, "slow")).status == "duplicate"
+    assert len(recorded) == 1 and recorded[0]["attempt"] == 1 and dispatcher.rejected == 0
+
+
+def test_a_lost_agent_gives_its_lease_back_at_once(setup):
+    dispatcher, _, _ = setup
+    dispatcher.add([pending(0), pending(1)])
+    dispatcher.agent_up("a")
+    held = dispatcher.handle_work(request("a"))
+    dispatcher.handle_work(request("b"))
+    assert dispatcher.stats().agents_alive == 1 and dispatcher.stats().leased == 2
+    dispatcher.agent_down("a")
+    assert dispatcher.stats().queued == 1 and dispatcher.stats().agents_alive == 0
+    again = dispatcher.handle_work(request("c"))
+    assert (again.candidate_id, again.attempt) == (held.candidate_id, 2)
+    assert any(
+        "agent a is gone; re-queued g000-c00" in line for kind, line in dispatcher.drain() if kind == "log"
+    )
+
+
+def test_asking_again_while_holding_a_lease_gives_it_up(setup):
+    dispatcher, _, _ = setup
+    dispatcher.add([pending(0)])
+    first = dispatcher.handle_work(request("a"))
+    again = dispatcher.handle_work(request("a"))
+    assert (again.candidate_id, again.attempt) == (first.candidate_id, 2)
+
+
+def test_invalid_submissions_are_rejected_and_counted(setup):
+    dispatcher, _, recorded = setup
+    dispatcher.add([pending(0)])
+    cand = dispatcher.handle_work(request("a"))
+    good = msgpack.unpackb(result(cand, "a"))
+    cases = {
+        "garbage": b"\xc1\x00garbage",
+        "version": msgpack.packb({**good, "v": 2}),
+        "nan": msgpack.packb({**good, "speed_m_s": math.nan}),
+        "oversize": b"\x00" * 70_000,
+        "unknown id": msgpack.packb({**good, "candidate_id": "g009-c09"}),
+        "other run": msgpack.packb({**good, "run_id": "run-2"}),
+        "wrong agent": msgpack.packb({**good, "agent_id": "b"}),
+        "wrong attempt": msgpack.packb({**good, "attempt": 2}),
+        "wrong type": request("a"),
+    }
+    for name, payload in cases.items():
+        ack = dispatcher.handle_submission(payload)
+        assert ack.status == "rejected" and ack.reason, name
+    assert dispatcher.rejected == len(cases) and not recorded
+    with pytest.raises(Rejected, match="protocol version 2"):
+        dispatcher.handle_work(msgpack.packb({**msgpack.unpackb(request("a")), "v": 2}))
+    assert dispatcher.rejected == len(cases) + 1
+    assert dispatcher.handle_submission(result(cand, "a")).status == "accepted"  # the run goes on
+    logs = [line for kind, line in dispatcher.drain() if kind == "log"]
+    assert sum(line.startswith("rejected") for line in logs) == len(cases) + 1
+
+
+def test_error_reports_are_recorded_or_requeued_by_code(setup):
+    dispatcher, _, recorded = setup
+    dispatcher.add([pending(0), pending(1)])
+    a = dispatcher.handle_work(request("a"))
+    refusal = ErrorReport(
+        run_id=RUN, candidate_id=a.candidate_id, agent_id="a", code="unknown_robot", message=""
+    )
+    assert dispatcher.handle_submission(encode(refusal)).status == "accepted" and not recorded
+    b = dispatcher.handle_work(request("a"))
+    assert b.candidate_id != a.candidate_id  # a refused the first, gets the other
+    c = dispatcher.handle_work(request("c"))
+    assert (c.candidate_id, c.attempt) == (a.candidate_id, 2)
+    bad = ErrorReport(run_id=RUN, candidate_id=b.candidate_id, agent_id="a", code="bad_gait", message="x")
+    assert dispatcher.handle_submission(encode(bad)).status == "accepted"
+    assert recorded[-1]["outcome"] == "error" and recorded[-1]["error_code"] == "bad_gait"
+    assert dispatcher.handle_submission(encode(bad)).status == "duplicate"
+
+
+def test_recorded_outcomes_are_not_dispatched_again(setup):
+    dispatcher, _, _ = setup
+    old = {"candidate_id": "g000-c00", "attempt": 1, "agent_id": "gone", "outcome": "result"}
+    dispatcher.add([pending(0), pending(1)], {"g000-c00": old})
+    assert dispatcher.handle_work(request("a")).candidate_id == "g000-c01"
+    assert set(dispatcher.outcomes(["g000-c00"])) == {"g000-c00"}
+    repeat = Candidate(
+        run_id=RUN,
+        generation=0,
+        candidate_id="g000-c00",
+        gait_kind="locus",
+        params=LOCUS.defaults,
+        trial=TrialSettings(),
+        attempt=1,
+        lease_s=30.0,
+    )
+    assert dispatcher.handle_submission(result(repeat, "gone")).status == "duplicate"
+
+
+def test_a_failing_disk_is_an_error_reply_not_an_ack(setup):
+    def broken(record):
+        raise OSError("disk full")
+
+    dispatcher = Dispatcher(RUN, broken)
+    dispatcher.add([pending(0)])
+    cand = dispatcher.handle_work(request("a"))
+    with pytest.raises(Rejected, match="disk full"):
+        dispatcher.handle_submission(result(cand, "a"))
+    assert dispatcher.outcomes([cand.candidate_id]) == {}
+
+
+def test_fitness_ranks_walks_then_falls_then_errors():
+    def walk(speed, fell=False, cut=None):
+        return {"outcome": "result", "speed_m_s": speed, "fell": fell, "cut_reason": cut}
+
+    assert oc.fitness(walk(0.31)) == 0.31
+    ordered = [
+        walk(10.0),
+        walk(0.0),
+        walk(-10.0),
+        walk(10.0, True),
+        walk(1.0, cut="diverged"),
+        walk(-10.0, True),
+    ]
+    ordered.append({"outcome": "error"})
+    fits = [oc.fitness(r) for r in ordered]
+    assert fits == sorted(fits, reverse=True) and len(set(fits)) == len(fits)
+    row = oc.generation_row(3, [walk(0.2), walk(0.4, True), {"outcome": "error"}], 2)
+    assert row["best_speed_m_s"] == 0.2 and row["worst_speed_m_s"] == 0.2 and row["evaluations"] == 2
+    assert row["mean_speed_m_s"] == pytest.approx(0.3)
+
+
+def test_trial_seeds_are_fixed_per_candidate_and_in_range():
+    seeds = {oc.trial_seed(1, g, k) for g in range(5) for k in range(10)}
+    assert len(seeds) == 50 and all(0 <= s < 2**63 for s in seeds)
+    assert oc.trial_seed(1, 2, 3) == oc.trial_seed(1, 2, 3) != oc.trial_seed(2, 2, 3)
+
+
+def test_transport_settings():
+    station = basestation_settings(["tcp/0.0.0.0:7000"])
+    assert station.inserts["mode"] == "peer" and station.inserts["listen/endpoints"] == ["tcp/0.0.0.0:7000"]
+    assert station.inserts["scouting/multicast/enabled"] is False
+    agent = agent_settings().inserts
+    assert agent["mode"] == "client" and agent["connect/timeout_ms"] == -1
+    assert agent["connect/endpoints"] == ["tcp/127.0.0.1:7447"]
+    assert local_connect_endpoint("tcp/0.0.0.0:7000") == "tcp/127.0.0.1:7000"
+    with pytest.raises(ProtocolError, match="--listen must be"):
+        basestation_settings(["localhost 7447"])
+    with pytest.raises(ProtocolError, match="fixed port"):
+        local_connect_endpoint("tcp/127.0.0.1:0")
+    with pytest.raises(ProtocolError, match="cannot read Zenoh configuration"):
+        agent_settings(config_file="/nonexistent.json5")
+
+
+def test_acks_are_valid_messages(setup):
+    dispatcher, _, _ = setup
+    assert isinstance(decode(encode(dispatcher.handle_submission(b"")), Ack), Ack)
