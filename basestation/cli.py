@@ -1,0 +1,194 @@
+"""The ``basestation`` command: evolve gaits with robot agents over Zenoh, resume a run, report on one."""
+
+from __future__ import annotations
+
+import re
+import signal
+from datetime import datetime
+from pathlib import Path
+from types import FrameType
+
+import typer
+from rich.console import Console
+
+from basestation.display import make_display
+from basestation.evolution import AgentsLost, Evolution, Network, new_config
+from basestation.link import LinkError
+from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
+from protocol.transport import DEFAULT_ENDPOINT, basestation_settings, local_connect_endpoint
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+out = Console(soft_wrap=True)
+err = Console(stderr=True)
+
+LISTEN_HELP = f"Zenoh endpoint to listen on (repeatable); default {DEFAULT_ENDPOINT}."
+CONFIG_HELP = (
+    "Zenoh JSON5 configuration file, used as is (TLS, authentication, ...); --listen adds endpoints."
+)
+AGENTS_HELP = "Local robot-agent processes to start (0: wait for remote agents)."
+LEASE_HELP = "Seconds an agent may hold a candidate before it is handed to another agent."
+
+
+@app.callback()
+def main() -> None:
+    """The base station of gaitevo: runs the evolution and hands candidate gaits to robot agents."""
+
+
+def _fail(message: object, code: int = 2) -> typer.Exit:
+    err.print(f"[red]error:[/red] {message}", highlight=False)
+    return typer.Exit(code)
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt
+
+
+def _run_id(name: str) -> str:
+    """A run id (key chunk) from a run directory's name: other characters become '-', at most 64."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "-", name)[:64] or "run"
+
+
+def _network(
+    listen: list[str] | None, zenoh_config: Path | None, agents: int, lease_s: float, pace: float
+) -> Network:
+    """The session's network options, validated (ProtocolError with the reason)."""
+    settings = basestation_settings(listen, zenoh_config)
+    connect = local_connect_endpoint((listen or [DEFAULT_ENDPOINT])[0]) if agents else ""
+    return Network(settings, agents=agents, connect=connect, agent_pace=pace, lease_s=lease_s)
+
+
+def _drive(run: RunDir, network: Network) -> None:
+    """Run the evolution of a run directory with a display; clean stop on Ctrl-C / SIGTERM."""
+    signal.signal(signal.SIGTERM, _interrupt)
+    evolution = Evolution(run)
+    start = evolution.progress.generation
+    with make_display(out, start, evolution.generations) as display:
+        display.message(
+            f"run {run.config['run_id']} in {run.path}: generation {start + 1} of {evolution.generations}, "
+            f"{network.agents} local agents, listening on {', '.join(_endpoints(network))}"
+        )
+        try:
+            summary = evolution.run(network, display)
+        except KeyboardInterrupt:
+            display.message(f"stopped; the run is resumable: basestation resume {run.path}")
+            raise typer.Exit(130) from None
+        except (LinkError, FileNotFoundError, AgentsLost) as exc:
+            raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
+    _print_results(run, summary)
+
+
+def _endpoints(network: Network) -> list[str]:
+    return list(network.settings.inserts.get("listen/endpoints", ["(from the Zenoh configuration)"]))
+
+
+def _print_results(run: RunDir, summary: dict) -> None:
+    def cm(speed: float | None) -> str:
+        return "-" if speed is None else f"{100 * speed:.1f} cm/s"
+
+    out.print(
+        f"done: {summary['generations']} generations, {summary['evaluations']} evaluations in "
+        f"{summary['wall_time_s']:.1f} s; initial {cm(summary['initial_speed_m_s'])}, "
+        f"best [bold]{cm(summary['best_speed_m_s'])}[/bold]",
+        highlight=False,
+    )
+    out.print(f"results in {run.path}/", highlight=False)
+    for name, what in ((SUMMARY, "summary"), (BEST_GAIT, "best gait"), (FITNESS_PNG, "plot")):
+        if (run.path / name).exists():
+            out.print(f"  {what}: {run.path / name}", highlight=False)
+    if (run.path / BEST_GAIT).exists():
+        out.print(f"replay the best gait: robot-agent trial --gait {run.path / BEST_GAIT}", highlight=False)
+
+
+@app.command()
+def evolve(
+    generations: int = typer.Option(24, min=1, help="Generations to evolve."),
+    population: int | None = typer.Option(None, min=2, help="Population size N (default: the GA's 10)."),
+    seed: int = typer.Option(0, min=0, help="Seed of the run: the strategy's and every trial's randomness."),
+    run_dir: Path | None = typer.Option(None, help="New run directory (default runs/<time>-seed<S>)."),
+    agents: int = typer.Option(2, min=0, help=AGENTS_HELP),
+    listen: list[str] | None = typer.Option(None, help=LISTEN_HELP),
+    zenoh_config: Path | None = typer.Option(None, help=CONFIG_HELP),
+    lease_s: float = typer.Option(30.0, min=0.1, max=86400.0, help=LEASE_HELP),
+    agent_pace: float = typer.Option(
+        0.0, min=0.0, help="Local agents walk at most this many times faster than real time (0: unpaced)."
+    ),
+) -> None:
+    """Evolve gaits from the default gait, with local agents unless --agents 0, into a new run directory."""
+    path = run_dir or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
+    try:
+        network = _network(listen, zenoh_config, agents, lease_s, agent_pace)
+        options = {} if population is None else {"population": population}
+        config = new_config(
+            _run_id(path.name),
+            seed,
+            generations,
+            "ga",
+            options,
+            lease_s=lease_s,
+            agents=agents,
+            agent_pace=agent_pace,
+            listen=listen or ([] if zenoh_config else [DEFAULT_ENDPOINT]),
+            zenoh_config=None if zenoh_config is None else str(zenoh_config),
+        )
+        run = RunDir.create(path, config)
+    except ValueError as exc:  # ProtocolError included
+        raise _fail(exc) from None
+    _drive(run, network)
+
+
+@app.command()
+def resume(
+    run_dir: Path = typer.Argument(..., help="The run directory to continue."),
+    agents: int | None = typer.Option(None, min=0, help=AGENTS_HELP + " Default: as the run was started."),
+    listen: list[str] | None = typer.Option(None, help=LISTEN_HELP + " Default: as the run was started."),
+    zenoh_config: Path | None = typer.Option(None, help=CONFIG_HELP),
+    lease_s: float | None = typer.Option(None, min=0.1, max=86400.0, help=LEASE_HELP),
+) -> None:
+    """Continue a stopped or crashed run: same seed stream, same population, nothing acknowledged lost."""
+    try:
+        run = RunDir.open(run_dir)
+        config = run.config
+        if Evolution(run).finished:
+            out.print(f"run {run.path} is already complete; see basestation report {run.path}")
+            return
+        if zenoh_config is None and not listen and config.get("zenoh_config"):
+            zenoh_config = Path(config["zenoh_config"])
+        network = _network(
+            listen or config.get("listen") or None,
+            zenoh_config,
+            config.get("agents", 2) if agents is None else agents,
+            config.get("lease_s", 30.0) if lease_s is None else lease_s,
+            float(config.get("agent_pace", 0.0)),
+        )
+    except (ValueError, KeyError) as exc:
+        raise _fail(f"cannot resume {run_dir}: {exc}") from None
+    _drive(run, network)
+
+
+@app.command()
+def report(run_dir: Path = typer.Argument(..., help="A finished or running run directory.")) -> None:
+    """Print the per-generation table of a run and write (or refresh) its fitness.png."""
+    try:
+        run = RunDir.open(run_dir)
+        checkpoint = run.load_checkpoint() or {}
+        rows = checkpoint.get("rows", [])
+        records = run.results().records
+        config = run.config
+    except (ValueError, KeyError) as exc:
+        raise _fail(f"cannot report on {run_dir}: {exc}") from None
+    out.print(generations_table(rows, title=f"Run {config.get('run_id', run.path.name)}"))
+    generation = checkpoint.get("generation", 0)
+    ids = {c["candidate_id"] for c in checkpoint.get("candidates", [])}
+    recorded = sum(1 for r in records if r["candidate_id"] in ids)
+    total = config["generations"]
+    if generation >= total:
+        state = "complete"
+    else:
+        state = f"generation {generation + 1} of {total}: {recorded}/{len(ids)} candidates evaluated"
+    out.print(f"{len(records)} evaluations recorded; {state}", highlight=False)
+    if rows:
+        run.write_generations_csv(rows)
+        out.print(f"plot: {run.plot_fitness(rows)}", highlight=False)
+        out.print(f"table: {run.path / GENERATIONS_CSV}", highlight=False)
+    if (run.path / BEST_GAIT).exists():
+        out.print(f"best gait: {run.path / BEST_GAIT}", highlight=False)

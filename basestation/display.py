@@ -1,0 +1,123 @@
+"""What the operator sees during a run: a live rich view on a terminal, one line per generation otherwise."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import TracebackType
+
+from rich.console import Console, Group
+from rich.live import Live
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.table import Table
+
+
+@dataclass(frozen=True)
+class Status:
+    """The state of a run at one moment. Speeds in m/s (None before there is one)."""
+
+    generation: int  # the generation being evaluated, from 0
+    generations: int  # generations planned
+    done: int  # outcomes recorded in this generation
+    size: int  # candidates in this generation
+    best_speed_m_s: float | None  # best walk of the run so far
+    mean_speed_m_s: float | None  # population mean of the last completed generation
+    agents_alive: int
+    evaluations: int  # outcomes recorded in the whole run
+    evaluations_per_s: float  # in this session
+    redispatched: int
+    rejected: int
+
+
+def _cm_s(speed: float | None) -> str:
+    return "-" if speed is None else f"{100 * speed:.1f} cm/s"
+
+
+class PlainDisplay:
+    """One line per completed generation and plain messages: for logs, pipes and CI."""
+
+    def __init__(self, console: Console) -> None:
+        self.console = console
+
+    def __enter__(self) -> PlainDisplay:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def update(self, status: Status) -> None:
+        """Nothing between generations."""
+
+    def generation_done(self, status: Status) -> None:
+        self.console.print(
+            f"generation {status.generation + 1}/{status.generations}: best {_cm_s(status.best_speed_m_s)}, "
+            f"mean {_cm_s(status.mean_speed_m_s)}, {status.evaluations} evaluations, "
+            f"{status.agents_alive} agents, {status.evaluations_per_s:.1f} evaluations/s",
+            highlight=False,
+        )
+
+    def message(self, text: str) -> None:
+        self.console.print(text, highlight=False)
+
+
+class LiveDisplay(PlainDisplay):
+    """A progress bar over generations (with ETA) and a table of the run's figures, refreshed live."""
+
+    def __init__(self, console: Console, first_generation: int, generations: int) -> None:
+        super().__init__(console)
+        self._progress = Progress(
+            TextColumn("[bold]generations"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=console,
+        )
+        self._task = self._progress.add_task("evolve", total=generations, completed=first_generation)
+        self._live = Live(self._progress, console=console, refresh_per_second=4)
+
+    def __enter__(self) -> LiveDisplay:
+        self._live.__enter__()
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self._live.__exit__(exc_type, exc, tb)
+
+    def update(self, status: Status) -> None:
+        fraction = status.done / status.size if status.size else 0.0
+        self._progress.update(self._task, completed=min(status.generation + fraction, status.generations))
+        grid = Table.grid(padding=(0, 3))
+        for _ in range(4):
+            grid.add_column()
+        grid.add_row(
+            f"generation [bold]{min(status.generation + 1, status.generations)}[/]/{status.generations}",
+            f"candidates {status.done}/{status.size}",
+            f"best [bold green]{_cm_s(status.best_speed_m_s)}[/]",
+            f"mean {_cm_s(status.mean_speed_m_s)}",
+        )
+        grid.add_row(
+            f"agents alive [bold]{status.agents_alive}[/]",
+            f"{status.evaluations_per_s:.1f} evaluations/s",
+            f"{status.evaluations} evaluations",
+            f"re-dispatched {status.redispatched}, rejected {status.rejected}",
+        )
+        self._live.update(Group(self._progress, grid))
+
+    def generation_done(self, status: Status) -> None:
+        self.update(status)
+
+
+def make_display(console: Console, first_generation: int, generations: int) -> PlainDisplay:
+    """The live view when the console is a terminal, else the plain one."""
+    if console.is_terminal:
+        return LiveDisplay(console, first_generation, generations)
+    return PlainDisplay(console)

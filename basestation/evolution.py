@@ -1,0 +1,333 @@
+"""The evolution loop: the strategy's ask/tell, flow control's dispatch and the run directory, tied together.
+
+Per generation: ask the strategy; save the checkpoint (strategy state right after ask, and the generation's
+candidates); queue the candidates that have no recorded outcome yet; wait (updating the display, expiring
+leases, publishing events) until every candidate has one; tell the strategy; write generations.csv,
+fitness.png, summary.json and best_gait.json. A run resumes from its checkpoint and results.jsonl: the
+strategy state gives the same candidates again, and only those without an outcome are dispatched.
+
+Checkpoint (checkpoint.json): ``generation``, ``strategy`` (its state), ``candidates`` (candidate_id, params,
+seed of each), ``rows`` (generations.csv so far) and ``counters`` (redispatched, rejected_messages,
+wall_time_s of the sessions before, as of that checkpoint). Counts of a session after its last checkpoint
+are lost if it is killed; recorded outcomes never are.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+from rich.console import Console
+
+from basestation import outcomes as oc
+from basestation.display import PlainDisplay, Status
+from basestation.flow_control import Dispatcher, Pending
+from basestation.link import StationLink
+from basestation.local_agents import LocalAgents
+from basestation.run_dir import RunDir
+from basestation.strategies import Strategy, make_strategy, strategy_from_state
+from protocol import TrialSettings, gait_space
+from protocol.transport import ZenohSettings
+
+TICK_S = 0.05
+DEFAULT_TRIAL = {"robot": "ers7", "course_m": 1.0, "time_limit_s": 12.0, "ramp_s": 1.0, "camera_hz": 0.0}
+
+
+class AgentsLost(RuntimeError):
+    """Every local agent exited and no other agent is alive: the run cannot go on."""
+
+
+@dataclass(frozen=True)
+class Network:
+    """How this session reaches agents: Zenoh settings, local agents (count, endpoint, pace), lease in s."""
+
+    settings: ZenohSettings
+    agents: int = 2
+    connect: str = ""
+    agent_pace: float = 0.0
+    lease_s: float = 30.0
+    retry_after_s: float = 0.02
+
+
+def new_config(
+    run_id: str, seed: int, generations: int, strategy: str, options: Mapping[str, Any], **extra: Any
+) -> dict[str, Any]:
+    """config.json of a new run: the strategy's full options, the trial settings and everything in extra.
+
+    ValueError for an unknown strategy or a bad option (the strategy validates its own).
+    """
+    space = gait_space("locus")
+    chosen = make_strategy(strategy, space, seed, **options)
+    trial = {**DEFAULT_TRIAL, "fitness": "true", "must_beat_m_s": None}
+    TrialSettings(**trial)  # validate at the door
+    return {
+        "run_id": run_id,
+        "strategy": strategy,
+        "strategy_options": chosen.options,
+        "seed": seed,
+        "generations": generations,
+        "gait_kind": space.kind,
+        "trial": trial,
+        "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
+        **extra,
+    }
+
+
+@dataclass
+class _Progress:
+    generation: int = 0
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    counters: dict[str, float] = field(
+        default_factory=lambda: {"redispatched": 0, "rejected_messages": 0, "wall_time_s": 0.0}
+    )
+
+
+class Evolution:
+    """One run directory's evolution, new or resumed; run() drives it to the configured generations."""
+
+    def __init__(self, run: RunDir) -> None:
+        self.run_dir = run
+        self.display = PlainDisplay(Console(quiet=True))
+        self.config = run.config
+        self.space = gait_space(self.config["gait_kind"])
+        self.generations = int(self.config["generations"])
+        self.records = run.results().records
+        self._by_member = {self._member_key(r): r for r in self.records}
+        checkpoint = run.load_checkpoint()
+        if checkpoint is None:
+            self.strategy: Strategy = make_strategy(
+                self.config["strategy"], self.space, self.config["seed"], **self.config["strategy_options"]
+            )
+            self.progress = _Progress()
+        else:
+            self.strategy = strategy_from_state(self.space, checkpoint["strategy"])
+            self.progress = _Progress(checkpoint["generation"], checkpoint["rows"], checkpoint["counters"])
+        self._checkpointed = checkpoint["candidates"] if checkpoint else None
+        self._dispatcher: Dispatcher | None = None
+        self._session_start = time.monotonic()
+
+    @property
+    def finished(self) -> bool:
+        return self.progress.generation >= self.generations or self.strategy.stop()
+
+    # ----- the loop
+
+    def run(self, network: Network, display: PlainDisplay | None = None) -> dict[str, Any]:
+        """Evolve until the configured generations are done, showing progress on display; the summary.
+
+        KeyboardInterrupt (Ctrl-C, or SIGTERM turned into it by the CLI) stops it, leaving a resumable run;
+        LinkError, FileNotFoundError (no robot-agent) and AgentsLost end it with a clear message.
+        """
+        self._session_start = time.monotonic()
+        self.display = display or self.display
+        dispatcher = Dispatcher(
+            self.config["run_id"],
+            self.run_dir.append_result,
+            lease_s=network.lease_s,
+            retry_after_s=network.retry_after_s,
+        )
+        self._dispatcher = dispatcher
+        link = StationLink(dispatcher, network.settings)
+        agents = LocalAgents(
+            network.agents, network.connect, self.run_dir.path / "agents", pace=network.agent_pace
+        )
+        try:
+            agents.start()
+            self.run_dir.log(f"session started: {network.agents} local agents, lease {network.lease_s} s")
+            while True:
+                vectors = self.strategy.ask()
+                items = self._items(vectors)
+                known = {
+                    r["candidate_id"]: r for r in self.records if r["generation"] == self.progress.generation
+                }
+                self._check_resumed(items, known)
+                self._checkpoint(items)
+                if self.finished:
+                    break
+                dispatcher.add(items, known)
+                self._write_outputs()  # the last generation's, while the agents walk this one
+                outcomes = self._wait(dispatcher, link, agents, items, known)
+                self._tell(vectors, items, outcomes, known)
+                self.display.generation_done(
+                    self.status(self.progress.generation - 1, len(items), len(items))
+                )
+            dispatcher.finish()
+            self._pump(dispatcher, link, agents)
+        finally:
+            agents.stop()
+            self._pump(dispatcher, link, None)
+            link.close()
+            self.run_dir.log("session ended")
+        return self._write_outputs()
+
+    def _items(self, vectors: list) -> list[Pending]:
+        gen, seed = self.progress.generation, int(self.config["seed"])
+        return [
+            Pending(
+                candidate_id=oc.candidate_id(gen, k),
+                generation=gen,
+                gait_kind=self.space.kind,
+                params=self.space.from_vector(vector),
+                trial=TrialSettings(**self.config["trial"], seed=oc.trial_seed(seed, gen, k)),
+            )
+            for k, vector in enumerate(vectors)
+        ]
+
+    def _check_resumed(self, items: list[Pending], known: Mapping[str, Mapping[str, Any]]) -> None:
+        """On resume, the strategy must ask for the checkpoint's candidates again, and the recorded outcomes
+        must be of those candidates; ValueError otherwise (a corrupt or foreign run directory)."""
+        expected, self._checkpointed = self._checkpointed, None
+        if expected is not None:
+            asked = [
+                {"candidate_id": i.candidate_id, "params": i.params, "seed": i.trial.seed} for i in items
+            ]
+            if asked != expected:
+                raise ValueError(
+                    "the checkpoint's strategy state does not give back the checkpoint's candidates"
+                )
+        by_id = {i.candidate_id: i for i in items}
+        for cid, record in known.items():
+            if cid not in by_id or record["params"] != by_id[cid].params:
+                raise ValueError(
+                    f"results.jsonl has an outcome for {cid} that is not the checkpoint's candidate"
+                )
+
+    def _wait(
+        self,
+        dispatcher: Dispatcher,
+        link: StationLink,
+        agents: LocalAgents,
+        items: list[Pending],
+        known: Mapping[str, Any],
+    ) -> dict[str, dict[str, Any]]:
+        """Every candidate's outcome, once all have one; keeps leases, events, agents and display going."""
+        ids = [i.candidate_id for i in items]
+        while True:
+            outcomes = dispatcher.outcomes(ids)
+            self._pump(dispatcher, link, agents)
+            new = len(outcomes) - len(known)
+            self.display.update(self.status(self.progress.generation, len(outcomes), len(ids), new))
+            if len(outcomes) == len(ids):
+                return outcomes
+            dispatcher.wait(TICK_S)
+
+    def _pump(self, dispatcher: Dispatcher, link: StationLink, agents: LocalAgents | None) -> None:
+        """Expire leases, publish queued events, write queued log lines, watch the local agents."""
+        dispatcher.expire()
+        for kind, payload in dispatcher.drain():
+            if kind == "log":
+                self.run_dir.log(payload)
+            else:
+                link.publish(kind, payload)
+        if agents is None:
+            return
+        for agent_id, code in agents.newly_exited():
+            self.run_dir.log(f"local agent {agent_id} exited with code {code}")
+        if agents.all_exited() and dispatcher.stats().agents_alive == 0:
+            raise AgentsLost(f"every local agent exited; see their logs in {self.run_dir.path / 'agents'}")
+
+    def _tell(
+        self,
+        vectors: list,
+        items: list[Pending],
+        outcomes: Mapping[str, dict[str, Any]],
+        known: Mapping[str, Any],
+    ) -> None:
+        for item in items:
+            if item.candidate_id not in known:
+                record = outcomes[item.candidate_id]
+                self.records.append(record)
+                self._by_member[self._member_key(record)] = record
+        batch = [outcomes[i.candidate_id] for i in items]
+        population = self._survivors() + batch
+        self.strategy.tell(vectors, [oc.fitness(r) for r in batch])
+        self.progress.rows.append(oc.generation_row(self.progress.generation, population, len(items)))
+        self.progress.generation += 1
+
+    def _member_key(self, record: Mapping[str, Any]) -> tuple:
+        return (*self.space.to_vector(record["params"]).tolist(), oc.fitness(record))
+
+    def _survivors(self) -> list[dict[str, Any]]:
+        """Records of the members already evaluated (the GA's survivors), for the generation's row."""
+        members = getattr(self.strategy, "population", ())
+        keys = [(*m.vector.tolist(), m.fitness) for m in members if m.evaluated]
+        return [self._by_member[k] for k in keys if k in self._by_member]
+
+    # ----- what is written
+
+    def _counters(self) -> dict[str, float]:
+        base, d = self.progress.counters, self._dispatcher
+        return {
+            "redispatched": int(base["redispatched"]) + (d.redispatched if d else 0),
+            "rejected_messages": int(base["rejected_messages"]) + (d.rejected if d else 0),
+            "wall_time_s": float(base["wall_time_s"]) + time.monotonic() - self._session_start,
+        }
+
+    def _checkpoint(self, items: list[Pending]) -> None:
+        self.run_dir.save_checkpoint(
+            {
+                "generation": self.progress.generation,
+                "strategy": self.strategy.state(),
+                "candidates": [
+                    {"candidate_id": i.candidate_id, "params": i.params, "seed": i.trial.seed} for i in items
+                ],
+                "rows": self.progress.rows,
+                "counters": self._counters(),
+            }
+        )
+
+    def summary(self) -> dict[str, Any]:
+        counters = self._counters()
+        best = oc.best_walk(self.records)
+        accepted = self._dispatcher.accepted if self._dispatcher else 0
+        return {
+            "run_id": self.config["run_id"],
+            "strategy": self.config["strategy"],
+            "strategy_options": self.config["strategy_options"],
+            "seed": self.config["seed"],
+            "generations": self.progress.generation,
+            "generations_planned": self.generations,
+            "finished": self.finished,
+            "evaluations": len(self.records),
+            "initial_speed_m_s": oc.initial_speed(self.records),
+            "best_speed_m_s": None if best is None else best["speed_m_s"],
+            "best_candidate_id": None if best is None else best["candidate_id"],
+            "wall_time_s": round(counters["wall_time_s"], 3),
+            "evaluations_per_s": round(oc.rate(accepted, time.monotonic() - self._session_start), 3),
+            "redispatched": counters["redispatched"],
+            "rejected_messages": counters["rejected_messages"],
+        }
+
+    def _write_outputs(self) -> dict[str, Any]:
+        """Write summary.json, best_gait.json, generations.csv and fitness.png as they stand; the summary."""
+        summary = self.summary()
+        self.run_dir.write_summary(summary)
+        best = oc.best_walk(self.records)
+        if best is not None:
+            self.run_dir.write_best_gait(best["gait_kind"], best["params"], best["speed_m_s"])
+        if self.progress.rows:
+            self.run_dir.write_generations_csv(self.progress.rows)
+            self.run_dir.plot_fitness(self.progress.rows)
+        return summary
+
+    def status(self, generation: int, done: int, size: int, unrecorded: int = 0) -> Status:
+        """The display's view: generation being evaluated, outcomes done of size, unrecorded of them new."""
+        best = oc.best_walk(self.records)
+        rows, stats = self.progress.rows, self._dispatcher.stats() if self._dispatcher else None
+        counters = self._counters()
+        return Status(
+            generation=generation,
+            generations=self.generations,
+            done=done,
+            size=size,
+            best_speed_m_s=None if best is None else best["speed_m_s"],
+            mean_speed_m_s=rows[-1]["mean_speed_m_s"] if rows else None,
+            agents_alive=stats.agents_alive if stats else 0,
+            evaluations=len(self.records) + unrecorded,
+            evaluations_per_s=oc.rate(stats.accepted if stats else 0, time.monotonic() - self._session_start),
+            redispatched=int(counters["redispatched"]),
+            rejected=int(counters["rejected_messages"]),
+        )
