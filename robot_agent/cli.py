@@ -82,3 +82,41 @@ def trial(
     )
     if video is not None:
         console.print(f"video written to {video}")
+
+
+@app.command()
+def run(
+    connect: list[str] | None = typer.Option(
+        None, help="Base station endpoint to connect to (repeatable); default tcp/127.0.0.1:7447."
+    ),
+    agent_id: str | None = typer.Option(
+        None, "--id", help="Agent id, unique on the network (default host-pid)."
+    ),
+    zenoh_config: Path | None = typer.Option(None, help="Zenoh JSON5 configuration file, used as is."),
+    pace: float = typer.Option(
+        0.0, min=0.0, help="Walk at most this many times faster than real time (0: as fast as possible)."
+    ),
+    parent_pid: int | None = typer.Option(None, hidden=True, help="Exit when this parent process dies."),
+) -> None:
+    """Serve a base station's trials over Zenoh until stopped (SIGTERM or Ctrl-C exits cleanly)."""
+    import logging
+    import signal
+    import threading
+
+    from protocol import check_id
+    from protocol.transport import agent_settings
+    from robot_agent.agent import default_agent_id, run_agent, watch_parent
+
+    try:
+        settings = agent_settings(connect, zenoh_config)
+        agent_id = check_id("--id", agent_id if agent_id is not None else default_agent_id())
+    except ProtocolError as exc:
+        err.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(2) from None
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    stop = threading.Event()
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(signum, lambda *_: stop.set())
+    if parent_pid is not None:
+        watch_parent(parent_pid, stop)
+    run_agent(settings, agent_id, stop, pace=pace)

@@ -1,0 +1,292 @@
+"""The Zenoh robot agent: pulls candidate gaits from a base station, walks them, returns what it measured.
+
+The only module of robot_agent that imports zenoh. The life cycle is PROTOCOL.md's: a client session that
+connects with retry, a liveliness token, an Announce, then ask for work -> walk -> submit, for ever. The
+agent validates every candidate before it moves a joint and answers what it cannot run with an ErrorReport,
+never by crashing. A missing or restarting base station (no reply, error replies) means: back off, ask
+again. SIGTERM (or the parent's death, with parent_pid) lets the current trial finish and submit, or abandons
+it while pacing, then undeclares the token and closes the session.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import socket
+import threading
+import time
+from importlib.metadata import PackageNotFoundError, version
+
+import zenoh
+
+from protocol import (
+    ANY_RUN_WORK,
+    Ack,
+    Announce,
+    Candidate,
+    ErrorReport,
+    Idle,
+    ProtocolError,
+    Result,
+    WorkRequest,
+    agent_token_key,
+    announce_key,
+    check_id,
+    decode,
+    encode,
+    gait_space,
+    result_key,
+    run_id_from_key,
+    work_key,
+)
+from protocol.transport import ZenohSettings
+from robot_agent.trial import Trial, TrialConfig
+
+GAIT_KINDS = ("locus",)  # the walk engines Trial runs
+ROBOTS = ("ers7",)  # the robot models Trial builds
+GET_TIMEOUT_S = 5.0
+BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
+SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
+MAX_IDLE_S = 60.0  # never sleep longer than this on an Idle's advice
+
+log = logging.getLogger("robot_agent")
+
+
+def default_agent_id() -> str:
+    """hostname-pid, with characters outside the id pattern replaced by '-' (at most 64)."""
+    raw = f"{socket.gethostname()}-{os.getpid()}"
+    return "".join(c if c.isascii() and (c.isalnum() or c in "_.-") else "-" for c in raw)[-64:]
+
+
+def _software_version() -> str:
+    try:
+        return version("gaitevo")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
+    """The zenoh.Config for settings (insert_json5 takes JSON text)."""
+    config = zenoh.Config.from_json5(settings.base_json5) if settings.base_json5 else zenoh.Config()
+    for path, value in settings.inserts.items():
+        config.insert_json5(path, json.dumps(value))
+    return config
+
+
+class Agent:
+    """Serves trials on an open session until ``stop`` is set; ``pace`` > 0 stretches each trial to at
+    least duration_s / pace seconds of wall time."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        agent_id: str,
+        stop: threading.Event,
+        *,
+        trial: Trial | None = None,
+        pace: float = 0.0,
+    ) -> None:
+        self.session, self.agent_id, self.stop, self.pace = (
+            session,
+            check_id("agent id", agent_id),
+            stop,
+            pace,
+        )
+        self.trial = trial or Trial()
+        self.announce = Announce(
+            agent_id=agent_id,
+            gait_kinds=GAIT_KINDS,
+            robots=ROBOTS,
+            host=socket.gethostname()[:128],
+            pid=os.getpid(),
+            software_version=_software_version(),
+        )
+        self._request = encode(WorkRequest(agent_id=agent_id, announce=self.announce))
+        self._backoff = BACKOFF_S[0]
+
+    def serve(self) -> None:
+        """Announce, then ask for work, walk and submit until stopped."""
+        self.session.put(
+            announce_key(self.agent_id),
+            encode(self.announce),
+            congestion_control=zenoh.CongestionControl.BLOCK,
+        )
+        run_id: str | None = None
+        while not self.stop.is_set():
+            reply = self._get(work_key(run_id) if run_id else ANY_RUN_WORK, self._request)
+            if reply is None:
+                run_id = None
+                self._pause()
+                continue
+            key, payload = reply
+            try:
+                run_id = run_id_from_key(key)
+                message = decode(payload, (Candidate, Idle))
+            except ProtocolError as exc:
+                log.warning("unreadable work reply on %s: %s", key, exc)
+                if run_id is not None:
+                    self._submit(run_id, self._error(run_id, None, "bad_message", str(exc)), GET_TIMEOUT_S)
+                self._pause()
+                continue
+            self._backoff = BACKOFF_S[0]
+            if isinstance(message, Idle):
+                if message.done:
+                    run_id = None
+                self.stop.wait(min(message.retry_after_s, MAX_IDLE_S))
+                continue
+            assert isinstance(message, Candidate)
+            outcome = self._walk(run_id, message)
+            if outcome is not None:
+                self._submit(run_id, outcome, message.lease_s)
+
+    # ----- one candidate
+
+    def _error(self, run_id: str, candidate_id: str | None, code: str, message: str) -> ErrorReport:
+        return ErrorReport(
+            run_id=run_id,
+            candidate_id=candidate_id,
+            agent_id=self.agent_id,
+            code=code,
+            message=message[:1000],
+        )
+
+    def _walk(self, run_id: str, candidate: Candidate) -> Result | ErrorReport | None:
+        """Walk the candidate; an ErrorReport if it cannot be run; None if stopped while pacing."""
+        cid, settings = candidate.candidate_id, candidate.trial
+        if candidate.run_id != run_id:
+            return self._error(run_id, cid, "bad_message", f"candidate is for run {candidate.run_id!r}")
+        if candidate.gait_kind not in GAIT_KINDS:
+            return self._error(run_id, cid, "unknown_gait_kind", f"this agent runs {', '.join(GAIT_KINDS)}")
+        if settings.robot not in ROBOTS:
+            return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(ROBOTS)}")
+        try:
+            params = gait_space(candidate.gait_kind).validate(candidate.params)
+        except ProtocolError as exc:
+            return self._error(run_id, cid, "bad_gait", str(exc))
+        started = time.monotonic()
+        try:
+            config = TrialConfig(
+                course_m=settings.course_m,
+                ramp_s=settings.ramp_s,
+                time_limit_s=settings.time_limit_s,
+                camera_hz=settings.camera_hz,
+            )
+            if config != self.trial.config:
+                self.trial.config = config  # same world, new course and limits
+            trial = self.trial.run(params, seed=settings.seed)
+        except Exception as exc:  # whatever the simulation raises, the agent reports it and goes on
+            log.exception("trial of %s failed", cid)
+            return self._error(run_id, cid, "trial_failed", f"{type(exc).__name__}: {exc}")
+        if self.pace > 0 and self.stop.wait(max(0.0, trial.duration_s / self.pace - trial.wall_s)):
+            log.info("stopped while pacing %s; abandoning it", cid)
+            return None
+        speed = trial.true_speed_m_s if settings.fitness == "true" else trial.speed_m_s
+        try:
+            result = Result(
+                run_id=run_id,
+                candidate_id=cid,
+                attempt=candidate.attempt,
+                agent_id=self.agent_id,
+                speed_m_s=speed,
+                true_speed_m_s=trial.true_speed_m_s,
+                fell=trial.fell,
+                cut_reason=trial.cut_reason,
+                duration_s=trial.duration_s,
+                wall_s=min(time.monotonic() - started, 3600.0),
+            )
+        except ProtocolError as exc:
+            return self._error(
+                run_id, cid, "trial_failed", f"the trial's outcome is not a valid Result: {exc}"
+            )
+        log.info(
+            "%s attempt %d: %.1f cm/s%s", cid, candidate.attempt, 100 * speed, " (fell)" if trial.fell else ""
+        )
+        return result
+
+    def _submit(self, run_id: str, outcome: Result | ErrorReport, lease_s: float) -> None:
+        """Send the outcome until an Ack arrives, backing off, while the lease (plus a grace) lasts."""
+        payload, key = encode(outcome), result_key(run_id)
+        deadline = time.monotonic() + lease_s + SUBMIT_GRACE_S
+        delay = BACKOFF_S[0]
+        while True:
+            reply = self._get(key, payload)
+            if reply is not None:
+                try:
+                    ack = decode(reply[1], Ack)
+                except ProtocolError as exc:
+                    log.warning("unreadable ack for %s: %s", outcome.candidate_id, exc)
+                    return
+                assert isinstance(ack, Ack)
+                if ack.status not in ("accepted", "duplicate"):
+                    log.warning("%s of %s: %s", ack.status, outcome.candidate_id, ack.reason)
+                return
+            if self.stop.is_set() or time.monotonic() + delay > deadline:
+                log.warning("giving up submitting %s; its lease will expire", outcome.candidate_id)
+                return
+            self.stop.wait(delay)
+            delay = min(2 * delay, 4.0)
+
+    # ----- the network
+
+    def _get(self, key: str, payload: bytes) -> tuple[str, bytes] | None:
+        """The first ok reply (key, payload) of a get(), or None after a timeout or only error replies."""
+        try:
+            for reply in self.session.get(key, payload=payload, timeout=GET_TIMEOUT_S):
+                if reply.ok is not None:
+                    return str(reply.ok.key_expr), reply.ok.payload.to_bytes()
+                log.warning(
+                    "error reply on %s: %s", key, reply.err.payload.to_bytes()[:200].decode(errors="replace")
+                )
+        except zenoh.ZError as exc:
+            log.warning("get on %s failed: %s", key, exc)
+        return None
+
+    def _pause(self) -> None:
+        """Sleep after a failed get, longer each time in a row (BACKOFF_S)."""
+        self.stop.wait(self._backoff)
+        self._backoff = min(2 * self._backoff, BACKOFF_S[1])
+
+
+def watch_parent(parent_pid: int, stop: threading.Event) -> None:
+    """Set stop when the process parent_pid is no longer this process's parent (it died)."""
+
+    def loop() -> None:
+        while not stop.wait(0.5):
+            if os.getppid() != parent_pid:
+                log.info("parent %d is gone; stopping", parent_pid)
+                stop.set()
+
+    threading.Thread(target=loop, name="watch-parent", daemon=True).start()
+
+
+def run_agent(settings: ZenohSettings, agent_id: str, stop: threading.Event, *, pace: float = 0.0) -> None:
+    """Open the session (in a thread: with connect retry, open blocks until the base station is up, and
+    only a thread keeps SIGTERM answerable), serve until stop, close everything."""
+    config = zenoh_config(settings)
+    box: list[zenoh.Session | BaseException] = []
+
+    def opener() -> None:
+        try:
+            box.append(zenoh.open(config))
+        except zenoh.ZError as exc:
+            box.append(exc)
+
+    thread = threading.Thread(target=opener, name="zenoh-open", daemon=True)
+    thread.start()
+    trial = Trial()  # build the world while the session connects
+    while thread.is_alive() and not stop.wait(0.05):
+        pass
+    if not box:
+        log.info("stopped before the session opened")
+        return
+    if isinstance(box[0], BaseException):
+        raise box[0]
+    session = box[0]
+    try:
+        with session.liveliness().declare_token(agent_token_key(agent_id)):
+            log.info("agent %s connected", agent_id)
+            Agent(session, agent_id, stop, trial=trial, pace=pace).serve()
+    finally:
+        session.close()
+        log.info("agent %s stopped", agent_id)
