@@ -52,6 +52,11 @@ NECK_TILT_LIMIT_DEG = (-75.0, 0.0)
 HEAD_PAN_LIMIT_DEG = (-88.0, 88.0)
 HEAD_TILT_LIMIT_DEG = (-15.0, 45.0)
 
+# Head chain (body frame, m): the neck tilt joint, the pan joint above it, and the camera in the head.
+# Tilt joints turn about -y, so a negative neck tilt looks down and a positive head tilt looks up.
+NECK_POS = (SHOULDER_TO_HIP / 2 + 0.03, 0.0, 0.045)
+PAN_OFFSET = (0.0, 0.0, 0.06)  # from the neck tilt joint to the pan and head tilt joints
+CAMERA_OFFSET = (0.065, 0.0, 0.0)  # from the head tilt joint to the camera
 CAMERA_FOVY_DEG = 45.2  # vertical field of view; 56.9 degrees across at 208 x 160
 CAMERA_WIDTH = 208
 CAMERA_HEIGHT = 160
@@ -109,6 +114,10 @@ def _range(lim_deg: tuple[float, float]) -> str:
     return f"{math.radians(lim_deg[0]):.6f} {math.radians(lim_deg[1]):.6f}"
 
 
+def _vec(v: tuple[float, float, float]) -> str:
+    return f"{v[0]} {v[1]} {v[2]}"
+
+
 def _leg_body(g: LegGeometry) -> str:
     """MJCF for one leg: J1 pitch, J2 abduction, upper leg, J3 knee, lower leg, foot ball and touch site."""
     n = g.name
@@ -154,22 +163,21 @@ def robot_defaults() -> str:
 def robot_body(pos: tuple[float, float, float], yaw: float) -> str:
     """The robot's worldbody MJCF: a free torso with four legs, the head with its camera, and the IMU site."""
     legs = "".join(_leg_body(LEG_GEOMETRY[n]) for n in LEGS)
-    neck_x = SHOULDER_TO_HIP / 2 + 0.03
     return f"""
 <body name="torso" pos="{pos[0]} {pos[1]} {pos[2]}" euler="0 0 {yaw}" childclass="robot">
   <freejoint name="root"/>
   <geom name="torso" type="box" size="0.09 0.055 0.035" pos="0 0 0.012" mass="{TORSO_MASS}"/>
   <site name="imu" pos="0 0 0" size="0.005" rgba="0 0 0 0"/>
-  <body name="neck" pos="{neck_x} 0 0.045">
-    <joint name="neck_tilt" axis="0 1 0" range="{_range(NECK_TILT_LIMIT_DEG)}" class="head"/>
+  <body name="neck" pos="{_vec(NECK_POS)}">
+    <joint name="neck_tilt" axis="0 -1 0" range="{_range(NECK_TILT_LIMIT_DEG)}" class="head"/>
     <geom name="neck" type="capsule" fromto="0 0 0 0 0 0.05" size="0.012" mass="0.03"/>
-    <body name="head_pan_link" pos="0 0 0.06">
+    <body name="head_pan_link" pos="{_vec(PAN_OFFSET)}">
       <joint name="head_pan" axis="0 0 1" range="{_range(HEAD_PAN_LIMIT_DEG)}" class="head"/>
       <inertial pos="0 0 0" mass="0.01" diaginertia="2e-6 2e-6 2e-6"/>
       <body name="head" pos="0 0 0">
-        <joint name="head_tilt" axis="0 1 0" range="{_range(HEAD_TILT_LIMIT_DEG)}" class="head"/>
+        <joint name="head_tilt" axis="0 -1 0" range="{_range(HEAD_TILT_LIMIT_DEG)}" class="head"/>
         <geom name="head" type="box" size="0.04 0.035 0.03" pos="0.02 0 0" mass="{HEAD_MASS}"/>
-        <camera name="head_camera" pos="0.065 0 0.0" xyaxes="0 -1 0 0 0 1" fovy="{CAMERA_FOVY_DEG}"/>
+        <camera name="head_camera" pos="{_vec(CAMERA_OFFSET)}" xyaxes="0 -1 0 0 0 1" fovy="{CAMERA_FOVY_DEG}"/>
       </body>
     </body>
   </body>

@@ -1,0 +1,249 @@
+"""What the robot sees: colour segmentation of the head-camera image and landmark observations.
+
+As on a RoboCup Aibo, every pixel goes through a colour table (RGB quantised to 5 bits a channel) that names
+its field colour; connected blobs of goal and beacon colours become landmarks. A beacon is a pink blob
+stacked on (or under) a goal-coloured blob of the same width, identified by which colour is on top; a goal is
+a large goal-coloured blob that is not part of a beacon. For each landmark the camera model (field of view,
+resolution and the head's joint angles) gives a bearing in the body frame and a distance from the blob's
+apparent size.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from sim_field import ers7, field
+
+# Colour classes of the table.
+UNKNOWN, CARPET, WHITE, YELLOW, SKYBLUE, PINK, ORANGE = range(7)
+CLASS_NAMES = ("unknown", "carpet", "white", "yellow", "skyblue", "pink", "orange")
+_REFERENCE = {
+    CARPET: field.CARPET_RGB,
+    YELLOW: field.YELLOW_RGB,
+    SKYBLUE: field.SKYBLUE_RGB,
+    PINK: field.PINK_RGB,
+    ORANGE: field.BALL_RGB,
+}
+CHROMA_TOLERANCE = 0.05  # max distance in chromaticity (r, g, b over their sum) to a field colour
+MIN_BRIGHTNESS = 40  # darker pixels are unknown (0-255)
+WHITE_MIN_BRIGHTNESS = 120
+WHITE_MAX_SATURATION = 0.12  # (max - min) / max
+MIN_BLOB_PIXELS = 6
+
+BEACON_COLOURED_HEIGHT_M = 2 * field.BEACON_BAND_HEIGHT  # the two bands: what the colour table sees
+BEACON_DIAMETER_M = 2 * field.BEACON_RADIUS
+GOAL_HEIGHT_M = field.GOAL_HEIGHT + field.GOAL_WALL  # walls plus crossbar
+
+FOCAL_PX = (ers7.CAMERA_HEIGHT / 2) / math.tan(math.radians(ers7.CAMERA_FOVY_DEG) / 2)
+
+
+def _build_table() -> np.ndarray:
+    """The colour table: class of every 5-bit-per-channel RGB cell, (32, 32, 32) uint8."""
+    levels = (np.arange(32) * 8 + 4).astype(float)
+    r, g, b = np.meshgrid(levels, levels, levels, indexing="ij")
+    rgb = np.stack([r, g, b], axis=-1)
+    total = rgb.sum(axis=-1, keepdims=True)
+    chroma = rgb / total
+    brightness = rgb.max(axis=-1)
+    saturation = (brightness - rgb.min(axis=-1)) / brightness
+    table = np.full(r.shape, UNKNOWN, dtype=np.uint8)
+    best = np.full(r.shape, np.inf)
+    for cls, ref in _REFERENCE.items():
+        ref_chroma = np.asarray(ref) / sum(ref)
+        dist = np.abs(chroma - ref_chroma).max(axis=-1)
+        take = (dist < CHROMA_TOLERANCE) & (dist < best) & (brightness > MIN_BRIGHTNESS)
+        table[take], best[take] = cls, dist[take]
+    white = (saturation < WHITE_MAX_SATURATION) & (brightness > WHITE_MIN_BRIGHTNESS)
+    table[white] = WHITE
+    return table
+
+
+COLOUR_TABLE = _build_table()
+
+
+def segment(frame: np.ndarray) -> np.ndarray:
+    """Colour class of every pixel of an RGB uint8 frame (h, w, 3) -> (h, w) uint8."""
+    q = frame >> 3
+    return COLOUR_TABLE[q[..., 0], q[..., 1], q[..., 2]]
+
+
+@dataclass(frozen=True)
+class Blob:
+    """A connected region of one colour: bounding box (pixel rows/columns, inclusive) and pixel count."""
+
+    colour: int
+    top: int
+    bottom: int
+    left: int
+    right: int
+    pixels: int
+
+    @property
+    def width(self) -> int:
+        return self.right - self.left + 1
+
+    @property
+    def height(self) -> int:
+        return self.bottom - self.top + 1
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        """(column, row) of the box centre, in pixel coordinates (0.5 = middle of the first pixel)."""
+        return (self.left + self.right + 1) / 2, (self.top + self.bottom + 1) / 2
+
+
+def blobs(classes: np.ndarray, colour: int) -> list[Blob]:
+    """Connected blobs (8-connected) of one colour class with at least MIN_BLOB_PIXELS pixels."""
+    mask = classes == colour
+    labels, n = ndimage.label(mask, structure=np.ones((3, 3)))
+    if n == 0:
+        return []
+    counts = np.bincount(labels.ravel(), minlength=n + 1)
+    out = []
+    for i, sl in enumerate(ndimage.find_objects(labels), start=1):
+        if sl is not None and counts[i] >= MIN_BLOB_PIXELS:
+            rows, cols = sl
+            out.append(Blob(colour, rows.start, rows.stop - 1, cols.start, cols.stop - 1, int(counts[i])))
+    return out
+
+
+@dataclass(frozen=True)
+class Observation:
+    """A landmark seen in one frame: its name, bearing (rad, body frame, left positive) and distance (m),
+    with standard deviations for the filter."""
+
+    landmark: str
+    bearing_rad: float
+    distance_m: float
+    bearing_sd_rad: float
+    distance_sd_m: float
+    blob: Blob
+
+
+def landmark_positions() -> dict[str, tuple[float, float]]:
+    """Field positions (x, y), m, of every landmark the robot knows by name (beacons and goal centres)."""
+    out = {b.name: (b.x, b.y) for b in field.BEACONS}
+    for goal, (x, y) in field.GOALS.items():
+        out[f"goal_{goal}"] = (x + math.copysign(field.GOAL_DEPTH / 2, x), y)
+    return out
+
+
+_BEACON_BY_BANDS = {(b.top, b.bottom): b.name for b in field.BEACONS}
+_COLOUR_NAME = {YELLOW: "yellow", SKYBLUE: "skyblue", PINK: "pink"}
+
+
+def _stacked(upper: Blob, lower: Blob) -> bool:
+    overlap = min(upper.right, lower.right) - max(upper.left, lower.left) + 1
+    gap = lower.top - upper.bottom
+    return overlap >= 0.6 * min(upper.width, lower.width) and -2 <= gap <= max(3, upper.height // 2)
+
+
+def _touches_edge(blob: Blob, shape: tuple[int, int]) -> bool:
+    return blob.left == 0 or blob.top == 0 or blob.right == shape[1] - 1 or blob.bottom == shape[0] - 1
+
+
+class CameraModel:
+    """Pixel rays of the ERS-7 head camera and their direction in the body frame from the head joints."""
+
+    def __init__(self) -> None:
+        self.cx = ers7.CAMERA_WIDTH / 2
+        self.cy = ers7.CAMERA_HEIGHT / 2
+
+    @staticmethod
+    def camera_in_body(head_joints_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Camera position (3,), m, and rotation (3, 3) (columns: camera x right, y up, z backwards) in the
+        body frame, by forward kinematics of the neck tilt, pan and head tilt joints."""
+        tilt1, pan, tilt2 = (float(v) for v in head_joints_rad)
+
+        def rot_y(a: float) -> np.ndarray:  # rotation about -y by a (the tilt joints' axis)
+            c, s = math.cos(a), math.sin(a)
+            return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+        c, s = math.cos(pan), math.sin(pan)
+        rot_pan = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        r_neck = rot_y(tilt1)
+        r_head = r_neck @ rot_pan @ rot_y(tilt2)
+        pos = (
+            np.array(ers7.NECK_POS)
+            + r_neck @ np.array(ers7.PAN_OFFSET)
+            + r_head @ np.array(ers7.CAMERA_OFFSET)
+        )
+        cam_axes = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # xyaxes="0 -1 0 0 0 1"
+        return pos, r_head @ cam_axes
+
+    def point(self, column: float, row: float, depth_m: float, head_joints_rad: np.ndarray) -> np.ndarray:
+        """Body-frame position (3,), m, of what pixel (column, row) shows at ``depth_m`` along the optical axis."""
+        pos, rot = self.camera_in_body(head_joints_rad)
+        in_camera = depth_m * np.array([(column - self.cx) / FOCAL_PX, -(row - self.cy) / FOCAL_PX, -1.0])
+        return pos + rot @ in_camera
+
+
+def observe(
+    frame: np.ndarray, head_joints_rad: np.ndarray, camera: CameraModel | None = None
+) -> list[Observation]:
+    """Every goal and beacon recognised in one RGB frame, as bearing and distance observations."""
+    camera = camera or CameraModel()
+    classes = segment(frame)
+    found = {c: blobs(classes, c) for c in (YELLOW, SKYBLUE, PINK)}
+    used: set[int] = set()
+    observations: list[Observation] = []
+    for pink in found[PINK]:
+        for colour in (YELLOW, SKYBLUE):
+            for other in found[colour]:
+                if id(other) in used:
+                    continue
+                if _stacked(pink, other):
+                    bands = ("pink", _COLOUR_NAME[colour])
+                    top, bottom = pink, other
+                elif _stacked(other, pink):
+                    bands = (_COLOUR_NAME[colour], "pink")
+                    top, bottom = other, pink
+                else:
+                    continue
+                used.add(id(other))
+                box = Blob(
+                    PINK,
+                    top.top,
+                    bottom.bottom,
+                    min(pink.left, other.left),
+                    max(pink.right, other.right),
+                    pink.pixels + other.pixels,
+                )
+                if _touches_edge(box, classes.shape):
+                    continue  # cut by the image border: size and centre would lie
+                observations.append(
+                    _beacon_observation(_BEACON_BY_BANDS[bands], box, head_joints_rad, camera)
+                )
+    for colour in (YELLOW, SKYBLUE):
+        goal_blobs = [b for b in found[colour] if id(b) not in used and b.pixels >= 40]
+        if goal_blobs:
+            big = max(goal_blobs, key=lambda b: b.pixels)
+            if big.top > 0 and big.bottom < classes.shape[0] - 1:
+                observations.append(
+                    _goal_observation(f"goal_{_COLOUR_NAME[colour]}", big, head_joints_rad, camera)
+                )
+    return observations
+
+
+def _locate(blob: Blob, depth_m: float, head: np.ndarray, camera: CameraModel) -> tuple[float, float]:
+    """Bearing (rad) and ground distance (m) from the body origin of the blob's centre at a depth."""
+    p = camera.point(*blob.centre, depth_m, head)
+    return math.atan2(p[1], p[0]), math.hypot(p[0], p[1])
+
+
+def _beacon_observation(name: str, box: Blob, head: np.ndarray, camera: CameraModel) -> Observation:
+    # depth of the facing surface from the two-band height (the width is a second, noisier estimate), then
+    # one radius further to the beacon's axis
+    by_height = FOCAL_PX * BEACON_COLOURED_HEIGHT_M / box.height
+    by_width = FOCAL_PX * BEACON_DIAMETER_M / box.width
+    bearing, distance = _locate(box, (2 * by_height + by_width) / 3 + field.BEACON_RADIUS, head, camera)
+    return Observation(name, bearing, distance, math.radians(2.0), 0.06 * distance, box)
+
+
+def _goal_observation(name: str, blob: Blob, head: np.ndarray, camera: CameraModel) -> Observation:
+    bearing, distance = _locate(blob, FOCAL_PX * GOAL_HEIGHT_M / blob.height, head, camera)
+    return Observation(name, bearing, distance, math.radians(3.0), 0.15 * distance, blob)
