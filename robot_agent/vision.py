@@ -176,7 +176,7 @@ class CameraModel:
         return pos, r_head @ cam_axes
 
     def point(self, column: float, row: float, depth_m: float, head_joints_rad: np.ndarray) -> np.ndarray:
-        """Body-frame position (3,), m, of what pixel (column, row) shows at ``depth_m`` along the optical axis."""
+        """Body-frame point (3,), m, shown at pixel (column, row) at depth_m along the optical axis."""
         pos, rot = self.camera_in_body(head_joints_rad)
         in_camera = depth_m * np.array([(column - self.cx) / FOCAL_PX, -(row - self.cy) / FOCAL_PX, -1.0])
         return pos + rot @ in_camera

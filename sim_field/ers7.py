@@ -177,7 +177,8 @@ def robot_body(pos: tuple[float, float, float], yaw: float) -> str:
       <body name="head" pos="0 0 0">
         <joint name="head_tilt" axis="0 -1 0" range="{_range(HEAD_TILT_LIMIT_DEG)}" class="head"/>
         <geom name="head" type="box" size="0.04 0.035 0.03" pos="0.02 0 0" mass="{HEAD_MASS}"/>
-        <camera name="head_camera" pos="{_vec(CAMERA_OFFSET)}" xyaxes="0 -1 0 0 0 1" fovy="{CAMERA_FOVY_DEG}"/>
+        <camera name="head_camera" pos="{_vec(CAMERA_OFFSET)}" xyaxes="0 -1 0 0 0 1"
+                fovy="{CAMERA_FOVY_DEG}"/>
       </body>
     </body>
   </body>
