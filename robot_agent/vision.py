@@ -28,7 +28,9 @@ _REFERENCE = {
     PINK: field.PINK_RGB,
     ORANGE: field.BALL_RGB,
 }
-CHROMA_TOLERANCE = 0.05  # max distance in chromaticity (r, g, b over their sum) to a field colour
+# max distance in chromaticity (r, g, b over their sum) to a field colour; the dark carpet's chromaticity
+# is the one that sensor noise moves most
+CHROMA_TOLERANCE = {CARPET: 0.09, YELLOW: 0.05, SKYBLUE: 0.05, PINK: 0.05, ORANGE: 0.05}
 MIN_BRIGHTNESS = 40  # darker pixels are unknown (0-255)
 WHITE_MIN_BRIGHTNESS = 120
 WHITE_MAX_SATURATION = 0.12  # (max - min) / max
@@ -55,7 +57,7 @@ def _build_table() -> np.ndarray:
     for cls, ref in _REFERENCE.items():
         ref_chroma = np.asarray(ref) / sum(ref)
         dist = np.abs(chroma - ref_chroma).max(axis=-1)
-        take = (dist < CHROMA_TOLERANCE) & (dist < best) & (brightness > MIN_BRIGHTNESS)
+        take = (dist < CHROMA_TOLERANCE[cls]) & (dist < best) & (brightness > MIN_BRIGHTNESS)
         table[take], best[take] = cls, dist[take]
     white = (saturation < WHITE_MAX_SATURATION) & (brightness > WHITE_MIN_BRIGHTNESS)
     table[white] = WHITE

@@ -55,14 +55,37 @@ class _Renderer:
 
 
 class HeadCamera(_Renderer):
-    """The robot's own camera: 56.9 x 45.2 degrees at 208 x 160, looking out of the head."""
+    """The robot's own camera: 56.9 x 45.2 degrees at 208 x 160, looking out of the head.
 
-    def __init__(self, world: World) -> None:
+    Like a real CMOS camera its frames are noisy: every pixel gets sensor noise (standard deviation
+    ``noise_sd`` in 0-255 units) and every frame a small exposure change (``gain_sd``, relative). The noise
+    comes from the world's seeded generator, drawn once into a bank of noise frames (drawing 100 000 normal
+    numbers a frame would cost more than rendering it). The head's own motion while walking is in the image
+    anyway: the camera is rendered from the swaying head.
+    """
+
+    NOISE_BANK = 8
+
+    def __init__(self, world: World, noise_sd: float = 5.0, gain_sd: float = 0.03) -> None:
         super().__init__(world, ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)
+        shape = (self.NOISE_BANK, ers7.CAMERA_HEIGHT, ers7.CAMERA_WIDTH, 3)
+        self._noise = (
+            np.round(world.rng.normal(0.0, noise_sd, shape)).astype(np.int16) if noise_sd > 0 else None
+        )
+        self._gain_sd = gain_sd
 
     def frame(self) -> np.ndarray:
-        """The current view, (160, 208, 3) uint8 RGB."""
-        return self._render("head_camera")
+        """The current view, (160, 208, 3) uint8 RGB, with sensor noise."""
+        image = self._render("head_camera")
+        if self._noise is None and self._gain_sd == 0:
+            return image
+        rng = self.world.rng
+        noisy = image.astype(np.int16)
+        if self._gain_sd > 0:
+            noisy = (noisy * (1.0 + rng.normal(0.0, self._gain_sd))).astype(np.int16)
+        if self._noise is not None:
+            noisy += self._noise[rng.integers(self.NOISE_BANK)]
+        return np.clip(noisy, 0, 255).astype(np.uint8)
 
 
 class FollowCamera(_Renderer):

@@ -1,4 +1,5 @@
-"""The head camera sees the field's colours: facing a beacon or a goal, their colours fill the view."""
+"""The head camera sees the field's colours (noisy, as a real camera): facing a beacon or a goal, their colours
+fill the view."""
 
 import math
 
@@ -6,21 +7,23 @@ import numpy as np
 import pytest
 
 from protocol import LOCUS
+from robot_agent import vision
 from robot_agent.locus_gait import LocusGait
 from sim_field import build_world, field
 from sim_field.camera import HeadCamera
 
 
-def _chromaticity(rgb):
-    rgb = np.asarray(rgb, dtype=float)
-    return rgb / np.maximum(rgb.sum(axis=-1, keepdims=True), 1e-9)
+_CLASS = {
+    "carpet": vision.CARPET,
+    "yellow": vision.YELLOW,
+    "skyblue": vision.SKYBLUE,
+    "pink": vision.PINK,
+}
 
 
-def _fraction(frame, colour_name, tolerance=0.04):
-    """Fraction of pixels whose chromaticity (brightness removed: shading varies) is the named colour's."""
-    ref = _chromaticity(field.COLOURS[colour_name])
-    dist = np.abs(_chromaticity(frame) - ref).max(axis=-1)
-    return float(np.mean((dist < tolerance) & (frame.max(axis=-1) > 60)))
+def _fraction(frame, colour_name):
+    """Fraction of pixels that the robot's colour table names as this field colour."""
+    return float(np.mean(vision.segment(frame) == _CLASS[colour_name]))
 
 
 @pytest.fixture(scope="module")
