@@ -1,4 +1,4 @@
-"""The head camera sees the field's colours (noisy, as a real camera): facing a beacon or a goal, their colours
+"""The head camera sees the field's colours, noisy as a real camera: facing a beacon or a goal, its colours
 fill the view."""
 
 import math
@@ -11,7 +11,6 @@ from robot_agent import vision
 from robot_agent.locus_gait import LocusGait
 from sim_field import build_world, field
 from sim_field.camera import HeadCamera
-
 
 _CLASS = {
     "carpet": vision.CARPET,
