@@ -19,7 +19,7 @@ from protocol.transport import DEFAULT_ENDPOINT, basestation_settings, local_con
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 out = Console(soft_wrap=True)
-err = Console(stderr=True)
+err = Console(stderr=True, soft_wrap=True)
 
 LISTEN_HELP = f"Zenoh endpoint to listen on (repeatable); default {DEFAULT_ENDPOINT}."
 CONFIG_HELP = (

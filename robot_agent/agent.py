@@ -136,6 +136,7 @@ class Agent:
                 self.stop.wait(min(message.retry_after_s, MAX_IDLE_S))
                 continue
             assert isinstance(message, Candidate)
+            log.info("walking %s attempt %d", message.candidate_id, message.attempt)
             outcome = self._walk(run_id, message)
             if outcome is not None:
                 self._submit(run_id, outcome, message.lease_s)
@@ -171,17 +172,18 @@ class Agent:
                 ramp_s=settings.ramp_s,
                 time_limit_s=settings.time_limit_s,
                 camera_hz=settings.camera_hz,
+                measure=settings.fitness,
             )
             if config != self.trial.config:
                 self.trial.config = config  # same world, new course and limits
-            trial = self.trial.run(params, seed=settings.seed)
+            trial = self.trial.run(params, seed=settings.seed, must_beat_m_s=settings.must_beat_m_s)
         except Exception as exc:  # whatever the simulation raises, the agent reports it and goes on
             log.exception("trial of %s failed", cid)
             return self._error(run_id, cid, "trial_failed", f"{type(exc).__name__}: {exc}")
         if self.pace > 0 and self.stop.wait(max(0.0, trial.duration_s / self.pace - trial.wall_s)):
             log.info("stopped while pacing %s; abandoning it", cid)
             return None
-        speed = trial.true_speed_m_s if settings.fitness == "true" else trial.speed_m_s
+        speed = trial.speed_m_s  # measured as settings.fitness says (TrialConfig.measure)
         try:
             result = Result(
                 run_id=run_id,

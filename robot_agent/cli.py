@@ -111,7 +111,7 @@ def run(
         settings = agent_settings(connect, zenoh_config)
         agent_id = check_id("--id", agent_id if agent_id is not None else default_agent_id())
     except ProtocolError as exc:
-        err.print(f"[red]error:[/red] {exc}")
+        err.print(f"[red]error:[/red] {exc}", soft_wrap=True, highlight=False)
         raise typer.Exit(2) from None
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     stop = threading.Event()

@@ -1,0 +1,117 @@
+"""Shared fixtures: a free loopback port per test, and real processes that are always cleaned up."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any, TypeVar
+
+import pytest
+
+BIN = Path(sys.executable).parent
+T = TypeVar("T")
+
+
+@pytest.fixture
+def port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(predicate: Callable[[], T], timeout_s: float, what: str, every_s: float = 0.05) -> T:
+    """The first truthy value of predicate(), polled until timeout_s; else fail saying what was awaited."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout_s} s waiting for {what}")
+        time.sleep(every_s)
+
+
+def read_records(run_dir: Path) -> list[dict[str, Any]]:
+    """The finished lines of a run's results.jsonl (a torn last line is left out)."""
+    path = run_dir / "results.jsonl"
+    if not path.exists():
+        return []
+    *lines, _tail = path.read_bytes().split(b"\n")
+    return [json.loads(line) for line in lines]
+
+
+class Processes:
+    """Starts the project's console scripts in their own process groups, logging to files in tmp_path."""
+
+    def __init__(self, tmp_path: Path, port: int) -> None:
+        self.tmp_path, self.port = tmp_path, port
+        self.endpoint = f"tcp/127.0.0.1:{port}"
+        self.started: list[subprocess.Popen[bytes]] = []
+
+    def start(self, name: str, *argv: str) -> subprocess.Popen[bytes]:
+        with open(self.tmp_path / f"{name}.log", "ab") as log:
+            proc = subprocess.Popen(
+                [str(BIN / argv[0]), *argv[1:]],
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        self.started.append(proc)
+        return proc
+
+    def basestation(self, *args: str, name: str = "basestation") -> subprocess.Popen[bytes]:
+        return self.start(name, "basestation", *args)
+
+    def agent(self, agent_id: str, *args: str) -> subprocess.Popen[bytes]:
+        return self.start(agent_id, "robot-agent", "run", "--connect", self.endpoint, "--id", agent_id, *args)
+
+    def log(self, name: str) -> str:
+        path = self.tmp_path / f"{name}.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def wait(self, proc: subprocess.Popen[bytes], timeout_s: float, name: str = "basestation") -> int:
+        try:
+            return proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"{name} did not finish within {timeout_s} s; its log:\n{self.log(name)[-3000:]}")
+
+    def cleanup(self) -> None:
+        """SIGKILL what is still running: our processes' groups, and agents that connect to our port."""
+        for proc in self.started:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        for pid in self._agents_on_port():
+            os.kill(pid, signal.SIGKILL)
+
+    def _agents_on_port(self) -> list[int]:
+        """Local agents a base station started for this test (they connect to our endpoint)."""
+        pids = []
+        for entry in Path("/proc").iterdir():
+            if not entry.name.isdigit():
+                continue
+            try:
+                argv = (entry / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if any(a.endswith(b"robot-agent") for a in argv) and self.endpoint.encode() in argv:
+                pids.append(int(entry.name))
+        return pids
+
+
+@pytest.fixture
+def procs(tmp_path: Path, port: int) -> Iterator[Processes]:
+    processes = Processes(tmp_path, port)
+    try:
+        yield processes
+    finally:
+        processes.cleanup()

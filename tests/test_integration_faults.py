@@ -1,0 +1,76 @@
+"""Killed processes: an agent dies mid-trial, the base station dies mid-run; nothing acknowledged is lost."""
+
+import json
+import os
+import signal
+import subprocess
+from collections import Counter
+
+from conftest import BIN, read_records, wait_until
+
+GENERATIONS, POPULATION, CHILDREN = 3, 6, 3
+EXPECTED = POPULATION + (GENERATIONS - 1) * CHILDREN
+
+
+def evolve_args(run_dir, endpoint, *extra):
+    args = ["evolve", "--generations", str(GENERATIONS), "--population", str(POPULATION), "--seed", "5"]
+    return [*args, "--run-dir", str(run_dir), "--listen", endpoint, *extra]
+
+
+def check_complete(run_dir):
+    records = read_records(run_dir)
+    ids = [r["candidate_id"] for r in records]
+    assert len(ids) == EXPECTED and len(set(ids)) == EXPECTED, Counter(ids).most_common(3)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["finished"] and summary["evaluations"] == EXPECTED
+    assert summary["generations"] == GENERATIONS
+    return records, summary
+
+
+def test_an_agent_killed_mid_trial_has_its_candidate_redispatched(tmp_path, procs):
+    run_dir = tmp_path / "run"
+    station = procs.basestation(*evolve_args(run_dir, procs.endpoint, "--agents", "0", "--lease-s", "20"))
+    slow = procs.agent("slow", "--pace", "0.5")  # a 5 s walk takes 10 s: certainly mid-trial when killed
+    wait_until(
+        lambda: "walking g000-c00 attempt 1" in procs.log("slow"), 15, "the slow agent to take a candidate"
+    )
+    os.kill(slow.pid, signal.SIGKILL)
+    slow.wait()
+    procs.agent("fast")
+    assert procs.wait(station, 25) == 0, procs.log("basestation")
+
+    records, summary = check_complete(run_dir)
+    assert summary["redispatched"] >= 1
+    first = next(r for r in records if r["candidate_id"] == "g000-c00")
+    assert (first["agent_id"], first["attempt"]) == ("fast", 2)
+    events = (run_dir / "events.log").read_text()
+    assert "agent slow is gone; re-queued g000-c00" in events  # liveliness, long before the 20 s lease
+
+
+def test_a_killed_base_station_resumes_with_every_acknowledged_result(tmp_path, procs):
+    run_dir = tmp_path / "run"
+    station = procs.basestation(*evolve_args(run_dir, procs.endpoint, "--agent-pace", "8"))
+    wait_until(lambda: len(read_records(run_dir)) >= 8, 25, "8 recorded results")
+    os.kill(station.pid, signal.SIGKILL)
+    station.wait()
+    before = read_records(run_dir)
+    assert POPULATION <= len(before) < EXPECTED
+    assert (
+        not (run_dir / "summary.json").exists()
+        or not json.loads((run_dir / "summary.json").read_text())["finished"]
+    )
+
+    resumed = subprocess.run(
+        [str(BIN / "basestation"), "resume", str(run_dir)],
+        capture_output=True,
+        text=True,
+        timeout=30,
+        check=False,
+    )
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    records, _ = check_complete(run_dir)
+    assert records[: len(before)] == before  # every record written before the kill, unchanged, in order
+    assert "session started" in (run_dir / "events.log").read_text()
+    checkpoint = json.loads((run_dir / "checkpoint.json").read_text())
+    assert checkpoint["generation"] == GENERATIONS
+    assert wait_until(lambda: not procs._agents_on_port(), 10, "the first session's agents to exit")
