@@ -93,6 +93,11 @@ class LocusGait:
             joints[:, i] = kinematics.inverse(g, kinematics.clamp_to_reach(g, feet[:, i]))
         return np.clip(joints, LEG_JOINT_LOW, LEG_JOINT_HIGH)
 
+    def nominal_speed_m_s(self) -> float:
+        """The forward speed the gait would walk if no foot slipped: stride over stance time (odometry)."""
+        p = self.params
+        return p["stride_m"] / (p["duty_factor"] * p["period_s"])
+
     def standing_joints(self) -> np.ndarray:
         """Joint angles (4, 3), rad, of the neutral stance the gait starts from."""
         return self.joint_targets(np.zeros(1), np.zeros(1))[0]

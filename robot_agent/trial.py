@@ -1,15 +1,20 @@
-"""The speed trial: from a standing start, walk a gait across the field and measure its speed.
+"""The speed trial: from a standing start, walk a gait across the field and measure its speed, V = S / t.
 
-Shape of a trial (seed 000's fitness, V = S / t):
+Shape of a trial (seed 000's fitness):
 1. the robot is placed standing at the start pose (with a small seeded placement error) and settles;
 2. the gait ramps in from standing over ``ramp_s`` (stride and lift grow linearly from zero);
-3. the robot marks where it is, then walks a course of length ``course_m`` along its starting heading; the
-   speed is the course length over the time it took (crossing times interpolated between control steps);
-4. a fall, a diverging simulation or the time limit ends the trial early, with that as the cut reason; the
-   speed is then the progress along the course over the time walked.
+3. the robot marks where it believes it is, then walks a course of length ``course_m`` along its starting
+   heading; it stops when it believes it has crossed the finish line, and the speed is the course length
+   over the time it took (crossing times interpolated between control steps);
+4. time-cutting: a fall (from the accelerometer), leaving the course (beyond ``course_half_width_m`` of the
+   course line), the time limit, a diverging simulation, or (given ``must_beat_m_s``) a hopeless walk end
+   the trial early, with that as the cut reason; the speed is then the progress along the course over the
+   time walked. A walk is hopeless once its time on the course exceeds ``course_m / must_beat_m_s``: from
+   then on it cannot beat that speed, so it cannot survive selection.
 
-Positions come from a ``PositionSource``; today that is the ground truth (``speed_m_s`` equals
-``true_speed_m_s``), and the vision-based self-localisation replaces it without changing the trial's shape.
+"Believes" is the point: with ``measure="vision"`` the positions come from the robot's own vision and
+self-localisation (robot_agent.perception), as in the paper; with ``measure="true"`` from the ground truth.
+The ground-truth speed over the same interval is always recorded beside it, as ``true_speed_m_s``.
 """
 
 from __future__ import annotations
@@ -22,26 +27,29 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from robot_agent.locus_gait import LocusGait
+from robot_agent.perception import FallDetector, Perception
 from sim_field import World, build_world
+from sim_field.camera import HeadCamera
 from sim_field.ers7 import CONTROL_PERIOD_S, FOOT_RADIUS
 
-FALL_UP_Z = 0.5  # torso tilted more than 60 degrees from upright counts as a fall
-FALL_HEIGHT_M = 0.045  # torso centre this close to the carpet counts as a fall
-HEAD_POSE_RAD = np.array([0.0, 0.0, 0.0])  # neck tilt, head pan, head tilt: looking straight ahead
+MEASURES = ("vision", "true")
+START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
 
 
 @dataclass(frozen=True)
 class TrialConfig:
     """How a trial is run. Distances in m, times in s, start pose in field coordinates (x m, y m, yaw rad)."""
 
-    course_m: float = 1.0
+    course_m: float = 2.0
     ramp_s: float = 1.0
     settle_s: float = 0.3
-    time_limit_s: float = 12.0
+    time_limit_s: float = 15.0
     start: tuple[float, float, float] = (-1.5, 0.0, 0.0)
     placement_noise_m: float = 0.01
     placement_noise_rad: float = 0.02
-    camera_hz: float = 0.0  # render the head camera at this rate (0: no camera)
+    camera_hz: float = 30.0  # head camera frame rate (0: no camera, only with measure="true")
+    measure: str = "vision"  # where positions come from: the robot's vision or the ground truth
+    course_half_width_m: float = 0.5
 
     def __post_init__(self) -> None:
         for name, low, high in (
@@ -50,10 +58,15 @@ class TrialConfig:
             ("settle_s", 0.0, 10.0),
             ("time_limit_s", 0.1, 600.0),
             ("camera_hz", 0.0, 60.0),
+            ("course_half_width_m", 0.05, 5.0),
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and low <= value <= high):
                 raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+        if self.measure not in MEASURES:
+            raise ValueError(f"measure must be one of {', '.join(MEASURES)}, got {self.measure!r}")
+        if self.measure == "vision" and self.camera_hz <= 0:
+            raise ValueError("measure='vision' needs the camera: camera_hz must be > 0")
 
 
 @dataclass(frozen=True)
@@ -61,9 +74,9 @@ class TrialResult:
     """What a trial found. Speeds in m/s along the course, durations in s."""
 
     speed_m_s: float  # the speed the robot measured itself: the fitness
-    true_speed_m_s: float  # the ground truth, for validation
+    true_speed_m_s: float  # the ground truth over the same interval, for validation
     fell: bool
-    cut_reason: str | None  # None for a completed course; "fall", "time" or "diverged"
+    cut_reason: str | None  # None for a completed course; "fall", "course", "time", "hopeless", "diverged"
     duration_s: float  # simulated walking time, ramp-in included
     wall_s: float  # wall-clock time the trial took
     detail: str = ""
@@ -72,39 +85,51 @@ class TrialResult:
         return asdict(self)
 
 
-PositionSource = Callable[[World], tuple[float, float]]
+@dataclass
+class _Course:
+    """Progress along the course line from the mark, in the robot's belief and in truth, over time."""
 
+    mark: np.ndarray
+    true_mark: np.ndarray
+    heading: np.ndarray
+    t_mark: float
+    previous: tuple[float, float, float]  # (time s, believed progress m, true progress m)
 
-def true_position(world: World) -> tuple[float, float]:
-    """The ground-truth torso position (x, y), m."""
-    pose = world.true_pose()
-    return pose.x_m, pose.y_m
+    def progress(self, position, mark) -> tuple[float, float]:
+        """(along, across) the course from ``mark``, m."""
+        d = np.asarray(position) - mark
+        return float(d @ self.heading), float(d[1] * self.heading[0] - d[0] * self.heading[1])
 
 
 class Trial:
     """Runs trials in one world, reused between trials (building a world costs more than resetting it)."""
 
-    def __init__(
-        self,
-        config: TrialConfig | None = None,
-        world: World | None = None,
-        position_source: PositionSource = true_position,
-    ) -> None:
+    def __init__(self, config: TrialConfig | None = None, world: World | None = None) -> None:
         self.config = config or TrialConfig()
         self.world = world or build_world(robot_pose=self.config.start)
-        self.position_source = position_source
         self.substeps = max(1, round(CONTROL_PERIOD_S / self.world.model.opt.timestep))
         self.control_period_s = self.substeps * self.world.model.opt.timestep
+        self.perception: Perception | None = None  # the last trial's, for videos and diagnostics
+        self._camera: HeadCamera | None = None  # made on first use, kept for the world's lifetime
+
+    def close(self) -> None:
+        """Release the camera's renderer (the world itself needs no closing)."""
+        if self._camera is not None:
+            self._camera.close()
+            self._camera = None
 
     def run(
         self,
         params: Mapping[str, object],
         seed: int = 0,
+        must_beat_m_s: float | None = None,
         on_control_step: Callable[[World, float], None] | None = None,
+        keep_frames: bool = False,
     ) -> TrialResult:
         """Walk one locus gait (ProtocolError if its parameters are bad) and measure it.
 
-        ``on_control_step(world, walk_time_s)`` is called after every control step (for cameras, videos).
+        ``on_control_step(world, walk_time_s)`` is called after every control step (for videos, pushes);
+        ``keep_frames`` keeps the head camera's frames and sightings on ``self.perception``.
         """
         started = time.perf_counter()
         cfg = self.config
@@ -117,81 +142,73 @@ class Trial:
         yaw0 = cfg.start[2] + rng.normal(0.0, cfg.placement_noise_rad)
         p = gait.params
         z0 = 0.5 * (p["front_height_m"] + p["rear_height_m"]) + FOOT_RADIUS + 0.003
-        world.place(gait.standing_joints(), HEAD_POSE_RAD, x0, y0, z0, yaw0)
+        world.place(gait.standing_joints(), np.zeros(3), x0, y0, z0, yaw0)
 
-        settle_steps = round(cfg.settle_s / self.control_period_s)
-        walk_steps = round(cfg.time_limit_s / self.control_period_s)
-        t_walk = np.arange(1, walk_steps + 1) * self.control_period_s
+        dt = self.control_period_s
+        walk_steps = round(cfg.time_limit_s / dt)
+        t_walk = np.arange(1, walk_steps + 1) * dt
         amplitude = np.clip(t_walk / cfg.ramp_s, 0.0, 1.0) if cfg.ramp_s > 0 else np.ones_like(t_walk)
         targets = gait.joint_targets(t_walk, amplitude)
-        heading = np.array([math.cos(cfg.start[2]), math.sin(cfg.start[2])])
-
-        for _ in range(settle_steps):
+        odometry_m = amplitude * gait.nominal_speed_m_s() * dt  # what the walk engine believes it walks
+        for _ in range(round(cfg.settle_s / dt)):
             world.step(self.substeps)
-        camera_every = round(1.0 / (cfg.camera_hz * self.control_period_s)) if cfg.camera_hz > 0 else 0
-        camera = None
+
+        camera_every = max(1, round(1.0 / (cfg.camera_hz * dt))) if cfg.camera_hz > 0 else 0
+        perception = None
         if camera_every:
-            from sim_field.camera import HeadCamera
+            self._camera = self._camera or HeadCamera(world)
+            perception = Perception(self._camera, cfg.start, START_SD, camera_every, keep_frames)
+        self.perception = perception
+        believed = (lambda _: perception.position()) if cfg.measure == "vision" else _true_position
+        falls = FallDetector()
+        heading = np.array([math.cos(cfg.start[2]), math.sin(cfg.start[2])])
+        deadline_s = cfg.course_m / must_beat_m_s if must_beat_m_s and must_beat_m_s > 0 else math.inf
 
-            camera = HeadCamera(world)
+        course: _Course | None = None
+        cut, fell, detail, finish = "time", False, "", None
+        head = np.zeros(3)
+        k = 0
+        for k in range(walk_steps):
+            world.set_joint_targets(targets[k], head)
+            world.step(self.substeps)
+            t = t_walk[k]
+            sensors = world.sensors()
+            if perception is not None:
+                head = perception.step(odometry_m[k], t, sensors.head_joints_rad)
+            if on_control_step is not None:
+                on_control_step(world, t)
+            reason = world.diverged()
+            if reason:
+                cut, detail = "diverged", reason
+                break
+            if falls.update(sensors.accelerometer_m_s2, dt):
+                cut, fell = "fall", True
+                break
+            if course is None:
+                if t >= cfg.ramp_s - 1e-9:
+                    course = _Course(
+                        np.asarray(believed(world)),
+                        np.asarray(_true_position(world)),
+                        heading,
+                        t,
+                        (t, 0.0, 0.0),
+                    )
+                continue
+            along, across = course.progress(believed(world), course.mark)
+            true_along, _ = course.progress(_true_position(world), course.true_mark)
+            if along >= cfg.course_m:
+                finish = (course.previous, (t, along, true_along))
+                cut = None
+                break
+            course.previous = (t, along, true_along)
+            if abs(across) > cfg.course_half_width_m:
+                cut = "course"
+                break
+            if t - course.t_mark > deadline_s:
+                cut = "hopeless"
+                break
 
-        def progress(pos: tuple[float, float], mark: np.ndarray) -> float:
-            return float(np.dot(np.asarray(pos) - mark, heading))
-
-        mark_measured = mark_true = None
-        t_mark = 0.0
-        prev = (0.0, 0.0, 0.0)  # walk time, measured progress, true progress at the previous step
-        cut, fell, detail = "time", False, ""
-        finish = None
-        try:
-            for k in range(walk_steps):
-                world.set_joint_targets(targets[k])
-                world.step(self.substeps)
-                t = t_walk[k]
-                if camera is not None and k % camera_every == 0:
-                    camera.frame()
-                if on_control_step is not None:
-                    on_control_step(world, t)
-                reason = world.diverged()
-                if reason:
-                    cut, detail = "diverged", reason
-                    break
-                pose = world.true_pose()
-                if pose.up_z < FALL_UP_Z or pose.z_m < FALL_HEIGHT_M:
-                    cut, fell = "fall", True
-                    break
-                if mark_measured is None:
-                    if t >= cfg.ramp_s - 1e-9:
-                        mark_measured = np.asarray(self.position_source(world))
-                        mark_true = np.array([pose.x_m, pose.y_m])
-                        t_mark = t
-                        prev = (t, 0.0, 0.0)
-                    continue
-                s_meas = progress(self.position_source(world), mark_measured)
-                s_true = progress((pose.x_m, pose.y_m), mark_true)
-                if s_meas >= cfg.course_m:
-                    finish = (prev, (t, s_meas, s_true))
-                    cut = None
-                    break
-                prev = (t, s_meas, s_true)
-        finally:
-            if camera is not None:
-                camera.close()
-
-        duration = float(t_walk[min(k, walk_steps - 1)])
-        if finish is not None:
-            (t_a, s_a, st_a), (t_b, s_b, st_b) = finish
-            frac = (cfg.course_m - s_a) / (s_b - s_a) if s_b > s_a else 1.0
-            t_cross = t_a + frac * (t_b - t_a)
-            elapsed = t_cross - t_mark
-            speed = cfg.course_m / elapsed
-            true_progress = st_a + frac * (st_b - st_a)
-            true_speed = true_progress / elapsed
-        elif mark_measured is not None and prev[0] > t_mark:
-            elapsed = prev[0] - t_mark
-            speed, true_speed = prev[1] / elapsed, prev[2] / elapsed
-        else:
-            speed = true_speed = 0.0  # cut before the course began: no progress to speak of
+        speed, true_speed = _speeds(course, finish, cfg.course_m)
         if cut == "diverged":
             speed = true_speed = 0.0
         return TrialResult(
@@ -199,10 +216,30 @@ class Trial:
             true_speed_m_s=float(true_speed),
             fell=fell,
             cut_reason=cut,
-            duration_s=duration,
+            duration_s=float(t_walk[min(k, walk_steps - 1)]),
             wall_s=time.perf_counter() - started,
             detail=detail,
         )
+
+
+def _true_position(world: World) -> tuple[float, float]:
+    pose = world.true_pose()
+    return pose.x_m, pose.y_m
+
+
+def _speeds(course: _Course | None, finish, course_m: float) -> tuple[float, float]:
+    """(believed, true) speed along the course, m/s: over the interpolated finish crossing if there was one,
+    else over the progress made until the trial was cut."""
+    if course is None:
+        return 0.0, 0.0  # cut before the course began: no progress to speak of
+    if finish is not None:
+        (t_a, s_a, st_a), (t_b, s_b, st_b) = finish
+        frac = (course_m - s_a) / (s_b - s_a) if s_b > s_a else 1.0
+        elapsed = t_a + frac * (t_b - t_a) - course.t_mark
+        return course_m / elapsed, (st_a + frac * (st_b - st_a)) / elapsed
+    t, along, true_along = course.previous
+    elapsed = t - course.t_mark
+    return (along / elapsed, true_along / elapsed) if elapsed > 0 else (0.0, 0.0)
 
 
 def run_trial(params: Mapping[str, object], seed: int = 0, config: TrialConfig | None = None) -> TrialResult:

@@ -65,12 +65,15 @@ def _build_table() -> np.ndarray:
 
 
 COLOUR_TABLE = _build_table()
+_FLAT_TABLE = COLOUR_TABLE.reshape(-1)
 
 
 def segment(frame: np.ndarray) -> np.ndarray:
     """Colour class of every pixel of an RGB uint8 frame (h, w, 3) -> (h, w) uint8."""
-    q = frame >> 3
-    return COLOUR_TABLE[q[..., 0], q[..., 1], q[..., 2]]
+    r = frame[..., 0].astype(np.uint16) >> 3
+    g = frame[..., 1].astype(np.uint16) >> 3
+    index = (r << 10) | (g << 5) | (frame[..., 2] >> 3)  # one flat index: faster than three index arrays
+    return _FLAT_TABLE[index]
 
 
 @dataclass(frozen=True)
@@ -98,19 +101,38 @@ class Blob:
         return (self.left + self.right + 1) / 2, (self.top + self.bottom + 1) / 2
 
 
-def blobs(classes: np.ndarray, colour: int) -> list[Blob]:
-    """Connected blobs (8-connected) of one colour class with at least MIN_BLOB_PIXELS pixels."""
-    mask = classes == colour
-    labels, n = ndimage.label(mask, structure=np.ones((3, 3)))
-    if n == 0:
+_EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
+
+
+def _box(rows: np.ndarray, cols: np.ndarray, colour: int) -> Blob:
+    return Blob(colour, int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max()), int(rows.size))
+
+
+def landmark_regions(classes: np.ndarray) -> list[dict[int, Blob]]:
+    """Connected regions (8-connected) of the landmark colours (yellow, sky-blue, pink) taken together, each
+    as the bounding box of every colour in it with at least MIN_BLOB_PIXELS pixels. A beacon's two bands
+    touch, so a beacon is one region holding pink and a goal colour."""
+    mask = (classes >= YELLOW) & (classes <= PINK)
+    if not mask.any():
         return []
-    counts = np.bincount(labels.ravel(), minlength=n + 1)
-    out = []
+    labels, _ = ndimage.label(mask, structure=_EIGHT_CONNECTED)
+    regions = []
     for i, sl in enumerate(ndimage.find_objects(labels), start=1):
-        if sl is not None and counts[i] >= MIN_BLOB_PIXELS:
-            rows, cols = sl
-            out.append(Blob(colour, rows.start, rows.stop - 1, cols.start, cols.stop - 1, int(counts[i])))
-    return out
+        if sl is None:
+            continue
+        rows, cols = np.nonzero(labels[sl] == i)
+        if rows.size < MIN_BLOB_PIXELS:
+            continue
+        colours = classes[sl][rows, cols]
+        rows, cols = rows + sl[0].start, cols + sl[1].start
+        region = {}
+        for colour in (YELLOW, SKYBLUE, PINK):
+            take = colours == colour
+            if np.count_nonzero(take) >= MIN_BLOB_PIXELS:
+                region[colour] = _box(rows[take], cols[take], colour)
+        if region:
+            regions.append(region)
+    return regions
 
 
 @dataclass(frozen=True)
@@ -135,13 +157,6 @@ def landmark_positions() -> dict[str, tuple[float, float]]:
 
 
 _BEACON_BY_BANDS = {(b.top, b.bottom): b.name for b in field.BEACONS}
-_COLOUR_NAME = {YELLOW: "yellow", SKYBLUE: "skyblue", PINK: "pink"}
-
-
-def _stacked(upper: Blob, lower: Blob) -> bool:
-    overlap = min(upper.right, lower.right) - max(upper.left, lower.left) + 1
-    gap = lower.top - upper.bottom
-    return overlap >= 0.6 * min(upper.width, lower.width) and -2 <= gap <= max(3, upper.height // 2)
 
 
 def _touches_edge(blob: Blob, shape: tuple[int, int]) -> bool:
@@ -187,47 +202,48 @@ class CameraModel:
 def observe(
     frame: np.ndarray, head_joints_rad: np.ndarray, camera: CameraModel | None = None
 ) -> list[Observation]:
-    """Every goal and beacon recognised in one RGB frame, as bearing and distance observations."""
+    """Every goal and beacon recognised in one RGB frame, as bearing and distance observations.
+
+    A region with pink and a goal colour is a beacon, named by which colour is on top; it is kept only if
+    the bands stack like a beacon's (about twice as tall as wide, the two bands of similar width), so a
+    goal seen behind a beacon does not pass for one. The largest region of one goal colour alone is that
+    goal. Landmarks cut by the image border are skipped: their size and centre would lie.
+    """
     camera = camera or CameraModel()
     classes = segment(frame)
-    found = {c: blobs(classes, c) for c in (YELLOW, SKYBLUE, PINK)}
-    used: set[int] = set()
     observations: list[Observation] = []
-    for pink in found[PINK]:
-        for colour in (YELLOW, SKYBLUE):
-            for other in found[colour]:
-                if id(other) in used:
-                    continue
-                if _stacked(pink, other):
-                    bands = ("pink", _COLOUR_NAME[colour])
-                    top, bottom = pink, other
-                elif _stacked(other, pink):
-                    bands = (_COLOUR_NAME[colour], "pink")
-                    top, bottom = other, pink
-                else:
-                    continue
-                used.add(id(other))
-                box = Blob(
-                    PINK,
-                    top.top,
-                    bottom.bottom,
-                    min(pink.left, other.left),
-                    max(pink.right, other.right),
-                    pink.pixels + other.pixels,
-                )
-                if _touches_edge(box, classes.shape):
-                    continue  # cut by the image border: size and centre would lie
-                observations.append(
-                    _beacon_observation(_BEACON_BY_BANDS[bands], box, head_joints_rad, camera)
-                )
-    for colour in (YELLOW, SKYBLUE):
-        goal_blobs = [b for b in found[colour] if id(b) not in used and b.pixels >= 40]
-        if goal_blobs:
-            big = max(goal_blobs, key=lambda b: b.pixels)
-            if big.top > 0 and big.bottom < classes.shape[0] - 1:
-                observations.append(
-                    _goal_observation(f"goal_{_COLOUR_NAME[colour]}", big, head_joints_rad, camera)
-                )
+    goals: dict[int, Blob] = {}
+    for region in landmark_regions(classes):
+        goal_colours = [c for c in (YELLOW, SKYBLUE) if c in region]
+        if PINK in region and goal_colours:
+            pink = region[PINK]
+            other = region[max(goal_colours, key=lambda c: region[c].pixels)]
+            top, bottom = (
+                (pink, other) if pink.top + pink.bottom < other.top + other.bottom else (other, pink)
+            )
+            box = Blob(
+                PINK,
+                top.top,
+                bottom.bottom,
+                min(top.left, bottom.left),
+                max(top.right, bottom.right),
+                top.pixels + bottom.pixels,
+            )
+            widths_match = min(top.width, bottom.width) >= 0.6 * max(top.width, bottom.width)
+            if not (widths_match and 1.2 <= box.height / box.width <= 3.5) or _touches_edge(
+                box, classes.shape
+            ):
+                continue
+            bands = (CLASS_NAMES[top.colour], CLASS_NAMES[bottom.colour])
+            observations.append(_beacon_observation(_BEACON_BY_BANDS[bands], box, head_joints_rad, camera))
+        elif len(goal_colours) == 1 and PINK not in region:
+            blob = region[goal_colours[0]]
+            if blob.pixels >= 40 and (blob.colour not in goals or blob.pixels > goals[blob.colour].pixels):
+                goals[blob.colour] = blob
+    for colour, blob in goals.items():
+        if blob.top > 0 and blob.bottom < classes.shape[0] - 1:
+            name = f"goal_{CLASS_NAMES[colour]}"
+            observations.append(_goal_observation(name, blob, head_joints_rad, camera))
     return observations
 
 

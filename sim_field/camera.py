@@ -58,20 +58,22 @@ class HeadCamera(_Renderer):
     """The robot's own camera: 56.9 x 45.2 degrees at 208 x 160, looking out of the head.
 
     Like a real CMOS camera its frames are noisy: every pixel gets sensor noise (standard deviation
-    ``noise_sd`` in 0-255 units) and every frame a small exposure change (``gain_sd``, relative). The noise
-    comes from the world's seeded generator, drawn once into a bank of noise frames (drawing 100 000 normal
-    numbers a frame would cost more than rendering it). The head's own motion while walking is in the image
-    anyway: the camera is rendered from the swaying head.
+    ``noise_sd`` in 0-255 units) and every frame a small exposure change (``gain_sd``, relative). Drawing
+    100 000 normal numbers a frame would cost more than rendering it, so the pixel noise is drawn once (from
+    ``noise_seed``) into a bank of noise frames, and each frame takes one of them and its exposure from the
+    world's seeded generator: frames depend on the world's seed alone, however long the camera lives. The
+    head's own motion while walking is in the image anyway: the camera is rendered from the swaying head.
     """
 
     NOISE_BANK = 8
 
-    def __init__(self, world: World, noise_sd: float = 5.0, gain_sd: float = 0.03) -> None:
+    def __init__(
+        self, world: World, noise_sd: float = 5.0, gain_sd: float = 0.03, noise_seed: int = 0
+    ) -> None:
         super().__init__(world, ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)
         shape = (self.NOISE_BANK, ers7.CAMERA_HEIGHT, ers7.CAMERA_WIDTH, 3)
-        self._noise = (
-            np.round(world.rng.normal(0.0, noise_sd, shape)).astype(np.int16) if noise_sd > 0 else None
-        )
+        bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
+        self._noise = None if bank is None else np.round(bank).astype(np.int16)
         self._gain_sd = gain_sd
 
     def frame(self) -> np.ndarray:
@@ -81,11 +83,12 @@ class HeadCamera(_Renderer):
             return image
         rng = self.world.rng
         noisy = image.astype(np.int16)
-        if self._gain_sd > 0:
-            noisy = (noisy * (1.0 + rng.normal(0.0, self._gain_sd))).astype(np.int16)
+        if self._gain_sd > 0:  # exposure in integer arithmetic (gain in 1/64 steps): float costs 5x more
+            noisy *= np.int16(round(64 * (1.0 + rng.normal(0.0, self._gain_sd))))
+            noisy >>= 6
         if self._noise is not None:
             noisy += self._noise[rng.integers(self.NOISE_BANK)]
-        return np.clip(noisy, 0, 255).astype(np.uint8)
+        return np.clip(noisy, 0, 255, out=noisy).astype(np.uint8)
 
 
 class FollowCamera(_Renderer):

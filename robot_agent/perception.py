@@ -1,0 +1,142 @@
+"""The robot's own sense of where it is and whether it stands: vision, localisation, head control, IMU.
+
+``Perception`` is what a real Aibo runs beside its walk: every control step it integrates the walk's
+odometry into the pose filter and points the head at the next landmark it expects to see; every camera
+frame it recognises landmarks and corrects the filter. ``FallDetector`` reads only the accelerometer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robot_agent import vision
+from robot_agent.localisation import PoseFilter, wrap
+from sim_field.camera import HeadCamera
+from sim_field.ers7 import HEAD_PAN_LIMIT_DEG, HEAD_TILT_LIMIT_DEG
+
+CAMERA_HEIGHT_M = 0.22  # about where the camera sits above the carpet while walking
+LANDMARK_CENTRE_HEIGHT_M = {"beacon": 0.30, "goal": 0.16}  # what the head aims at
+GLANCE_S = 0.4  # how long the head stays on one landmark before it looks at the next
+MAX_PAN_RAD = math.radians(80.0)  # landmarks further round than this are not looked for
+
+
+class HeadController:
+    """Looks at the landmarks the robot expects around it, one after the other, GLANCE_S each.
+
+    From the pose estimate it predicts each landmark's bearing; those within reach of the pan joint are
+    visited in order of bearing, so the head sweeps between them like an Aibo's does while it walks.
+    """
+
+    def __init__(self, landmarks: dict[str, tuple[float, float]]) -> None:
+        self.landmarks = landmarks
+        self._index = -1
+        self._next_switch_s = 0.0
+        self.target: str | None = None
+
+    def head_targets(self, pose: tuple[float, float, float], time_s: float) -> np.ndarray:
+        """Neck tilt, head pan, head tilt targets (rad) for the current pose estimate."""
+        x, y, heading = pose
+        visible = []
+        for name, (lx, ly) in self.landmarks.items():
+            bearing = wrap(math.atan2(ly - y, lx - x) - heading)
+            if abs(bearing) < MAX_PAN_RAD:
+                visible.append((bearing, name, math.hypot(lx - x, ly - y)))
+        if not visible:
+            self.target = None
+            return np.zeros(3)
+        visible.sort()
+        if time_s >= self._next_switch_s:
+            self._index += 1
+            self._next_switch_s = time_s + GLANCE_S
+        bearing, self.target, distance = visible[self._index % len(visible)]
+        height = LANDMARK_CENTRE_HEIGHT_M["beacon" if self.target.startswith("beacon") else "goal"]
+        tilt = math.atan2(height - CAMERA_HEIGHT_M, distance)
+        pan_lim, tilt_lim = np.radians(HEAD_PAN_LIMIT_DEG), np.radians(HEAD_TILT_LIMIT_DEG)
+        return np.array([0.0, np.clip(bearing, *pan_lim), np.clip(tilt, *tilt_lim)])
+
+
+class FallDetector:
+    """A fall seen by the accelerometer alone: gravity's direction, low-passed, tilted too far from the
+    body's z axis for long enough. Standing, the accelerometer reads +9.81 m/s^2 along body z."""
+
+    def __init__(self, tilt_deg: float = 55.0, hold_s: float = 0.15, time_constant_s: float = 0.08) -> None:
+        self.cos_tilt = math.cos(math.radians(tilt_deg))
+        self.hold_s = hold_s
+        self.time_constant_s = time_constant_s
+        self._gravity: np.ndarray | None = None
+        self._tilted_s = 0.0
+
+    def update(self, accelerometer_m_s2: np.ndarray, dt_s: float) -> bool:
+        """Feed one reading; True once the robot has been tilted over for hold_s."""
+        a = np.asarray(accelerometer_m_s2, dtype=float)
+        if self._gravity is None:
+            self._gravity = a.copy()
+        else:
+            alpha = dt_s / (self.time_constant_s + dt_s)
+            self._gravity += alpha * (a - self._gravity)
+        norm = float(np.linalg.norm(self._gravity))
+        upright = norm > 1e-6 and self._gravity[2] / norm > self.cos_tilt
+        self._tilted_s = 0.0 if upright else self._tilted_s + dt_s
+        return self._tilted_s >= self.hold_s
+
+
+@dataclass
+class Sighting:
+    """One camera frame's recognised landmarks, for videos and diagnostics."""
+
+    time_s: float
+    frame: np.ndarray
+    observations: list[vision.Observation] = field(default_factory=list)
+
+
+class Perception:
+    """Vision-based self-localisation while walking: odometry predicts, landmarks correct, the head looks.
+
+    ``start_pose`` is where the robot believes it was placed (x m, y m, heading rad) and ``start_sd`` how
+    sure it is. ``camera_every`` is the number of control steps between camera frames. The camera belongs
+    to the caller (a renderer costs milliseconds to make, so a trial runner keeps one for its world).
+    """
+
+    def __init__(
+        self,
+        camera: HeadCamera,
+        start_pose: tuple[float, float, float],
+        start_sd: tuple[float, float, float],
+        camera_every: int,
+        keep_frames: bool = False,
+    ) -> None:
+        self.landmarks = vision.landmark_positions()
+        self.filter = PoseFilter(self.landmarks, start_pose, start_sd)
+        self.head = HeadController(self.landmarks)
+        self.camera = camera
+        self.camera_model = vision.CameraModel()
+        self.camera_every = camera_every
+        self.keep_frames = keep_frames
+        self.sightings: list[Sighting] = []
+        self.observations = 0
+        self._step = 0
+        self._head_targets = np.zeros(3)
+
+    def step(self, forward_m: float, time_s: float, head_joints_rad: np.ndarray) -> np.ndarray:
+        """One control step: odometry ``forward_m`` (m along the body's x), maybe a camera frame; returns
+        the head joint targets to command."""
+        self.filter.predict(forward_m, 0.0, 0.0)
+        if self._step % self.camera_every == 0:
+            frame = self.camera.frame()
+            seen = vision.observe(frame, head_joints_rad, self.camera_model)
+            for observation in seen:
+                self.filter.update(observation)
+            self.observations += len(seen)
+            if self.keep_frames:
+                self.sightings.append(Sighting(time_s, frame, seen))
+            self._head_targets = self.head.head_targets(self.filter.pose, time_s)  # re-aimed once a frame
+        self._step += 1
+        return self._head_targets
+
+    def position(self) -> tuple[float, float]:
+        """The estimated position (x, y), m."""
+        x, y, _ = self.filter.pose
+        return x, y
