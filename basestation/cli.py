@@ -11,9 +11,9 @@ from types import FrameType
 import typer
 from rich.console import Console
 
+from basestation import link
 from basestation.display import make_display
 from basestation.evolution import AgentsLost, Evolution, Network, new_config
-from basestation.link import LinkError
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from protocol.transport import DEFAULT_ENDPOINT, basestation_settings, local_connect_endpoint
 
@@ -51,8 +51,9 @@ def _run_id(name: str) -> str:
 def _network(
     listen: list[str] | None, zenoh_config: Path | None, agents: int, lease_s: float, pace: float
 ) -> Network:
-    """The session's network options, validated (ProtocolError with the reason)."""
+    """The session's network options, validated (ProtocolError or LinkError with the reason)."""
     settings = basestation_settings(listen, zenoh_config)
+    link.zenoh_config(settings)  # LinkError now rather than after the run directory exists
     connect = local_connect_endpoint((listen or [DEFAULT_ENDPOINT])[0]) if agents else ""
     return Network(settings, agents=agents, connect=connect, agent_pace=pace, lease_s=lease_s)
 
@@ -72,7 +73,7 @@ def _drive(run: RunDir, network: Network) -> None:
         except KeyboardInterrupt:
             display.message(f"stopped; the run is resumable: basestation resume {run.path}")
             raise typer.Exit(130) from None
-        except (LinkError, FileNotFoundError, AgentsLost) as exc:
+        except (link.LinkError, FileNotFoundError, AgentsLost) as exc:
             raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
     _print_results(run, summary)
 
@@ -131,7 +132,7 @@ def evolve(
             zenoh_config=None if zenoh_config is None else str(zenoh_config),
         )
         run = RunDir.create(path, config)
-    except ValueError as exc:  # ProtocolError included
+    except (ValueError, link.LinkError) as exc:  # ProtocolError included
         raise _fail(exc) from None
     _drive(run, network)
 
@@ -160,7 +161,7 @@ def resume(
             config.get("lease_s", 30.0) if lease_s is None else lease_s,
             float(config.get("agent_pace", 0.0)),
         )
-    except (ValueError, KeyError) as exc:
+    except (ValueError, KeyError, link.LinkError) as exc:
         raise _fail(f"cannot resume {run_dir}: {exc}") from None
     _drive(run, network)
 

@@ -157,10 +157,12 @@ class Evolution:
             dispatcher.finish()
             self._pump(dispatcher, link, agents)
         finally:
-            agents.stop()
-            self._pump(dispatcher, link, None)
-            link.close()
-            self.run_dir.log("session ended")
+            try:
+                agents.stop()  # they may still submit: the link stays open until they are gone
+                self._pump(dispatcher, link, None)
+            finally:
+                link.close()
+                self.run_dir.log("session ended")
         return self._write_outputs()
 
     def _items(self, vectors: list) -> list[Pending]:

@@ -47,6 +47,7 @@ from protocol import (
 )
 
 REQUEUE_CODES = ("unknown_gait_kind", "unknown_robot")
+FINISHED_RETRY_S = 1.0  # agents of a finished run look for the next one at this pace
 
 
 class Rejected(Exception):
@@ -225,7 +226,7 @@ class Dispatcher:
         agent, announce = request.agent_id, request.announce
         with self._lock:
             if self._finished:
-                return Idle(retry_after_s=self.retry_after_s, done=True)
+                return Idle(retry_after_s=max(self.retry_after_s, FINISHED_RETRY_S), done=True)
             now = self._clock()
             self._expire(now)
             given_up = self._release(lambda e: e.holder == agent)

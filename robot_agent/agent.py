@@ -53,6 +53,10 @@ MAX_IDLE_S = 60.0  # never sleep longer than this on an Idle's advice
 log = logging.getLogger("robot_agent")
 
 
+class AgentError(RuntimeError):
+    """The agent cannot start: a bad Zenoh configuration, or a session that cannot be opened."""
+
+
 def default_agent_id() -> str:
     """hostname-pid, with characters outside the id pattern replaced by '-' (at most 64)."""
     raw = f"{socket.gethostname()}-{os.getpid()}"
@@ -67,10 +71,13 @@ def _software_version() -> str:
 
 
 def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
-    """The zenoh.Config for settings (insert_json5 takes JSON text)."""
-    config = zenoh.Config.from_json5(settings.base_json5) if settings.base_json5 else zenoh.Config()
-    for path, value in settings.inserts.items():
-        config.insert_json5(path, json.dumps(value))
+    """The zenoh.Config for settings (insert_json5 takes JSON text); AgentError if Zenoh refuses it."""
+    try:
+        config = zenoh.Config.from_json5(settings.base_json5) if settings.base_json5 else zenoh.Config()
+        for path, value in settings.inserts.items():
+            config.insert_json5(path, json.dumps(value))
+    except zenoh.ZError as exc:
+        raise AgentError(f"invalid Zenoh configuration: {exc}") from None
     return config
 
 
@@ -266,7 +273,7 @@ def run_agent(settings: ZenohSettings, agent_id: str, stop: threading.Event, *, 
     """Open the session (in a thread: with connect retry, open blocks until the base station is up, and
     only a thread keeps SIGTERM answerable), serve until stop, close everything."""
     config = zenoh_config(settings)
-    box: list[zenoh.Session | BaseException] = []
+    box: list[zenoh.Session | zenoh.ZError] = []
 
     def opener() -> None:
         try:
@@ -282,8 +289,8 @@ def run_agent(settings: ZenohSettings, agent_id: str, stop: threading.Event, *, 
     if not box:
         log.info("stopped before the session opened")
         return
-    if isinstance(box[0], BaseException):
-        raise box[0]
+    if isinstance(box[0], zenoh.ZError):
+        raise AgentError(f"cannot open the Zenoh session: {box[0]}")
     session = box[0]
     try:
         with session.liveliness().declare_token(agent_token_key(agent_id)):

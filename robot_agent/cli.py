@@ -105,7 +105,7 @@ def run(
 
     from protocol import check_id
     from protocol.transport import agent_settings
-    from robot_agent.agent import default_agent_id, run_agent, watch_parent
+    from robot_agent.agent import AgentError, default_agent_id, run_agent, watch_parent
 
     try:
         settings = agent_settings(connect, zenoh_config)
@@ -119,4 +119,8 @@ def run(
         signal.signal(signum, lambda *_: stop.set())
     if parent_pid is not None:
         watch_parent(parent_pid, stop)
-    run_agent(settings, agent_id, stop, pace=pace)
+    try:
+        run_agent(settings, agent_id, stop, pace=pace)
+    except AgentError as exc:
+        err.print(f"[red]error:[/red] {exc}", soft_wrap=True, highlight=False)
+        raise typer.Exit(1) from None

@@ -74,3 +74,13 @@ def test_a_killed_base_station_resumes_with_every_acknowledged_result(tmp_path, 
     checkpoint = json.loads((run_dir / "checkpoint.json").read_text())
     assert checkpoint["generation"] == GENERATIONS
     assert wait_until(lambda: not procs._agents_on_port(), 10, "the first session's agents to exit")
+
+    # the same seed stream: an uninterrupted run of the same seed walks the same gaits at the same speeds
+    straight = tmp_path / "straight"
+    proc = procs.basestation(*evolve_args(straight, procs.endpoint), name="straight")
+    assert procs.wait(proc, 25, "straight") == 0, procs.log("straight")
+
+    def key(r):
+        return r["candidate_id"], r["params"], r["seed"], r["speed_m_s"]
+
+    assert sorted(map(key, read_records(straight))) == sorted(map(key, records))

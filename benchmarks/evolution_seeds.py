@@ -1,0 +1,96 @@
+"""The issue's target, end to end: `basestation evolve` over Zenoh with local agents, for seeds 1..5.
+
+Usage: python benchmarks/evolution_seeds.py [--seeds 1 2 3 4 5] [--generations 24] [--agents 2]
+       [--target 0.43] [--keep DIR] [-- EXTRA_EVOLVE_OPTIONS ...]
+
+Each seed runs as its own `basestation evolve --agents A --generations G --seed S` process with a fresh run
+directory and a free loopback port; the wall time is the whole process's, start-up included. Prints a table
+of seed, initial and best speed, evaluations and wall time, and how many seeds reached the target (the
+issue asks for best >= 0.43 m/s in at least 4 of 5 seeds, each under 60 s on a 2-core machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+BASESTATION = Path(sys.executable).parent / "basestation"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def evolve(seed: int, args: argparse.Namespace, root: Path) -> dict:
+    """Run one seed; its summary.json plus the process's wall time and exit code."""
+    run_dir = root / f"seed{seed}"
+    argv = [str(BASESTATION), "evolve", "--agents", str(args.agents), "--generations", str(args.generations)]
+    argv += ["--seed", str(seed), "--run-dir", str(run_dir), "--listen", f"tcp/127.0.0.1:{free_port()}"]
+    started = time.monotonic()
+    proc = subprocess.run([*argv, *args.extra], capture_output=True, text=True, check=False)
+    wall_s = time.monotonic() - started
+    if proc.returncode != 0:
+        print(
+            f"seed {seed}: basestation exited {proc.returncode}\n{proc.stdout[-2000:]}{proc.stderr[-2000:]}"
+        )
+        return {"seed": seed, "wall_s": wall_s, "returncode": proc.returncode}
+    summary = json.loads((run_dir / "summary.json").read_text())
+    return {**summary, "seed": seed, "wall_s": wall_s, "returncode": 0}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
+    parser.add_argument("--generations", type=int, default=24)
+    parser.add_argument("--agents", type=int, default=2)
+    parser.add_argument("--target", type=float, default=0.43, help="best speed to reach, m/s")
+    parser.add_argument("--keep", type=Path, help="keep the run directories under this directory")
+    parser.add_argument("extra", nargs="*", help="more `basestation evolve` options, after --")
+    args = parser.parse_args()
+
+    with tempfile.TemporaryDirectory(prefix="evolution-seeds-") as tmp:
+        root = args.keep or Path(tmp)
+        root.mkdir(parents=True, exist_ok=True)
+        rows = [evolve(seed, args, root) for seed in args.seeds]
+
+    def cm(value: float | None) -> str:
+        return "-" if value is None else f"{100 * value:.1f}"
+
+    table = Table(title=f"basestation evolve --agents {args.agents} --generations {args.generations}")
+    for name in ("seed", "initial cm/s", "best cm/s", "evaluations", "wall s", "reached"):
+        table.add_column(name, justify="right")
+    reached = 0
+    for row in rows:
+        best = row.get("best_speed_m_s")
+        ok = best is not None and best >= args.target
+        reached += ok
+        table.add_row(
+            str(row["seed"]),
+            cm(row.get("initial_speed_m_s")),
+            cm(best),
+            str(row.get("evaluations", "-")),
+            f"{row['wall_s']:.1f}",
+            "yes" if ok else ("failed" if row["returncode"] else "no"),
+        )
+    console = Console()
+    console.print(table)
+    slowest = max(row["wall_s"] for row in rows)
+    console.print(
+        f"{reached} of {len(rows)} seeds reached {cm(args.target)} cm/s; "
+        f"slowest run {slowest:.1f} s of wall time"
+    )
+
+
+if __name__ == "__main__":
+    main()
