@@ -90,10 +90,10 @@ class Processes:
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
-        for pid in self._agents_on_port():
+        for pid in self.agents_on_port():
             os.kill(pid, signal.SIGKILL)
 
-    def _agents_on_port(self) -> list[int]:
+    def agents_on_port(self) -> list[int]:
         """Local agents a base station started for this test (they connect to our endpoint)."""
         pids = []
         for entry in Path("/proc").iterdir():

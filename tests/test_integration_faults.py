@@ -73,7 +73,7 @@ def test_a_killed_base_station_resumes_with_every_acknowledged_result(tmp_path, 
     assert "session started" in (run_dir / "events.log").read_text()
     checkpoint = json.loads((run_dir / "checkpoint.json").read_text())
     assert checkpoint["generation"] == GENERATIONS
-    assert wait_until(lambda: not procs._agents_on_port(), 10, "the first session's agents to exit")
+    assert wait_until(lambda: not procs.agents_on_port(), 10, "the first session's agents to exit")
 
     # the same seed stream: an uninterrupted run of the same seed walks the same gaits at the same speeds
     straight = tmp_path / "straight"
@@ -84,3 +84,20 @@ def test_a_killed_base_station_resumes_with_every_acknowledged_result(tmp_path, 
         return r["candidate_id"], r["params"], r["seed"], r["speed_m_s"]
 
     assert sorted(map(key, read_records(straight))) == sorted(map(key, records))
+
+
+def test_a_hung_agent_keeps_its_token_but_loses_its_lease(tmp_path, procs):
+    run_dir = tmp_path / "run"
+    station = procs.basestation(*evolve_args(run_dir, procs.endpoint, "--agents", "0", "--lease-s", "2"))
+    hung = procs.agent("hung", "--pace", "0.5")
+    wait_until(lambda: "walking g000-c00 attempt 1" in procs.log("hung"), 15, "the agent to take a candidate")
+    os.kill(
+        hung.pid, signal.SIGSTOP
+    )  # its transport stays up: only the lease deadline can free the candidate
+    procs.agent("fast")
+    assert procs.wait(station, 25) == 0, procs.log("basestation")
+    records, summary = check_complete(run_dir)
+    assert summary["redispatched"] >= 1
+    assert "lease expired for g000-c00; re-queued" in (run_dir / "events.log").read_text()
+    assert next(r for r in records if r["candidate_id"] == "g000-c00")["agent_id"] == "fast"
+    os.kill(hung.pid, signal.SIGCONT)

@@ -65,3 +65,16 @@ def test_bad_command_lines_exit_2_with_a_message(tmp_path):
     agent = cli("robot-agent", "run", "--id", "bad/id")
     assert agent.returncode == 2 and "--id must be" in agent.stderr
     assert not (tmp_path / "r").exists()
+
+
+def test_an_agent_started_first_serves_one_run_after_another(tmp_path, procs):
+    agent = procs.agent("early")  # no base station yet: it keeps trying to connect
+    for k in range(2):
+        run_dir = tmp_path / f"run{k}"
+        args = ["--generations", "2", "--population", "4", "--agents", "0", "--seed", str(k)]
+        station = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
+        assert procs.wait(station, 30) == 0, procs.log("basestation")
+        records = read_records(run_dir)
+        assert len(records) == 6 and {r["agent_id"] for r in records} == {"early"}
+    agent.terminate()
+    assert agent.wait(10) == 0
