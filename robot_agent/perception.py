@@ -14,6 +14,7 @@ import numpy as np
 
 from robot_agent import vision
 from robot_agent.localisation import PoseFilter, wrap
+from sim_field import Sensors
 from sim_field.camera import HeadCamera
 from sim_field.ers7 import HEAD_PAN_LIMIT_DEG, HEAD_TILT_LIMIT_DEG
 
@@ -120,10 +121,11 @@ class Perception:
         self._step = 0
         self._head_targets = np.zeros(3)
 
-    def step(self, forward_m: float, time_s: float, head_joints_rad: np.ndarray) -> np.ndarray:
-        """One control step: odometry ``forward_m`` (m along the body's x), maybe a camera frame; returns
-        the head joint targets to command."""
-        self.filter.predict(forward_m, 0.0, 0.0)
+    def step(self, forward_m: float, dt_s: float, time_s: float, sensors: Sensors) -> np.ndarray:
+        """One control step of dt_s: odometry ``forward_m`` (m along the body's x), the gyro's turn, maybe a
+        camera frame; returns the head joint targets to command."""
+        self.filter.predict(forward_m, sensors.gyro_rad_s[2] * dt_s, dt_s)
+        head_joints_rad = sensors.head_joints_rad
         if self._step % self.camera_every == 0:
             frame = self.camera.frame()
             seen = vision.observe(frame, head_joints_rad, self.camera_model)

@@ -174,7 +174,7 @@ class Trial:
             t = t_walk[k]
             sensors = world.sensors()
             if perception is not None:
-                head = perception.step(odometry_m[k], t, sensors.head_joints_rad)
+                head = perception.step(odometry_m[k], dt, t, sensors)
             if on_control_step is not None:
                 on_control_step(world, t)
             reason = world.diverged()

@@ -149,10 +149,10 @@ class Observation:
 
 
 def landmark_positions() -> dict[str, tuple[float, float]]:
-    """Field positions (x, y), m, of every landmark the robot knows by name (beacons and goal centres)."""
+    """Field positions (x, y), m, of every landmark the robot knows by name: the beacons' axes and the goal
+    mouths (what a goal's apparent height measures the distance to is its front crossbar)."""
     out = {b.name: (b.x, b.y) for b in field.BEACONS}
-    for goal, (x, y) in field.GOALS.items():
-        out[f"goal_{goal}"] = (x + math.copysign(field.GOAL_DEPTH / 2, x), y)
+    out.update({f"goal_{goal}": xy for goal, xy in field.GOALS.items()})
     return out
 
 
@@ -264,4 +264,4 @@ def _beacon_observation(name: str, box: Blob, head: np.ndarray, camera: CameraMo
 
 def _goal_observation(name: str, blob: Blob, head: np.ndarray, camera: CameraModel) -> Observation:
     bearing, distance = _locate(blob, FOCAL_PX * GOAL_HEIGHT_M / blob.height, head, camera)
-    return Observation(name, bearing, distance, math.radians(3.0), 0.15 * distance, blob)
+    return Observation(name, bearing, distance, math.radians(3.0), 0.25 * distance, blob)
