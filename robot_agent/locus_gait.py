@@ -9,8 +9,9 @@ unbounded speed. Foot targets go through the analytic IK (robot_agent.kinematics
 leg's reach is moved to the nearest reachable point along its ray, so every gait in the space yields joint
 targets within the joint limits.
 
-The engine is open loop: joint targets are a function of time alone, so a whole trial's targets are computed
-at once, vectorised.
+The engine is open loop: joint targets are a function of time alone, so ``start`` computes a whole trial's
+targets at once, vectorised, and ``targets`` only looks them up (robot_agent.engines describes the
+interface every walk engine offers the trial).
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ import numpy as np
 
 from protocol import LOCUS
 from robot_agent import kinematics
-from sim_field.ers7 import LEG_GEOMETRY, LEGS, joint_limits_rad
+from sim_field import Sensors
+from sim_field.ers7 import FOOT_RADIUS, LEG_GEOMETRY, LEGS, joint_limits_rad
 
 PHASE_OFFSET = {"lf": 0.0, "rh": 0.0, "rf": 0.5, "lh": 0.5}  # trot: diagonal pairs in phase
 
@@ -42,6 +44,7 @@ class LocusGait:
 
     def __init__(self, params: Mapping[str, object]) -> None:
         self.params = LOCUS.validate(params)
+        self._plan = np.empty((0, 4, 3))
 
     def locus(self, phase: np.ndarray, front: bool) -> tuple[np.ndarray, np.ndarray]:
         """Foot offset (x, z) from the locus centre, m, at phase in [0, 1) (0 = touch-down at the front)."""
@@ -101,3 +104,17 @@ class LocusGait:
     def standing_joints(self) -> np.ndarray:
         """Joint angles (4, 3), rad, of the neutral stance the gait starts from."""
         return self.joint_targets(np.zeros(1), np.zeros(1))[0]
+
+    def stance_height_m(self) -> float:
+        """Torso height above the carpet standing on the neutral stance, m (where the trial puts it)."""
+        p = self.params
+        return 0.5 * (p["front_height_m"] + p["rear_height_m"]) + FOOT_RADIUS
+
+    def start(self, times_s: np.ndarray, amplitudes: np.ndarray) -> None:
+        """Plan a trial: the joint targets at every control step's time and ramp amplitude."""
+        self._plan = self.joint_targets(times_s, amplitudes)
+
+    def targets(self, step: int, sensors: Sensors) -> np.ndarray:
+        """Joint targets (4, 3), rad, for control step ``step`` of the planned trial (open loop: the
+        sensors are not used)."""
+        return self._plan[step]

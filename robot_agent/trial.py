@@ -26,11 +26,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from robot_agent.locus_gait import LocusGait
+from robot_agent.engines import make_engine
 from robot_agent.perception import FallDetector, Perception
 from sim_field import World, build_world
 from sim_field.camera import HeadCamera
-from sim_field.ers7 import CONTROL_PERIOD_S, FOOT_RADIUS
+from sim_field.ers7 import CONTROL_PERIOD_S
 
 MEASURES = ("vision", "true")
 START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
@@ -125,31 +125,30 @@ class Trial:
         must_beat_m_s: float | None = None,
         on_control_step: Callable[[World, float], None] | None = None,
         keep_frames: bool = False,
+        kind: str = "locus",
     ) -> TrialResult:
-        """Walk one locus gait (ProtocolError if its parameters are bad) and measure it.
+        """Walk one gait of a kind (ProtocolError if the kind or its parameters are bad) and measure it.
 
         ``on_control_step(world, walk_time_s)`` is called after every control step (for videos, pushes);
         ``keep_frames`` keeps the head camera's frames and sightings on ``self.perception``.
         """
         started = time.perf_counter()
         cfg = self.config
-        gait = LocusGait(params)
+        engine = make_engine(kind, params)
         world = self.world
         rng = np.random.default_rng(seed)
         world.rng = np.random.default_rng(rng.integers(2**63))
         x0 = cfg.start[0] + rng.normal(0.0, cfg.placement_noise_m)
         y0 = cfg.start[1] + rng.normal(0.0, cfg.placement_noise_m)
         yaw0 = cfg.start[2] + rng.normal(0.0, cfg.placement_noise_rad)
-        p = gait.params
-        z0 = 0.5 * (p["front_height_m"] + p["rear_height_m"]) + FOOT_RADIUS + 0.003
-        world.place(gait.standing_joints(), np.zeros(3), x0, y0, z0, yaw0)
+        world.place(engine.standing_joints(), np.zeros(3), x0, y0, engine.stance_height_m() + 0.003, yaw0)
 
         dt = self.control_period_s
         walk_steps = round(cfg.time_limit_s / dt)
         t_walk = np.arange(1, walk_steps + 1) * dt
         amplitude = np.clip(t_walk / cfg.ramp_s, 0.0, 1.0) if cfg.ramp_s > 0 else np.ones_like(t_walk)
-        targets = gait.joint_targets(t_walk, amplitude)
-        odometry_m = amplitude * gait.nominal_speed_m_s() * dt  # what the walk engine believes it walks
+        engine.start(t_walk, amplitude)
+        odometry_m = amplitude * engine.nominal_speed_m_s() * dt  # what the walk engine believes it walks
         for _ in range(round(cfg.settle_s / dt)):
             world.step(self.substeps)
 
@@ -167,9 +166,10 @@ class Trial:
         course: _Course | None = None
         cut, fell, detail, finish = "time", False, "", None
         head = np.zeros(3)
+        sensors = world.sensors()
         k = 0
         for k in range(walk_steps):
-            world.set_joint_targets(targets[k], head)
+            world.set_joint_targets(engine.targets(k, sensors), head)
             world.step(self.substeps)
             t = t_walk[k]
             sensors = world.sensors()
@@ -242,6 +242,8 @@ def _speeds(course: _Course | None, finish, course_m: float) -> tuple[float, flo
     return (along / elapsed, true_along / elapsed) if elapsed > 0 else (0.0, 0.0)
 
 
-def run_trial(params: Mapping[str, object], seed: int = 0, config: TrialConfig | None = None) -> TrialResult:
-    """One trial of a locus gait in a fresh world."""
-    return Trial(config).run(params, seed=seed)
+def run_trial(
+    params: Mapping[str, object], seed: int = 0, config: TrialConfig | None = None, kind: str = "locus"
+) -> TrialResult:
+    """One trial of a gait in a fresh world."""
+    return Trial(config).run(params, seed=seed, kind=kind)

@@ -1,0 +1,47 @@
+"""Walk engines: what turns a gait's parameters into joint targets, one control step at a time.
+
+Every engine offers the trial the same small interface (``WalkEngine``), so a new engine (the CPG of seed
+001, say) is one class and one line in ``ENGINES``. An engine is built from parameters that its gait space
+in ``protocol`` validates; bad parameters raise ProtocolError.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Protocol
+
+import numpy as np
+
+from protocol import ProtocolError, gait_space
+from robot_agent.locus_gait import LocusGait
+from sim_field import Sensors
+
+
+class WalkEngine(Protocol):
+    """What the trial needs of a walk engine. Angles in rad, lengths in m, times in s."""
+
+    def standing_joints(self) -> np.ndarray:
+        """Leg joint angles (4, 3) of the stance the robot is placed in before walking."""
+
+    def stance_height_m(self) -> float:
+        """Torso height above the carpet in that stance."""
+
+    def nominal_speed_m_s(self) -> float:
+        """The forward speed the engine means to walk at full amplitude: the walk's odometry."""
+
+    def start(self, times_s: np.ndarray, amplitudes: np.ndarray) -> None:
+        """Called once before walking with every control step's time and ramp-in amplitude (0..1)."""
+
+    def targets(self, step: int, sensors: Sensors) -> np.ndarray:
+        """Leg joint targets (4, 3) for control step ``step``, given what the robot senses now."""
+
+
+ENGINES: dict[str, type] = {"locus": LocusGait}
+
+
+def make_engine(kind: str, params: Mapping[str, object]) -> WalkEngine:
+    """The engine of a gait kind built from its parameters; ProtocolError for an unknown kind or bad ones."""
+    gait_space(kind)  # names the known kinds if this one is unknown
+    if kind not in ENGINES:
+        raise ProtocolError(f"no walk engine for gait kind {kind!r}; this agent runs {', '.join(ENGINES)}")
+    return ENGINES[kind](params)
