@@ -75,6 +75,8 @@ def _drive(run: RunDir, network: Network) -> None:
             raise typer.Exit(130) from None
         except (link.LinkError, FileNotFoundError, AgentsLost) as exc:
             raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
+        except ValueError as exc:  # a run directory whose checkpoint and results disagree
+            raise _fail(f"cannot continue {run.path}: {exc}") from None
     _print_results(run, summary)
 
 
