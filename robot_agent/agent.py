@@ -94,12 +94,8 @@ class Agent:
         trial: Trial | None = None,
         pace: float = 0.0,
     ) -> None:
-        self.session, self.agent_id, self.stop, self.pace = (
-            session,
-            check_id("agent id", agent_id),
-            stop,
-            pace,
-        )
+        self.session, self.agent_id = session, check_id("agent id", agent_id)
+        self.stop, self.pace = stop, pace
         self.trial = trial or Trial()
         self.announce = Announce(
             agent_id=agent_id,
@@ -129,11 +125,16 @@ class Agent:
             key, payload = reply
             try:
                 run_id = run_id_from_key(key)
+            except ProtocolError as exc:
+                log.warning("work reply on a foreign key: %s", exc)
+                run_id = None
+                self._pause()
+                continue
+            try:
                 message = decode(payload, (Candidate, Idle))
             except ProtocolError as exc:
                 log.warning("unreadable work reply on %s: %s", key, exc)
-                if run_id is not None:
-                    self._submit(run_id, self._error(run_id, None, "bad_message", str(exc)), GET_TIMEOUT_S)
+                self._submit(run_id, self._error(run_id, None, "bad_message", str(exc)), GET_TIMEOUT_S)
                 self._pause()
                 continue
             self._backoff = BACKOFF_S[0]
