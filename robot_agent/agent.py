@@ -20,6 +20,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 import zenoh
 
+import sim_field
 from protocol import (
     ANY_RUN_WORK,
     Ack,
@@ -41,10 +42,11 @@ from protocol import (
     work_key,
 )
 from protocol.transport import ZenohSettings
+from robot_agent.engines import ENGINES
 from robot_agent.trial import Trial, TrialConfig
 
-GAIT_KINDS = ("locus",)  # the walk engines Trial runs
-ROBOTS = ("ers7",)  # the robot models Trial builds
+GAIT_KINDS = tuple(ENGINES)  # the walk engines Trial runs
+ROBOTS = sim_field.ROBOTS  # the robot models Trial builds
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
@@ -184,7 +186,9 @@ class Agent:
             )
             if config != self.trial.config:
                 self.trial.config = config  # same world, new course and limits
-            trial = self.trial.run(params, seed=settings.seed, must_beat_m_s=settings.must_beat_m_s)
+            trial = self.trial.run(
+                params, seed=settings.seed, must_beat_m_s=settings.must_beat_m_s, kind=candidate.gait_kind
+            )
         except Exception as exc:  # whatever the simulation raises, the agent reports it and goes on
             log.exception("trial of %s failed", cid)
             return self._error(run_id, cid, "trial_failed", f"{type(exc).__name__}: {exc}")
