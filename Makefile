@@ -14,7 +14,7 @@ $(BIN)/.installed: pyproject.toml
 setup: $(BIN)/.installed
 
 demo: setup
-	$(BIN)/robot-agent trial
+	$(BIN)/basestation evolve --agents 2 --generations 8
 
 test: setup
 	$(BIN)/ruff check .
