@@ -6,6 +6,11 @@ agent validates every candidate before it moves a joint and answers what it cann
 never by crashing. A missing or restarting base station (no reply, error replies) means: back off, ask
 again. SIGTERM (or the parent's death, with parent_pid) lets the current trial finish and submit, or abandons
 it while pacing, then undeclares the token and closes the session.
+
+Robot safety: before walking, the agent plans the walk engine's joint targets for every control step of the
+trial and refuses ("unsafe_gait") a candidate any of whose targets would leave the robot's joint limits. The
+engines keep their targets within the limits themselves; this is the net under them, as a real robot's
+servos would break before a simulated one complains.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import threading
 import time
 from importlib.metadata import PackageNotFoundError, version
 
+import numpy as np
 import zenoh
 
 import sim_field
@@ -30,6 +36,7 @@ from protocol import (
     Idle,
     ProtocolError,
     Result,
+    TrialSettings,
     WorkRequest,
     agent_token_key,
     announce_key,
@@ -42,8 +49,9 @@ from protocol import (
     work_key,
 )
 from protocol.transport import ZenohSettings
-from robot_agent.engines import ENGINES
+from robot_agent.engines import ENGINES, make_engine
 from robot_agent.trial import Trial, TrialConfig
+from sim_field.ers7 import CONTROL_PERIOD_S, LEG_JOINTS, LEGS, joint_limits_rad
 
 GAIT_KINDS = tuple(ENGINES)  # the walk engines Trial runs
 ROBOTS = sim_field.ROBOTS  # the robot models Trial builds
@@ -51,6 +59,7 @@ GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
 MAX_IDLE_S = 60.0  # never sleep longer than this on an Idle's advice
+LIMIT_TOLERANCE_RAD = 1e-6  # a target this far past a limit is rounding, not danger
 
 log = logging.getLogger("robot_agent")
 
@@ -81,6 +90,54 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
     except zenoh.ZError as exc:
         raise AgentError(f"invalid Zenoh configuration: {exc}") from None
     return config
+
+
+def _leg_limits() -> tuple[np.ndarray, np.ndarray]:
+    limits = joint_limits_rad()
+    low = np.array([[limits[f"{leg}_{j}"][0] for j in LEG_JOINTS] for leg in LEGS])
+    high = np.array([[limits[f"{leg}_{j}"][1] for j in LEG_JOINTS] for leg in LEGS])
+    return low, high
+
+
+def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings) -> str | None:
+    """Why the walk engine's joint targets for this trial would leave the robot's joint limits, or None.
+
+    The engine plans every control step of the trial (the time limit, with the trial's ramp-in) and is asked
+    for each step's targets with the sensors of a robot standing still; the standing pose is checked too.
+    """
+    low, high = _leg_limits()
+    engine = make_engine(kind, params)
+    standing = np.asarray(engine.standing_joints(), dtype=float)
+    times = np.arange(1, round(settings.time_limit_s / CONTROL_PERIOD_S) + 1) * CONTROL_PERIOD_S
+    ramp = np.clip(times / settings.ramp_s, 0.0, 1.0) if settings.ramp_s > 0 else np.ones_like(times)
+    engine.start(times, ramp)
+    sensors = sim_field.Sensors(
+        time_s=0.0,
+        leg_joints_rad=standing,
+        head_joints_rad=np.zeros(3),
+        accelerometer_m_s2=np.array([0.0, 0.0, 9.81]),
+        gyro_rad_s=np.zeros(3),
+        foot_contact=np.ones(4, dtype=bool),
+    )
+    steps = [(-1, standing)] + [(k, engine.targets(k, sensors)) for k in range(times.size)]
+    for step, targets in steps:
+        targets = np.asarray(targets, dtype=float)
+        if targets.shape != low.shape:
+            return f"the engine planned joint targets of shape {targets.shape}, not {low.shape}"
+        bad = (
+            ~np.isfinite(targets)
+            | (targets < low - LIMIT_TOLERANCE_RAD)
+            | (targets > high + LIMIT_TOLERANCE_RAD)
+        )
+        if bad.any():
+            leg, joint = (int(i) for i in np.argwhere(bad)[0])
+            name = f"{LEGS[leg]}_{LEG_JOINTS[joint]}"
+            when = "standing" if step < 0 else f"at t = {times[step]:.3f} s"
+            return (
+                f"joint target {name} = {targets[leg, joint]:.4f} rad {when} is outside its limits "
+                f"[{low[leg, joint]:.4f}, {high[leg, joint]:.4f}] rad"
+            )
+    return None
 
 
 class Agent:
@@ -175,6 +232,14 @@ class Agent:
             params = gait_space(candidate.gait_kind).validate(candidate.params)
         except ProtocolError as exc:
             return self._error(run_id, cid, "bad_gait", str(exc))
+        try:
+            unsafe = unsafe_targets(candidate.gait_kind, params, settings)
+        except Exception as exc:  # an engine that cannot even plan the walk fails the trial, not the agent
+            log.exception("planning %s failed", cid)
+            return self._error(run_id, cid, "trial_failed", f"planning the walk: {type(exc).__name__}: {exc}")
+        if unsafe is not None:
+            log.warning("refusing %s: %s", cid, unsafe)
+            return self._error(run_id, cid, "unsafe_gait", unsafe)
         started = time.monotonic()
         try:
             config = TrialConfig(
