@@ -5,8 +5,10 @@ Usage: python benchmarks/vision_accuracy.py [--seed N]
 Runs a fixed set of locus gaits from slow to fast (the default gait and variations of it, gaits that crab
 sideways or turn, gaits that wobble, and fast gaits the paper's GA evolved) through the standard vision
 trial, and prints per gait the speed the robot measured from its own position estimates, the ground-truth
-speed over the same interval, the error, and how far the robot drifted sideways. Targets (issue "vision
-based speed"): median absolute error <= 3%, worst <= 8%, over the trials that completed the course.
+speed over the same interval, the error, and how far the robot drifted sideways. The time limit and the
+course width are generous (40 s, 1.2 m either side) so that the slow and the crabbing gaits walk the whole
+course too: every gait counts. Targets (issue "vision based speed"): median absolute error <= 3%,
+worst <= 8%.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import argparse
 import statistics
 
 from protocol import LOCUS
-from robot_agent.trial import Trial
+from robot_agent.trial import Trial, TrialConfig
 
 D = LOCUS.defaults
 
@@ -32,9 +34,10 @@ GAITS: list[tuple[str, dict[str, float]]] = [
     ("duty 0.6", {"duty_factor": 0.6}),
     ("high front", {"front_height_m": 0.115}),
     ("low rear", {"rear_height_m": 0.09}),
-    ("crab: feet wide at the front", {"front_y_m": 0.04, "rear_y_m": -0.01}),
-    ("crab: feet wide at the rear", {"front_y_m": -0.01, "rear_y_m": 0.04}),
-    ("turning: front feet back", {"front_x_m": 0.0, "rear_x_m": -0.04}),
+    ("crab and turn: rear feet wide", {"front_y_m": -0.005, "rear_y_m": 0.025}),
+    ("veer: front feet wide", {"front_y_m": 0.03, "rear_y_m": 0.0}),
+    ("feet far apart", {"front_x_m": 0.04, "rear_x_m": -0.04}),
+    ("lifts unequal", {"front_lift_m": 0.01, "rear_lift_m": 0.035}),
     ("wobble: high lift, square locus", {"front_lift_m": 0.045, "rear_lift_m": 0.045, "locus_shape": 1.0}),
     ("wobble: short duty, high lift", {"duty_factor": 0.38, "front_lift_m": 0.04, "rear_lift_m": 0.04}),
     ("wobble: fast period, long stride", {"period_s": 0.35, "stride_m": 0.07}),
@@ -96,7 +99,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    trial = Trial()
+    trial = Trial(TrialConfig(time_limit_s=40.0, course_half_width_m=1.2))
     errors = []
     print(f"{'gait':36} {'vision cm/s':>11} {'true cm/s':>10} {'error':>7} {'drift cm':>8}  outcome")
     for label, changes in GAITS:
@@ -113,14 +116,13 @@ def main() -> None:
             if result.true_speed_m_s
             else 0.0
         )
-        if result.cut_reason is None:
-            errors.append(abs(error))
+        errors.append(abs(error))
         print(
             f"{label:36} {100 * result.speed_m_s:11.1f} {100 * result.true_speed_m_s:10.1f} "
             f"{100 * error:6.1f}% {100 * (drift[-1] - drift[0]):8.1f}  {outcome}"
         )
     print(
-        f"\n{len(errors)} of {len(GAITS)} trials completed the course; absolute error: median "
+        f"\n{len(GAITS)} gaits; absolute error: median "
         f"{100 * statistics.median(errors):.1f}% (target <= 3%), "
         f"worst {100 * max(errors):.1f}% (target <= 8%)"
     )

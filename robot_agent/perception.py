@@ -22,6 +22,7 @@ CAMERA_HEIGHT_M = 0.22  # about where the camera sits above the carpet while wal
 LANDMARK_CENTRE_HEIGHT_M = {"beacon": 0.30, "goal": 0.16}  # what the head aims at
 GLANCE_S = 0.4  # how long the head stays on one landmark before it looks at the next
 MAX_PAN_RAD = math.radians(80.0)  # landmarks further round than this are not looked for
+UP_TIME_CONSTANT_S = 0.3  # low-pass of the accelerometer that finds the vertical under a trot's jolts
 
 
 class HeadController:
@@ -120,15 +121,18 @@ class Perception:
         self.observations = 0
         self._step = 0
         self._head_targets = np.zeros(3)
+        self._gravity = np.array([0.0, 0.0, 9.81])  # low-passed accelerometer: the vertical, body frame
 
     def step(self, forward_m: float, dt_s: float, time_s: float, sensors: Sensors) -> np.ndarray:
         """One control step of dt_s: odometry ``forward_m`` (m along the body's x), the gyro's turn, maybe a
         camera frame; returns the head joint targets to command."""
         self.filter.predict(forward_m, sensors.gyro_rad_s[2] * dt_s, dt_s)
+        self._gravity += min(1.0, dt_s / UP_TIME_CONSTANT_S) * (sensors.accelerometer_m_s2 - self._gravity)
         head_joints_rad = sensors.head_joints_rad
         if self._step % self.camera_every == 0:
             frame = self.camera.frame()
-            seen = vision.observe(frame, head_joints_rad, self.camera_model)
+            up = self._gravity / np.linalg.norm(self._gravity)
+            seen = vision.observe(frame, head_joints_rad, self.camera_model, up)
             for observation in seen:
                 self.filter.update(observation)
             self.observations += len(seen)

@@ -37,9 +37,9 @@ WHITE_MAX_SATURATION = 0.12  # (max - min) / max
 MIN_BLOB_PIXELS = 6
 
 BEACON_COLOURED_HEIGHT_M = 2 * field.BEACON_BAND_HEIGHT  # the two bands: what the colour table sees
-BEACON_DIAMETER_M = 2 * field.BEACON_RADIUS
 GOAL_HEIGHT_M = field.GOAL_HEIGHT + field.GOAL_WALL  # walls plus crossbar
 
+UP = np.array([0.0, 0.0, 1.0])  # the body's z axis: the vertical when the body is level
 FOCAL_PX = (ers7.CAMERA_HEIGHT / 2) / math.tan(math.radians(ers7.CAMERA_FOVY_DEG) / 2)
 
 
@@ -192,17 +192,24 @@ class CameraModel:
         cam_axes = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # xyaxes="0 -1 0 0 0 1"
         return pos, r_head @ cam_axes
 
-    def point(self, column: float, row: float, depth_m: float, head_joints_rad: np.ndarray) -> np.ndarray:
-        """Body-frame point (3,), m, shown at pixel (column, row) at depth_m along the optical axis."""
+    def ray(self, column: float, row: float, head_joints_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The camera's position (3,) and the unit direction (3,) of pixel position (column, row) (0.5 =
+        middle of the first pixel), both in the body frame."""
         pos, rot = self.camera_in_body(head_joints_rad)
-        in_camera = depth_m * np.array([(column - self.cx) / FOCAL_PX, -(row - self.cy) / FOCAL_PX, -1.0])
-        return pos + rot @ in_camera
+        d = rot @ np.array([(column - self.cx) / FOCAL_PX, -(row - self.cy) / FOCAL_PX, -1.0])
+        return pos, d / np.linalg.norm(d)
 
 
 def observe(
-    frame: np.ndarray, head_joints_rad: np.ndarray, camera: CameraModel | None = None
+    frame: np.ndarray,
+    head_joints_rad: np.ndarray,
+    camera: CameraModel | None = None,
+    up: np.ndarray = UP,
 ) -> list[Observation]:
     """Every goal and beacon recognised in one RGB frame, as bearing and distance observations.
+
+    ``up`` is the vertical in the body frame (from the accelerometer: a walking body pitches by several
+    degrees, and distances are measured from elevation angles).
 
     A region with pink and a goal colour is a beacon, named by which colour is on top; it is kept only if
     the bands stack like a beacon's (about twice as tall as wide, the two bands of similar width), so a
@@ -235,7 +242,9 @@ def observe(
             ):
                 continue
             bands = (CLASS_NAMES[top.colour], CLASS_NAMES[bottom.colour])
-            observations.append(_beacon_observation(_BEACON_BY_BANDS[bands], box, head_joints_rad, camera))
+            observations.append(
+                _beacon_observation(_BEACON_BY_BANDS[bands], box, head_joints_rad, camera, up)
+            )
         elif len(goal_colours) == 1 and PINK not in region:
             blob = region[goal_colours[0]]
             if blob.pixels >= 40 and (blob.colour not in goals or blob.pixels > goals[blob.colour].pixels):
@@ -243,25 +252,45 @@ def observe(
     for colour, blob in goals.items():
         if blob.top > 0 and blob.bottom < classes.shape[0] - 1:
             name = f"goal_{CLASS_NAMES[colour]}"
-            observations.append(_goal_observation(name, blob, head_joints_rad, camera))
+            observations.append(_goal_observation(name, blob, head_joints_rad, camera, up))
     return observations
 
 
-def _locate(blob: Blob, depth_m: float, head: np.ndarray, camera: CameraModel) -> tuple[float, float]:
-    """Bearing (rad) and ground distance (m) from the body origin of the blob's centre at a depth."""
-    p = camera.point(*blob.centre, depth_m, head)
-    return math.atan2(p[1], p[0]), math.hypot(p[0], p[1])
+def _locate(
+    blob: Blob, height_m: float, beyond_m: float, head: np.ndarray, camera: CameraModel, up: np.ndarray
+) -> tuple[float, float]:
+    """Bearing (rad) and ground distance (m) from the body origin of a vertical landmark that fills the
+    blob's rows with ``height_m``, located ``beyond_m`` behind its visible face.
+
+    A vertical segment of height H at horizontal distance D from the camera spans elevations with
+    tan(top) - tan(bottom) = H / D, whatever way the camera looks; elevations are taken against ``up``.
+    """
+    column = (blob.left + blob.right + 1) / 2
+    pos, top = camera.ray(column, blob.top, head)
+    _, bottom = camera.ray(column, blob.bottom + 1, head)
+    _, centre = camera.ray(*blob.centre, head)
+
+    def tan_elevation(d: np.ndarray) -> float:
+        vertical = float(d @ up)
+        return vertical / math.sqrt(max(1.0 - vertical * vertical, 1e-12))
+
+    distance = height_m / max(tan_elevation(top) - tan_elevation(bottom), 1e-6) + beyond_m
+    level = centre - (centre @ up) * up
+    point = pos + distance * level / np.linalg.norm(level)
+    return math.atan2(point[1], point[0]), math.hypot(point[0], point[1])
 
 
-def _beacon_observation(name: str, box: Blob, head: np.ndarray, camera: CameraModel) -> Observation:
-    # depth of the facing surface from the two-band height (the width is a second, noisier estimate), then
-    # one radius further to the beacon's axis
-    by_height = FOCAL_PX * BEACON_COLOURED_HEIGHT_M / box.height
-    by_width = FOCAL_PX * BEACON_DIAMETER_M / box.width
-    bearing, distance = _locate(box, (2 * by_height + by_width) / 3 + field.BEACON_RADIUS, head, camera)
-    return Observation(name, bearing, distance, math.radians(2.0), 0.06 * distance, box)
+def _beacon_observation(
+    name: str, box: Blob, head: np.ndarray, camera: CameraModel, up: np.ndarray
+) -> Observation:
+    # the two bands' height gives the distance to the facing surface, one radius more to the beacon's axis;
+    # the width is not used: the cylinder's shaded flanks fall out of the colour table, so it reads small
+    bearing, distance = _locate(box, BEACON_COLOURED_HEIGHT_M, field.BEACON_RADIUS, head, camera, up)
+    return Observation(name, bearing, distance, math.radians(2.0), 0.05 * distance, box)
 
 
-def _goal_observation(name: str, blob: Blob, head: np.ndarray, camera: CameraModel) -> Observation:
-    bearing, distance = _locate(blob, FOCAL_PX * GOAL_HEIGHT_M / blob.height, head, camera)
-    return Observation(name, bearing, distance, math.radians(3.0), 0.25 * distance, blob)
+def _goal_observation(
+    name: str, blob: Blob, head: np.ndarray, camera: CameraModel, up: np.ndarray
+) -> Observation:
+    bearing, distance = _locate(blob, GOAL_HEIGHT_M, 0.0, head, camera, up)
+    return Observation(name, bearing, distance, math.radians(8.0), 3.0 * distance, blob)
