@@ -1,4 +1,4 @@
-"""Self-localisation from the head camera: the filter finds the robot from a wrong guess, and the time cuts."""
+"""Self-localisation from the head camera: the filter finds the robot from a wrong guess; the time cuts."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from protocol import LOCUS
-from robot_agent.locus_gait import LocusGait
 from robot_agent.localisation import PoseFilter
+from robot_agent.locus_gait import LocusGait
 from robot_agent.perception import FallDetector, Perception
 from robot_agent.trial import Trial, TrialConfig
 from robot_agent.vision import Observation, landmark_positions
