@@ -34,6 +34,7 @@ from sim_field.ers7 import CONTROL_PERIOD_S
 
 MEASURES = ("vision", "true")
 START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
+DIVERGENCE_CHECK_EVERY = 5  # control steps between checks that the simulation is still sound (40 ms)
 
 
 @dataclass(frozen=True)
@@ -177,7 +178,7 @@ class Trial:
                 head = perception.step(odometry_m[k], dt, t, sensors)
             if on_control_step is not None:
                 on_control_step(world, t)
-            reason = world.diverged()
+            reason = world.diverged() if k % DIVERGENCE_CHECK_EVERY == 0 else None
             if reason:
                 cut, detail = "diverged", reason
                 break

@@ -113,9 +113,15 @@ def landmark_regions(classes: np.ndarray) -> list[dict[int, Blob]]:
     as the bounding box of every colour in it with at least MIN_BLOB_PIXELS pixels. A beacon's two bands
     touch, so a beacon is one region holding pink and a goal colour."""
     mask = (classes >= YELLOW) & (classes <= PINK)
-    if not mask.any():
+    rows_any, cols_any = mask.any(axis=1), mask.any(axis=0)
+    if not rows_any.any():
         return []
-    labels, _ = ndimage.label(mask, structure=_EIGHT_CONNECTED)
+    # label only the rows and columns that hold landmark colours: most of a frame is carpet and sky
+    r0, r1 = np.flatnonzero(rows_any)[[0, -1]]
+    c0, c1 = np.flatnonzero(cols_any)[[0, -1]]
+    crop = mask[r0 : r1 + 1, c0 : c1 + 1]
+    crop_classes = classes[r0 : r1 + 1, c0 : c1 + 1]
+    labels, _ = ndimage.label(crop, structure=_EIGHT_CONNECTED)
     regions = []
     for i, sl in enumerate(ndimage.find_objects(labels), start=1):
         if sl is None:
@@ -123,8 +129,8 @@ def landmark_regions(classes: np.ndarray) -> list[dict[int, Blob]]:
         rows, cols = np.nonzero(labels[sl] == i)
         if rows.size < MIN_BLOB_PIXELS:
             continue
-        colours = classes[sl][rows, cols]
-        rows, cols = rows + sl[0].start, cols + sl[1].start
+        colours = crop_classes[sl][rows, cols]
+        rows, cols = rows + sl[0].start + r0, cols + sl[1].start + c0
         region = {}
         for colour in (YELLOW, SKYBLUE, PINK):
             take = colours == colour
@@ -192,12 +198,11 @@ class CameraModel:
         cam_axes = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # xyaxes="0 -1 0 0 0 1"
         return pos, r_head @ cam_axes
 
-    def ray(self, column: float, row: float, head_joints_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The camera's position (3,) and the unit direction (3,) of pixel position (column, row) (0.5 =
-        middle of the first pixel), both in the body frame."""
-        pos, rot = self.camera_in_body(head_joints_rad)
-        d = rot @ np.array([(column - self.cx) / FOCAL_PX, -(row - self.cy) / FOCAL_PX, -1.0])
-        return pos, d / np.linalg.norm(d)
+    def ray(self, column: float, row: float, rotation: np.ndarray) -> np.ndarray:
+        """Unit direction (3,) in the body frame of pixel position (column, row) (0.5 = middle of the first
+        pixel), for the camera rotation that ``camera_in_body`` gives."""
+        d = rotation @ np.array([(column - self.cx) / FOCAL_PX, -(row - self.cy) / FOCAL_PX, -1.0])
+        return d / np.linalg.norm(d)
 
 
 def observe(
@@ -266,9 +271,10 @@ def _locate(
     tan(top) - tan(bottom) = H / D, whatever way the camera looks; elevations are taken against ``up``.
     """
     column = (blob.left + blob.right + 1) / 2
-    pos, top = camera.ray(column, blob.top, head)
-    _, bottom = camera.ray(column, blob.bottom + 1, head)
-    _, centre = camera.ray(*blob.centre, head)
+    pos, rotation = camera.camera_in_body(head)
+    top = camera.ray(column, blob.top, rotation)
+    bottom = camera.ray(column, blob.bottom + 1, rotation)
+    centre = camera.ray(*blob.centre, rotation)
 
     def tan_elevation(d: np.ndarray) -> float:
         vertical = float(d @ up)
