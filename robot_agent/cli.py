@@ -9,6 +9,7 @@ import typer
 from rich.console import Console
 
 from protocol import LOCUS, ProtocolError
+from robot_agent.trial import TrialConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 err = Console(stderr=True, soft_wrap=True)  # error lines stay whole, for people and scripts
@@ -28,6 +29,10 @@ def load_gait_file(path: Path) -> dict[str, float]:
         text = path.read_text()
     except OSError as exc:
         raise ProtocolError(f"cannot read gait file {str(path)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ProtocolError(
+            f"gait file {str(path)!r} is not UTF-8 text: {exc.reason} at byte {exc.start}"
+        ) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -46,30 +51,53 @@ def trial(
     seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
     video: Path | None = typer.Option(None, help="Write a video of the walk (.mp4 or .gif)."),
-    course_m: float = typer.Option(1.0, help="Length of the measured course, m."),
-    time_limit_s: float = typer.Option(12.0, help="Longest walk before the trial is cut, s."),
+    camera_video: Path | None = typer.Option(
+        None,
+        help="Write the head camera's view with the recognised landmarks and a map of the estimated "
+        "and the true path (.mp4 or .gif).",
+    ),
+    measure: str = typer.Option("vision", help="Where the robot's positions come from: vision or true."),
+    course_m: float = typer.Option(TrialConfig.course_m, help="Length of the measured course, m."),
+    time_limit_s: float = typer.Option(
+        TrialConfig.time_limit_s, help="Longest walk before the trial is cut, s."
+    ),
 ) -> None:
     """Run one speed trial of a gait (the default hand-tuned gait without --gait) and print the result."""
-    from robot_agent.trial import Trial, TrialConfig
+    from robot_agent.trial import Trial
 
     try:
         params = load_gait_file(gait) if gait else LOCUS.defaults
-        config = TrialConfig(course_m=course_m, time_limit_s=time_limit_s)
+        config = TrialConfig(
+            course_m=course_m,
+            time_limit_s=time_limit_s,
+            measure=measure,
+            camera_hz=TrialConfig.camera_hz if measure == "vision" or camera_video else 0.0,
+        )
+        for option, path in (("--video", video), ("--camera-video", camera_video)):
+            if path is not None and path.suffix.lower() not in (".mp4", ".gif"):
+                raise ValueError(f"{option} must end in .mp4 or .gif, got {path.name!r}")
     except (ProtocolError, ValueError) as exc:
         err.print(f"[red]error:[/red] {exc}")
         raise typer.Exit(2) from None
-    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
-        err.print(f"[red]error:[/red] --video must end in .mp4 or .gif, got {video.name!r}")
-        raise typer.Exit(2)
-    runner = Trial(config)
-    recorder = None
-    if video is not None:
-        from robot_agent.video import VideoRecorder
+    from robot_agent.video import CameraVideo, VideoRecorder
 
-        recorder = VideoRecorder(runner.world)
-    result = runner.run(params, seed=seed, on_control_step=recorder)
-    if recorder is not None:
-        recorder.save(video)
+    runner = Trial(config)
+    hooks = []
+    if video is not None:
+        hooks.append(VideoRecorder(runner.world))
+    if camera_video is not None:
+        hooks.append(CameraVideo())
+
+    def every_hook(world, walk_time_s):
+        for hook in hooks:
+            hook(world, walk_time_s)
+
+    result = runner.run(params, seed=seed, on_control_step=every_hook, keep_frames=camera_video is not None)
+    for hook in hooks:
+        if isinstance(hook, VideoRecorder):
+            hook.save(video)
+        else:
+            hook.save(camera_video, runner.perception.sightings, config.camera_hz)
     if as_json:
         print(json.dumps(result.to_dict()))
         return
@@ -80,8 +108,9 @@ def trial(
         f"(true {result.true_speed_m_s * 100:.1f} cm/s), "
         f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s"
     )
-    if video is not None:
-        console.print(f"video written to {video}")
+    for path in (video, camera_video):
+        if path is not None:
+            console.print(f"video written to {path}")
 
 
 @app.command()

@@ -8,7 +8,7 @@ frame it recognises landmarks and corrects the filter. ``FallDetector`` reads on
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -87,11 +87,12 @@ class FallDetector:
 
 @dataclass
 class Sighting:
-    """One camera frame's recognised landmarks, for videos and diagnostics."""
+    """One camera frame, what was recognised in it and the pose believed after it, for videos."""
 
     time_s: float
     frame: np.ndarray
-    observations: list[vision.Observation] = field(default_factory=list)
+    observations: list[vision.Observation]
+    estimate: tuple[float, float, float]  # x m, y m, heading rad
 
 
 class Perception:
@@ -137,7 +138,7 @@ class Perception:
                 self.filter.update(observation)
             self.observations += len(seen)
             if self.keep_frames:
-                self.sightings.append(Sighting(time_s, frame, seen))
+                self.sightings.append(Sighting(time_s, frame, seen, self.filter.pose))
             self._head_targets = self.head.head_targets(self.filter.pose, time_s)  # re-aimed once a frame
         self._step += 1
         return self._head_targets

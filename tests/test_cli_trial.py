@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import imageio.v3 as iio
 import pytest
 
 from protocol import LOCUS
@@ -31,6 +32,15 @@ def test_a_best_gait_file_runs_and_a_video_is_written(tmp_path):
     proc = _run("--gait", str(gait), "--video", str(video), "--json", "--time-limit-s", "1.5", "--seed", "3")
     assert proc.returncode == 0, proc.stderr
     assert video.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+
+
+def test_camera_video_shows_the_robots_view_and_its_map(tmp_path):
+    video = tmp_path / "eyes.gif"
+    proc = _run("--camera-video", str(video), "--json", "--time-limit-s", "1.5")
+    assert proc.returncode == 0, proc.stderr
+    frames = iio.imread(video)
+    assert frames.shape[0] >= 40 and frames.shape[1:] == (320, 2 * 208 + 312, 3)  # view x2 beside the map
+    assert json.loads(proc.stdout)["duration_s"] == pytest.approx(1.5, abs=0.01)
 
 
 def _params(**changes):
