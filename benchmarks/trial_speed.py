@@ -1,11 +1,12 @@
-"""Real-time factor of a speed trial on one core: without a camera, and with vision at 30 camera frames/s.
+"""Real-time factor of a speed trial on one core: no camera, the head camera at 30 Hz, and vision at 30 Hz.
 
 Usage: python benchmarks/trial_speed.py [--repeats N] [--walk-s S]
 
 The process pins itself to one CPU and asks Mesa's llvmpipe for one render thread, so the figure is what
 one robot agent costs on one core. The real-time factor is simulated walking time over wall time of the
-whole trial (placement, settling, gait computation and stepping included). With the camera the robot also
-runs its vision and self-localisation on every frame (measure="vision"), as in an evolution.
+whole trial (placement, settling, gait computation and stepping included). "camera 30 Hz" renders the
+noisy head-camera frames only (the cost of seeing); "vision 30 Hz" also runs the robot's vision and
+self-localisation on every frame and measures the speed with them (measure="vision"), as in an evolution.
 """
 
 from __future__ import annotations
@@ -18,24 +19,45 @@ os.environ.setdefault("LP_NUM_THREADS", "1")  # one llvmpipe render thread: set 
 
 from protocol import LOCUS
 from robot_agent.trial import Trial, TrialConfig
+from sim_field.camera import HeadCamera
 
-TARGETS = {0.0: 50.0, 30.0: 15.0}  # camera Hz -> real-time factor the issue asks for
+# (label, camera Hz, the robot's vision on, real-time factor the issues ask for)
+MODES = (
+    ("no camera", 0.0, False, 50.0),
+    ("camera 30 Hz", 30.0, False, 15.0),
+    ("vision 30 Hz", 30.0, True, 15.0),
+)
 
 
-def real_time_factor(camera_hz: float, repeats: int, walk_s: float) -> tuple[float, float]:
+class _CameraOnly:
+    """Renders the (noisy) head camera at a rate and does nothing with the frames: rendering's own cost."""
+
+    def __init__(self, trial: Trial, hz: float) -> None:
+        self.camera = HeadCamera(trial.world)
+        self.every = max(1, round(1.0 / (hz * trial.control_period_s)))
+        self.step = 0
+
+    def __call__(self, world, walk_time_s) -> None:
+        if self.step % self.every == 0:
+            self.camera.frame()
+        self.step += 1
+
+
+def real_time_factor(camera_hz: float, vision: bool, repeats: int, walk_s: float) -> tuple[float, float]:
     """Median and worst real-time factor over ``repeats`` trials of the default gait walking ``walk_s``."""
     config = TrialConfig(
         course_m=10.0,
         course_half_width_m=5.0,
         time_limit_s=walk_s,
-        camera_hz=camera_hz,
-        measure="vision" if camera_hz > 0 else "true",
+        camera_hz=camera_hz if vision else 0.0,
+        measure="vision" if vision else "true",
     )
     trial = Trial(config)
-    trial.run(LOCUS.defaults, seed=0)  # warm up (renderer context, caches)
+    hook = _CameraOnly(trial, camera_hz) if camera_hz > 0 and not vision else None
+    trial.run(LOCUS.defaults, seed=0, on_control_step=hook)  # warm up (renderer context, caches)
     factors = []
     for seed in range(repeats):
-        result = trial.run(LOCUS.defaults, seed=seed)
+        result = trial.run(LOCUS.defaults, seed=seed, on_control_step=hook)
         factors.append((result.duration_s + config.settle_s) / result.wall_s)
     return statistics.median(factors), min(factors)
 
@@ -48,10 +70,9 @@ def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     print(f"trial real-time factor on one core ({args.repeats} trials of {args.walk_s:.0f} s, default gait)")
-    print(f"{'camera':>15} {'median':>8} {'worst':>8} {'target':>8}")
-    for hz, target in TARGETS.items():
-        median, worst = real_time_factor(hz, args.repeats, args.walk_s)
-        label = "none" if hz == 0 else f"vision {hz:.0f} Hz"
+    print(f"{'mode':>15} {'median':>8} {'worst':>8} {'target':>8}")
+    for label, hz, vision, target in MODES:
+        median, worst = real_time_factor(hz, vision, args.repeats, args.walk_s)
         verdict = "ok" if median >= target else "MISSED"
         print(f"{label:>15} {median:7.1f}x {worst:7.1f}x {target:7.0f}x  {verdict}")
 

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from sim_field import ers7, field
+from sim_field import ers7
+from sim_field import field as field_mjcf
 
 ROBOTS = ("ers7",)
 
@@ -55,7 +56,7 @@ def _mjcf(
     robot_pos: tuple[float, float, float], robot_yaw: float, timestep: float, with_field: bool, ball: bool
 ) -> str:
     world = (
-        field.field_body(ball=ball)
+        field_mjcf.field_body(ball=ball)
         if with_field
         else ('<geom name="carpet" type="plane" size="3 2 0.05" material="carpet" condim="3"/>')
     )
@@ -69,7 +70,7 @@ def _mjcf(
     <global offwidth="640" offheight="480"/>
     <map znear="0.01" zfar="40"/>
   </visual>
-  <asset>{field.field_assets()}</asset>
+  <asset>{field_mjcf.field_assets()}</asset>
   <default>
     <geom solref="{CONTACT_SOLREF[0]} {CONTACT_SOLREF[1]}"/>
     {ers7.robot_defaults()}
@@ -173,13 +174,13 @@ class World:
 
 def build_world(
     robot: str = "ers7",
-    field_on: bool = True,
+    field: bool = True,
     timestep: float = 0.004,
     seed: int = 0,
     ball: bool = False,
     robot_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> World:
-    """Build a world: the RoboCup field (or a bare carpet when ``field_on`` is False) and one robot.
+    """Build a world: the RoboCup field (or a bare carpet when ``field`` is False) and one robot.
 
     ``timestep`` is the physics step in s (the servo model is stable up to 0.005 s); ``seed`` seeds the
     sensor noise; ``robot_pose`` is (x m, y m, yaw rad) of the torso at build time.
@@ -189,5 +190,5 @@ def build_world(
     if not 0.0005 <= timestep <= 0.005:
         raise WorldError(f"timestep must be in [0.0005, 0.005] s, got {timestep}")
     x, y, yaw = robot_pose
-    model = mujoco.MjModel.from_xml_string(_mjcf((x, y, 0.15), yaw, timestep, field_on, ball))
+    model = mujoco.MjModel.from_xml_string(_mjcf((x, y, 0.15), yaw, timestep, field, ball))
     return World(model, seed)

@@ -47,7 +47,7 @@ def test_default_gait_needs_no_clamping():
 
 
 def test_forward_kinematics_matches_the_mujoco_model():
-    world = build_world(field_on=False)
+    world = build_world(field=False)
     rng = np.random.default_rng(1)
     for _ in range(5):
         joints = np.column_stack(
