@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# Make a private certificate authority and the certificates of a gaitevo deployment, with openssl.
+#
+#   deploy/make_certs.sh OUT_DIR [BASE_STATION_NAME_OR_IP ...]
+#
+# OUT_DIR gets (PEM files; every *-key.pem is a private key: keep it on its own machine, never commit it):
+#   ca.pem, ca-key.pem                    the authority: ca.pem goes to every machine, ca-key.pem to none
+#   basestation.pem, basestation-key.pem  the base station's server certificate (and its client certificate
+#                                         for mutual TLS); its subject alternative names are "localhost",
+#                                         127.0.0.1, "basestation" (the compose service) and every name or
+#                                         IP address given after OUT_DIR: give the names the agents connect to
+#   agent.pem, agent-key.pem              the robot agents' client certificate, common name "gaitevo-agent"
+#   monitor.pem, monitor-key.pem          a monitor's client certificate, common name "gaitevo-monitor"
+#
+# Certificates are valid for DAYS days (default 365; set DAYS=... to change). Re-running replaces them all.
+set -euo pipefail
+
+if [[ $# -lt 1 || "$1" == -* ]]; then
+    sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
+    exit 2
+fi
+out=$1
+shift
+days=${DAYS:-365}
+mkdir -p "$out"
+cd "$out"
+umask 077
+
+san="DNS:localhost,IP:127.0.0.1,DNS:basestation"
+for name in "$@"; do
+    if [[ "$name" =~ ^[0-9.]+$ || "$name" == *:* ]]; then
+        san="$san,IP:$name"
+    else
+        san="$san,DNS:$name"
+    fi
+done
+
+key() { openssl ecparam -name prime256v1 -genkey -noout | openssl pkcs8 -topk8 -nocrypt -out "$1"; }
+
+key ca-key.pem
+openssl req -x509 -new -key ca-key.pem -sha256 -days "$days" -subj "/CN=gaitevo-ca" \
+    -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,keyCertSign,cRLSign" \
+    -out ca.pem 2>/dev/null
+
+issue() {  # issue NAME COMMON_NAME EXTENDED_KEY_USAGE [SUBJECT_ALT_NAMES]
+    local name=$1 cn=$2 eku=$3 alt=${4:-}
+    local ext
+    ext=$(mktemp)
+    {
+        echo "basicConstraints=critical,CA:FALSE"
+        echo "keyUsage=critical,digitalSignature"
+        echo "extendedKeyUsage=$eku"
+        if [[ -n "$alt" ]]; then echo "subjectAltName=$alt"; fi
+    } >"$ext"
+    key "$name-key.pem"
+    openssl req -new -key "$name-key.pem" -subj "/CN=$cn" -out "$name.csr" 2>/dev/null
+    openssl x509 -req -in "$name.csr" -CA ca.pem -CAkey ca-key.pem -CAcreateserial -sha256 -days "$days" \
+        -extfile "$ext" -out "$name.pem" 2>/dev/null
+    rm -f "$name.csr" "$ext"
+}
+
+issue basestation gaitevo-basestation serverAuth,clientAuth "$san"
+issue agent gaitevo-agent clientAuth
+issue monitor gaitevo-monitor clientAuth
+rm -f ca.srl
+chmod 644 ./*.pem
+chmod 600 ./*-key.pem
+echo "certificates in $PWD (server names: $(echo "${san}" | sed "s/DNS://g; s/IP://g")); copy ca.pem everywhere, each *-key.pem only where it is used"
