@@ -56,10 +56,17 @@ class Processes:
         self.endpoint = f"tcp/127.0.0.1:{port}"
         self.started: list[subprocess.Popen[bytes]] = []
 
-    def start(self, name: str, *argv: str) -> subprocess.Popen[bytes]:
+    def start(
+        self, name: str, *argv: str, cwd: Path | None = None, env: dict[str, str] | None = None
+    ) -> subprocess.Popen[bytes]:
+        """Run argv (a console script of this venv, else a program on PATH) in cwd with env, logging to
+        tmp_path/<name>.log."""
+        program = str(BIN / argv[0]) if (BIN / argv[0]).exists() else argv[0]
         with open(self.tmp_path / f"{name}.log", "ab") as log:
             proc = subprocess.Popen(
-                [str(BIN / argv[0]), *argv[1:]],
+                [program, *argv[1:]],
+                cwd=cwd,
+                env=env,
                 stdin=subprocess.DEVNULL,
                 stdout=log,
                 stderr=subprocess.STDOUT,

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 import zenoh
-from conftest import BIN, read_records, wait_until
+from conftest import read_records, wait_until
 
 from basestation import link
 from protocol import (
@@ -66,18 +66,7 @@ def variant(secrets: Path, name: str, example: str, **replace: str) -> Path:
 
 
 def start(procs, cwd: Path, name: str, *argv: str) -> subprocess.Popen[bytes]:
-    """procs.start, but in cwd (where certs/ is)."""
-    with open(procs.tmp_path / f"{name}.log", "ab") as log:
-        proc = subprocess.Popen(
-            [str(BIN / argv[0]), *argv[1:]],
-            cwd=cwd,
-            stdin=subprocess.DEVNULL,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-    procs.started.append(proc)
-    return proc
+    return procs.start(name, *argv, cwd=cwd)
 
 
 def station(procs, secrets: Path, config: str, endpoint: str, run_dir: Path) -> subprocess.Popen[bytes]:

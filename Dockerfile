@@ -1,0 +1,36 @@
+# gaitevo in one image: the base station and the simulated robot agents (see docker-compose.yml).
+#
+#   docker build -t gaitevo .
+#   docker run --rm gaitevo robot-agent trial --json       # one speed trial, rendered headless
+FROM python:3.11-slim-bookworm
+
+# Mesa's EGL and OpenGL on the CPU: MuJoCo renders the head camera offscreen with MUJOCO_GL=egl, no GPU,
+# no display. (For OSMesa instead: add libosmesa6 and set MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa.)
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 \
+    && rm -rf /var/lib/apt/lists/*
+
+ENV MUJOCO_GL=egl \
+    PYOPENGL_PLATFORM=egl \
+    PYTHONUNBUFFERED=1 \
+    PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1
+
+WORKDIR /opt/gaitevo
+COPY pyproject.toml README.md PROTOCOL.md ./
+COPY protocol ./protocol
+COPY sim_field ./sim_field
+COPY robot_agent ./robot_agent
+COPY basestation ./basestation
+RUN pip install . && robot-agent --help >/dev/null && basestation --help >/dev/null
+COPY deploy ./deploy
+
+# Run as a plain user. /data is the working directory: runs go to /data/runs (a volume in compose), and
+# certs/ for the secure configurations in deploy/zenoh/ is looked for in /data/certs.
+RUN useradd --create-home --uid 1000 gaitevo \
+    && mkdir -p /data/runs /data/certs \
+    && chown -R gaitevo:gaitevo /data
+USER gaitevo
+WORKDIR /data
+EXPOSE 7447
+CMD ["basestation", "--help"]
