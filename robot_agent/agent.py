@@ -297,7 +297,9 @@ class Agent:
                     log.warning("unreadable ack for %s: %s", outcome.candidate_id, exc)
                     return
                 assert isinstance(ack, Ack)
-                if ack.status not in ("accepted", "duplicate"):
+                if ack.status in ("accepted", "duplicate"):
+                    log.info("%s: %s%s", _what(outcome), ack.status, f" ({ack.reason})" if ack.reason else "")
+                else:
                     log.warning("%s of %s: %s", ack.status, outcome.candidate_id, ack.reason)
                 return
             if self.stop.is_set() or time.monotonic() + delay > deadline:
@@ -325,6 +327,13 @@ class Agent:
         """Sleep after a failed get, longer each time in a row (BACKOFF_S)."""
         self.stop.wait(self._backoff)
         self._backoff = min(2 * self._backoff, BACKOFF_S[1])
+
+
+def _what(outcome: Result | ErrorReport) -> str:
+    """How an outcome is named in the log: "g001-c02 attempt 1" for a Result, "g001-c02 (bad_gait)"."""
+    if isinstance(outcome, Result):
+        return f"{outcome.candidate_id} attempt {outcome.attempt}"
+    return f"{outcome.candidate_id} ({outcome.code})"
 
 
 def watch_parent(parent_pid: int, stop: threading.Event) -> None:

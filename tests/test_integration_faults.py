@@ -86,18 +86,33 @@ def test_a_killed_base_station_resumes_with_every_acknowledged_result(tmp_path, 
     assert sorted(map(key, read_records(straight))) == sorted(map(key, records))
 
 
-def test_a_hung_agent_keeps_its_token_but_loses_its_lease(tmp_path, procs):
+def test_a_hung_agent_keeps_its_token_but_loses_its_lease_and_its_late_result_is_ignored(tmp_path, procs):
     run_dir = tmp_path / "run"
-    station = procs.basestation(*evolve_args(run_dir, procs.endpoint, "--agents", "0", "--lease-s", "2"))
-    hung = procs.agent("hung", "--pace", "0.5")
+    station = procs.basestation(*evolve_args(run_dir, procs.endpoint, "--agents", "0", "--lease-s", "3"))
+    hung = procs.agent("hung", "--pace", "2")  # its first trial takes about 2.4 s, more than the lease
     wait_until(lambda: "walking g000-c00 attempt 1" in procs.log("hung"), 15, "the agent to take a candidate")
     os.kill(
         hung.pid, signal.SIGSTOP
     )  # its transport stays up: only the lease deadline can free the candidate
-    procs.agent("fast")
-    assert procs.wait(station, 25) == 0, procs.log("basestation")
+    fast = procs.agent("fast", "--pace", "4")  # slow enough that the run is still on when the hung one wakes
+    first = wait_until(
+        lambda: next((r for r in read_records(run_dir) if r["candidate_id"] == "g000-c00"), None),
+        20,
+        "g000-c00 to be recorded from another agent",
+    )
+    assert (first["agent_id"], first["attempt"]) == ("fast", 2)
+    os.kill(hung.pid, signal.SIGCONT)  # it wakes, finishes its trial and submits attempt 1: too late
+    procs.agent("finisher")  # unpaced, to walk the rest of the run quickly once it is up
+    wait_until(lambda: "late of g000-c00" in procs.log("hung"), 15, "the hung agent's late submission")
+    assert station.poll() is None  # answered by the live run, not by a finished one
+    for slow in (hung, fast):  # leave the rest to the finisher; a clean exit hands back what they hold
+        slow.terminate()
+        assert slow.wait(10) == 0
+    assert procs.wait(station, 40) == 0, procs.log("basestation")
+
     records, summary = check_complete(run_dir)
     assert summary["redispatched"] >= 1
-    assert "lease expired for g000-c00; re-queued" in (run_dir / "events.log").read_text()
-    assert next(r for r in records if r["candidate_id"] == "g000-c00")["agent_id"] == "fast"
-    os.kill(hung.pid, signal.SIGCONT)
+    assert [r for r in records if r["candidate_id"] == "g000-c00"] == [first]  # the late result is ignored
+    events = (run_dir / "events.log").read_text()
+    expired = events.index("lease expired for g000-c00; re-queued")
+    assert events.index("agent hung is gone") > expired  # hung, it kept its token: only the lease freed it
