@@ -258,7 +258,7 @@ def test_bad_options_are_refused_clearly(options, message):
 
 
 def test_unknown_strategy_and_bad_seed():
-    assert list(STRATEGIES) == ["ga"] and STRATEGIES["ga"] is PaperGA
+    assert next(iter(STRATEGIES)) == "ga" and STRATEGIES["ga"] is PaperGA  # the default comes first
     with pytest.raises(ValueError, match="unknown strategy 'pso'; known: ga"):
         make_strategy("pso", LOCUS, 0)
     with pytest.raises(ValueError, match="seed must be a non-negative integer, got -1"):

@@ -64,6 +64,12 @@ class Strategy(ABC):
         """True when the strategy has nothing more to try; by default the caller's budget decides."""
         return False
 
+    def must_beat(self) -> float | None:
+        """The fitness a candidate now asked for must beat to survive selection; None when there is no such
+        threshold (no selection, or nothing evaluated yet). Flow control may pass it to agents so that they
+        cut a hopeless trial short, so it must be a bound that no survivor-to-be falls below."""
+        return None
+
     @abstractmethod
     def best(self) -> tuple[np.ndarray, float] | None:
         """The best evaluated vector and its fitness, or None before any evaluation."""

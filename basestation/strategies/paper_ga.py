@@ -236,6 +236,12 @@ class PaperGA(Strategy):
         limit = self._options["max_generations"]
         return limit is not None and self._generation >= limit
 
+    def must_beat(self) -> float | None:
+        """The worst survivor's fitness (None in generation 0): a child no fitter ranks below every survivor
+        (ties keep the older member), so it is among the round(r_os * N) replaced."""
+        survivors = [m.fitness for m in self._members if m.evaluated]
+        return min(survivors) if survivors else None
+
     def best(self) -> tuple[np.ndarray, float] | None:
         evaluated = [m for m in self._members if m.evaluated]
         if not evaluated:

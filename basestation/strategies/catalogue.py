@@ -1,0 +1,70 @@
+"""What the operator reads about each strategy and its options, and how ``KEY=VALUE`` options are parsed."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from typing import Any
+
+SUMMARIES = {
+    "ga": "the paper's GA (Xu & Chen 2009): survivors kept, worst replaced by mutants and crossovers",
+    "cmaes": "CMA-ES (pycma ask/tell) in the unit box, bounds by pycma's BoundTransform",
+    "kohl_stone": "Kohl & Stone 2004 policy gradient: +eps/0/-eps perturbed policies, normalised step eta",
+    "random": "random search, the floor: independent gaits uniform in the box or around the initial gait",
+}
+
+_COMMON = {
+    "initial_gait": "starting gait as a JSON mapping of every parameter (null: the space's defaults)",
+    "max_generations": "stop after this many generations (null: the run's budget decides)",
+}
+
+OPTION_DOCS: dict[str, dict[str, str]] = {
+    "ga": {
+        "population": "N, members of the population (Table 1: 10)",
+        "r_os": "elimination ratio: round(r_os * N) children replace the worst each generation (0.5)",
+        "r_mut": "probability of mutating each gene of a crossover child (0.05)",
+        "a": "mutation amplitude, a fraction of each parameter's range (0.2)",
+        "r_c": "probability that a child is a crossover rather than a mutant (0.6)",
+        "delta_max": "largest extrapolation step of the interpolation crossover, eq. 2",
+        "selection": "parents drawn 'uniform'ly or weighted by 'rank'",
+        "mutant_gene_prob": "probability of mutating each gene of a mutant (1: every gene)",
+        "avoid_duplicates": "re-mutate a child equal to a current member (true/false)",
+        **_COMMON,
+    },
+    "cmaes": {
+        "population": "lambda, samples per generation",
+        "sigma0": "initial step size, a fraction of each parameter's range",
+        **_COMMON,
+    },
+    "kohl_stone": {
+        "population": "t, random perturbed policies per iteration (the paper's 15)",
+        "epsilon": "perturbation of each parameter, a fraction of its range",
+        "eta": "step size of the normalised adjustment, a fraction of each parameter's range",
+        **_COMMON,
+    },
+    "random": {
+        "population": "gaits drawn per generation",
+        "sampling": "'uniform' in the whole box, or 'local': within radius of the initial gait",
+        "radius": "half-width of the 'local' box, a fraction of each parameter's range",
+        **_COMMON,
+    },
+}
+
+
+def parse_options(pairs: Iterable[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` strings as a dict; a VALUE is read as JSON (``10``, ``0.2``, ``true``, ``null``,
+    ``{"period_s": 0.5, ...}``), else taken as a plain string (``selection=rank``). ValueError for a pair
+    without '=' or an empty key, or a key given twice."""
+    options: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"a strategy option must look like KEY=VALUE, got {pair!r}")
+        if key in options:
+            raise ValueError(f"strategy option {key!r} is given twice")
+        try:
+            options[key] = json.loads(text)
+        except json.JSONDecodeError:
+            options[key] = text
+    return options

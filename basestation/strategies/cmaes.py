@@ -1,0 +1,165 @@
+"""CMA-ES through pycma's ask/tell, searching the gait space's unit box.
+
+Bounds: pycma works on the unit box [0, 1]^n (``checks.UnitBox``), so that one step size ``sigma0`` (a
+fraction of every parameter's range) suits parameters of any unit, with pycma's own ``bounds=[0, 1]``
+option and its default ``BoundTransform`` handler. BoundTransform maps pycma's unbounded internal samples
+smoothly into the box (the identity away from the edges, a quadratic fold near them), so every candidate
+it asks for is feasible and is walked as asked: no trial is spent on a gait that must be clipped or
+penalised (BoundPenalty would evaluate a repaired point and fold a penalty into its fitness, and on a
+robot every trial counts), and tell() gets exactly the fitness of what was walked.
+
+- fitness is maximised: pycma minimises, so it is told minus the fitness (it uses ranks only, so the
+  outcome bands of ``basestation.outcomes`` need no rescaling);
+- generation 0's first candidate is the initial gait (``initial_gait``, default the space's defaults),
+  injected with ``inject(force=True)`` in place of one sample, so the run measures its starting point;
+- randomness: pycma's ``randn`` option draws from this strategy's generator, and ``seed`` is NaN so
+  pycma leaves numpy's global state alone;
+- checkpoints hold the fitnesses told so far, and from_state replays them into a fresh pycma from the
+  seed (a few ms per generation): the state is plain JSON rather than a pickle, and the replay is checked
+  against the stored candidates and generator state, so a pycma or numpy that would continue differently
+  is a clear error, not a silently different run;
+- stop(): pycma's own termination criteria, or ``max_generations``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import Any, Self
+
+import cma
+import numpy as np
+
+from basestation.strategies import checks
+from basestation.strategies.base import Strategy, match_told
+from protocol import GaitSpace
+
+
+class CMAES(Strategy):
+    """pycma's CMA-ES (active, weighted recombination) with ``population`` samples per generation."""
+
+    name = "cmaes"
+
+    def __init__(
+        self,
+        space: GaitSpace,
+        seed: int,
+        *,
+        population: int = 8,
+        sigma0: float = 0.15,
+        initial_gait: Mapping[str, float] | None = None,
+        max_generations: int | None = None,
+    ) -> None:
+        super().__init__(space, seed)
+        start = checks.initial_gait(space, initial_gait)
+        self._options: dict[str, Any] = {
+            "population": checks.integer("population", population, 2, 1000),
+            "sigma0": checks.number("sigma0", sigma0, 0.0, 1.0, low_open=True),
+            "initial_gait": None if initial_gait is None else space.from_vector(start),
+            "max_generations": checks.optional_integer("max_generations", max_generations, 1),
+        }
+        self._box = checks.UnitBox(space)
+        self._start, self._x0 = start, self._box.to_unit(start)
+        x0 = self._x0
+        self._es = cma.CMAEvolutionStrategy(
+            x0.tolist(),
+            self._options["sigma0"],
+            {
+                "bounds": [0.0, 1.0],
+                "BoundaryHandler": cma.BoundTransform,
+                "popsize": self._options["population"],
+                "randn": lambda lam, n: self._rng.standard_normal((lam, n)),
+                "seed": np.nan,
+                "verbose": -9,
+                "verb_log": 0,
+                "verb_disp": 0,
+            },
+        )
+        self._es.inject([x0], force=True)
+        self._told: list[list[float]] = []
+        self._asked: list[np.ndarray] | None = None  # pycma's unit-box points
+        self._pending: list[np.ndarray] = []  # the same as gait vectors
+        self._best: tuple[np.ndarray, float] | None = None
+
+    @property
+    def options(self) -> dict[str, Any]:
+        return dict(self._options)
+
+    @property
+    def generation(self) -> int:
+        return len(self._told)
+
+    @property
+    def sigma(self) -> float:
+        """pycma's current overall step size, in units of the parameters' ranges."""
+        return float(self._es.sigma)
+
+    def ask(self) -> list[np.ndarray]:
+        if self._asked is None:
+            with warnings.catch_warnings():  # pycma's notes (flat fitness, ...) must not reach the console
+                warnings.simplefilter("ignore")
+                self._asked = [np.asarray(x, dtype=float) for x in self._es.ask()]
+            self._pending = [self._gait(x) for x in self._asked]
+        return [v.copy() for v in self._pending]
+
+    def _gait(self, x: np.ndarray) -> np.ndarray:
+        """The gait vector of a unit-box point; the initial gait exactly (the round trip may cost an ulp)."""
+        return self._start.copy() if np.array_equal(x, self._x0) else self._box.from_unit(x)
+
+    def tell(self, vectors: Sequence[np.ndarray], fitnesses: Sequence[float]) -> None:
+        self.ask()
+        ordered = [0.0] * len(self._pending)
+        for k, fitness in zip(match_told(self._pending, vectors, fitnesses), fitnesses, strict=True):
+            ordered[k] = float(fitness)
+        self._tell_ordered(ordered)
+
+    def _tell_ordered(self, fitnesses: list[float]) -> None:
+        """Tell pycma the fitnesses of the asked points in ask order."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self._es.tell(self._asked, [-f for f in fitnesses])
+        top = int(np.argmax(fitnesses))
+        if self._best is None or fitnesses[top] > self._best[1]:
+            self._best = (self._pending[top].copy(), fitnesses[top])
+        self._told.append(fitnesses)
+        self._asked, self._pending = None, []
+
+    def stop(self) -> bool:
+        limit = self._options["max_generations"]
+        return (limit is not None and self.generation >= limit) or bool(self._es.stop())
+
+    def best(self) -> tuple[np.ndarray, float] | None:
+        return None if self._best is None else (self._best[0].copy(), self._best[1])
+
+    def state(self) -> dict[str, Any]:
+        return {
+            **self._base_state(),
+            "pycma": cma.__version__,
+            "told": [list(row) for row in self._told],
+            "pending": None if self._asked is None else [v.tolist() for v in self._pending],
+        }
+
+    @classmethod
+    def from_state(cls, space: GaitSpace, state: Mapping[str, Any]) -> Self:
+        obj = cls._from_base_state(space, state)
+        try:
+            told = [[float(f) for f in row] for row in state["told"]]
+            pending = state["pending"]
+            pending = None if pending is None else [np.asarray(v, dtype=float) for v in pending]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"malformed CMA-ES state: {exc!r}") from None
+        obj._rng = np.random.default_rng(obj.seed)  # replay from the seed
+        for row in told:
+            if len(obj.ask()) != len(row):
+                raise ValueError(f"CMA-ES state: a generation of {len(row)} fitnesses, not the population")
+            obj._tell_ordered(row)
+        replayed = obj.ask() if pending is not None else None
+        same = (replayed is None) == (pending is None) and (
+            pending is None or (len(replayed) == len(pending) and all(map(np.array_equal, replayed, pending)))
+        )
+        if not same or obj._rng.bit_generator.state != state["rng"]:
+            raise ValueError(
+                f"the CMA-ES state (pycma {state.get('pycma')}) does not replay to the same candidates with "
+                f"pycma {cma.__version__}: resume it where it was started"
+            )
+        return obj

@@ -1,0 +1,114 @@
+"""Random search, the floor every other strategy must beat: independent gaits, no learning.
+
+Each generation draws ``population`` gaits independently, either uniformly in the whole box
+(``sampling="uniform"``) or uniformly within ``radius`` of each parameter's range around the initial gait
+(``sampling="local"``, clipped into the box). Generation 0's first candidate is the initial gait itself
+(``initial_gait``, default the space's defaults), so the run measures its starting point.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, Self
+
+import numpy as np
+
+from basestation.strategies import checks
+from basestation.strategies.base import Strategy, match_told
+from protocol import GaitSpace
+
+SAMPLINGS = ("uniform", "local")
+
+
+class RandomSearch(Strategy):
+    """``population`` independent random gaits per generation; the best one walked is the result."""
+
+    name = "random"
+
+    def __init__(
+        self,
+        space: GaitSpace,
+        seed: int,
+        *,
+        population: int = 10,
+        sampling: str = "uniform",
+        radius: float = 0.2,
+        initial_gait: Mapping[str, float] | None = None,
+        max_generations: int | None = None,
+    ) -> None:
+        super().__init__(space, seed)
+        start = checks.initial_gait(space, initial_gait)
+        self._options: dict[str, Any] = {
+            "population": checks.integer("population", population, 1, 100_000),
+            "sampling": checks.choice("sampling", sampling, SAMPLINGS),
+            "radius": checks.number("radius", radius, 0.0, 1.0, low_open=True),
+            "initial_gait": None if initial_gait is None else space.from_vector(start),
+            "max_generations": checks.optional_integer("max_generations", max_generations, 1),
+        }
+        self._box = checks.UnitBox(space)
+        self._start = start
+        self._generation = 0
+        self._best: tuple[np.ndarray, float] | None = None
+        self._pending = self._draw()
+
+    @property
+    def options(self) -> dict[str, Any]:
+        return dict(self._options)
+
+    @property
+    def generation(self) -> int:
+        return self._generation
+
+    def _draw(self) -> list[np.ndarray]:
+        opts = self._options
+        n = opts["population"] - (1 if self._generation == 0 else 0)
+        unit = self._rng.random((n, len(self.space)))
+        if opts["sampling"] == "local":
+            centre = self._box.to_unit(self._start)
+            unit = np.clip(centre + opts["radius"] * (2.0 * unit - 1.0), 0.0, 1.0)
+        drawn = [self._box.from_unit(u) for u in unit]
+        return ([self._start.copy()] if self._generation == 0 else []) + drawn
+
+    def ask(self) -> list[np.ndarray]:
+        return [v.copy() for v in self._pending]
+
+    def tell(self, vectors: Sequence[np.ndarray], fitnesses: Sequence[float]) -> None:
+        for k, fitness in zip(match_told(self._pending, vectors, fitnesses), fitnesses, strict=True):
+            if self._best is None or fitness > self._best[1]:
+                self._best = (self._pending[k].copy(), float(fitness))
+        self._generation += 1
+        self._pending = self._draw()
+
+    def stop(self) -> bool:
+        limit = self._options["max_generations"]
+        return limit is not None and self._generation >= limit
+
+    def best(self) -> tuple[np.ndarray, float] | None:
+        return None if self._best is None else (self._best[0].copy(), self._best[1])
+
+    def state(self) -> dict[str, Any]:
+        return {
+            **self._base_state(),
+            "generation": self._generation,
+            "pending": [v.tolist() for v in self._pending],
+            "best": None if self._best is None else [self._best[0].tolist(), self._best[1]],
+        }
+
+    @classmethod
+    def from_state(cls, space: GaitSpace, state: Mapping[str, Any]) -> Self:
+        obj = cls._from_base_state(space, state)
+        try:
+            generation = int(state["generation"])
+            pending = [np.asarray(v, dtype=float) for v in state["pending"]]
+            best = state["best"]
+            best = None if best is None else (np.asarray(best[0], dtype=float), float(best[1]))
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise ValueError(f"malformed random-search state: {exc!r}") from None
+        if (
+            generation < 0
+            or not pending
+            or any(v.shape != (len(space),) or not np.array_equal(space.clip(v), v) for v in pending)
+        ):
+            raise ValueError(f"random-search state must hold pending gaits of {len(space)} in-bounds entries")
+        obj._generation, obj._pending, obj._best = generation, pending, best
+        return obj
