@@ -17,7 +17,7 @@ import numpy as np
 
 from basestation.strategies import make_strategy
 from protocol import LOCUS
-from robot_agent.trial import Trial
+from robot_agent.trial import Trial, TrialConfig
 
 TARGET_M_S = 0.43
 
@@ -44,7 +44,7 @@ def main() -> None:
     parser.add_argument("--generations", type=int, default=24)
     parser.add_argument("options", nargs="*", default=["{}", '{"mutant_gene_prob": 0.05}'])
     args = parser.parse_args()
-    trial = Trial()
+    trial = Trial(TrialConfig(measure="true", camera_hz=0))
     for text in args.options:
         options = json.loads(text)
         curves = np.array([evolve(trial, options, s, args.generations) for s in range(1, args.seeds + 1)])
