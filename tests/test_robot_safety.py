@@ -63,7 +63,7 @@ class WrongShape(LocusGait):
 @settings(max_examples=30, deadline=None)
 @given(st.lists(st.floats(0.0, 1.0), min_size=len(LOCUS), max_size=len(LOCUS)))
 def test_every_gait_of_the_space_plans_within_the_joint_limits(fractions):
-    vector = LOCUS.lows + np.array(fractions) * (LOCUS.highs - LOCUS.lows)
+    vector = np.clip(LOCUS.lows + np.array(fractions) * (LOCUS.highs - LOCUS.lows), LOCUS.lows, LOCUS.highs)
     assert unsafe_targets("locus", LOCUS.from_vector(vector), TRIAL) is None
 
 
