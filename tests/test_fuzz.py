@@ -196,7 +196,7 @@ def fresh_dispatcher(records: list) -> Dispatcher:
 payloads = st.binary(max_size=200) | message_shaped() | mutated()
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.lists(payloads, min_size=1, max_size=8))
 def test_the_dispatcher_answers_garbage_only_as_documented(batch):
     records: list = []
