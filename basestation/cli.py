@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import signal
 from datetime import datetime
@@ -13,8 +14,11 @@ from rich.console import Console
 
 from basestation import link
 from basestation.display import make_display
-from basestation.evolution import AgentsLost, Evolution, Network, new_config
+from basestation.evolution import AgentsLost, Evolution, Network
+from basestation.run_config import new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
+from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
+from protocol import GAIT_SPACES
 from protocol.transport import DEFAULT_ENDPOINT, basestation_settings, local_connect_endpoint
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -27,6 +31,24 @@ CONFIG_HELP = (
 )
 AGENTS_HELP = "Local robot-agent processes to start (0: wait for remote agents)."
 LEASE_HELP = "Seconds an agent may hold a candidate before it is handed to another agent."
+STRATEGY_HELP = f"Search strategy: {', '.join(STRATEGIES)} (see `basestation strategies`)."
+OPTION_HELP = (
+    "A strategy option KEY=VALUE (repeatable), VALUE as JSON or a plain word, e.g. sigma0=0.2, "
+    "selection=rank; `basestation strategies` lists them."
+)
+EVALUATIONS_HELP = (
+    "Stop once this many evaluations are recorded; the generation that reaches it is truncated (only its "
+    "first candidates are walked, the strategy is not told). Without --generations there is no generation "
+    "limit."
+)
+REEVALUATE_HELP = (
+    "Each generation re-measures the K best survivors and averages their fitness (noise handling; "
+    "strategies that keep survivors, i.e. ga). 0: off. Hopeless cuts are off while it is on."
+)
+HOPELESS_HELP = (
+    "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
+    "a trial that can no longer beat it (cut 'hopeless'); selection is unchanged, walking time is saved."
+)
 
 
 @app.callback()
@@ -62,10 +84,14 @@ def _drive(run: RunDir, network: Network) -> None:
     """Run the evolution of a run directory with a display; clean stop on Ctrl-C / SIGTERM."""
     signal.signal(signal.SIGTERM, _interrupt)
     evolution = Evolution(run)
-    start = evolution.progress.generation
-    with make_display(out, start, evolution.generations) as display:
+    start = evolution.status(evolution.progress.generation, 0, 0)
+    config = run.config
+    with make_display(out, start) as display:
+        budget = [f"{config['generations']} generations"] if config.get("generations") else []
+        budget += [f"{config['evaluations']} evaluations"] if config.get("evaluations") else []
         display.message(
-            f"run {run.config['run_id']} in {run.path}: generation {start + 1} of {evolution.generations}, "
+            f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} gait, "
+            f"budget {' or '.join(budget)}, from generation {start.generation + 1}, "
             f"{network.agents} local agents, listening on {', '.join(_endpoints(network))}"
         )
         try:
@@ -104,8 +130,23 @@ def _print_results(run: RunDir, summary: dict) -> None:
 
 @app.command()
 def evolve(
-    generations: int = typer.Option(24, min=1, help="Generations to evolve."),
-    population: int | None = typer.Option(None, min=2, help="Population size N (default: the GA's 10)."),
+    generations: int | None = typer.Option(
+        None, min=1, help="Generations to evolve (default 24, or no limit with --evaluations)."
+    ),
+    evaluations: int | None = typer.Option(None, min=1, help=EVALUATIONS_HELP),
+    strategy: str = typer.Option("ga", help=STRATEGY_HELP),
+    strategy_option: list[str] | None = typer.Option(None, "--strategy-option", help=OPTION_HELP),
+    population: int | None = typer.Option(
+        None, min=1, help="The strategy's population option (candidates per generation; the GA's N)."
+    ),
+    reevaluate: int = typer.Option(0, min=0, help=REEVALUATE_HELP),
+    gait: str = typer.Option("locus", help=f"Gait kind to evolve: {', '.join(GAIT_SPACES)}."),
+    fitness: str = typer.Option(
+        "true", help="The fitness: 'true' (ground-truth speed, no camera) or 'vision' (30 Hz head camera)."
+    ),
+    course_m: float = typer.Option(1.0, help="Length of the measured course, m."),
+    time_limit_s: float = typer.Option(12.0, help="Walking time allowed before a trial is cut ('time'), s."),
+    hopeless_cut: bool = typer.Option(True, "--hopeless-cut/--no-hopeless-cut", help=HOPELESS_HELP),
     seed: int = typer.Option(0, min=0, help="Seed of the run: the strategy's and every trial's randomness."),
     run_dir: Path | None = typer.Option(None, help="New run directory (default runs/<time>-seed<S>)."),
     agents: int = typer.Option(2, min=0, help=AGENTS_HELP),
@@ -120,13 +161,24 @@ def evolve(
     path = run_dir or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
     try:
         network = _network(listen, zenoh_config, agents, lease_s, agent_pace)
-        options = {} if population is None else {"population": population}
+        options = parse_options(strategy_option or [])
+        if population is not None:
+            if "population" in options:
+                raise ValueError("give the population as --population or as a strategy option, not both")
+            options["population"] = population
         config = new_config(
             _run_id(path.name),
             seed,
-            generations,
-            "ga",
+            strategy,
             options,
+            generations=generations if generations or evaluations else 24,
+            evaluations=evaluations,
+            reevaluate=reevaluate,
+            gait_kind=gait,
+            fitness=fitness,
+            course_m=course_m,
+            time_limit_s=time_limit_s,
+            hopeless_cut=hopeless_cut,
             lease_s=lease_s,
             agents=agents,
             agent_pace=agent_pace,
@@ -137,6 +189,16 @@ def evolve(
     except (ValueError, link.LinkError) as exc:  # ProtocolError included
         raise _fail(exc) from None
     _drive(run, network)
+
+
+@app.command()
+def strategies() -> None:
+    """List the search strategies and their options with defaults (give them as --strategy-option K=V)."""
+    for name, cls in STRATEGIES.items():
+        out.print(f"[bold]{name}[/bold]: {SUMMARIES[name]}", highlight=False)
+        for option, default in cls.default_options().items():
+            shown = json.dumps(default) if default is None or isinstance(default, bool) else default
+            out.print(f"  {option} = {shown}: {OPTION_DOCS[name][option]}", highlight=False)
 
 
 @app.command()
@@ -183,11 +245,14 @@ def report(run_dir: Path = typer.Argument(..., help="A finished or running run d
     generation = checkpoint.get("generation", 0)
     ids = {c["candidate_id"] for c in checkpoint.get("candidates", [])}
     recorded = sum(1 for r in records if r["candidate_id"] in ids)
-    total = config["generations"]
-    if generation >= total:
+    generations, evaluations = config.get("generations"), config.get("evaluations")
+    if (generations is not None and generation >= generations) or (
+        evaluations is not None and len(records) >= evaluations
+    ):
         state = "complete"
     else:
-        state = f"generation {generation + 1} of {total}: {recorded}/{len(ids)} candidates evaluated"
+        of = f" of {generations}" if generations is not None else ""
+        state = f"generation {generation + 1}{of}: {recorded}/{len(ids)} candidates evaluated"
     out.print(f"{len(records)} evaluations recorded; {state}", highlight=False)
     if rows:
         run.write_generations_csv(rows)

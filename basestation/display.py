@@ -23,7 +23,8 @@ class Status:
     """The state of a run at one moment. Speeds in m/s (None before there is one)."""
 
     generation: int  # the generation being evaluated, from 0
-    generations: int  # generations planned
+    generations: int | None  # generations planned (None: no limit)
+    budget: int | None  # evaluations planned (None: no limit)
     done: int  # outcomes recorded in this generation
     size: int  # candidates in this generation
     best_speed_m_s: float | None  # best walk of the run so far
@@ -37,6 +38,10 @@ class Status:
 
 def _cm_s(speed: float | None) -> str:
     return "-" if speed is None else f"{100 * speed:.1f} cm/s"
+
+
+def _of(count: int, total: int | None) -> str:
+    return f"{count}" if total is None else f"{count}/{total}"
 
 
 class PlainDisplay:
@@ -55,9 +60,10 @@ class PlainDisplay:
         """Nothing between generations."""
 
     def generation_done(self, status: Status) -> None:
+        generation = _of(status.generation + 1, status.generations)
         self.console.print(
-            f"generation {status.generation + 1}/{status.generations}: best {_cm_s(status.best_speed_m_s)}, "
-            f"mean {_cm_s(status.mean_speed_m_s)}, {status.evaluations} evaluations, "
+            f"generation {generation}: best {_cm_s(status.best_speed_m_s)}, "
+            f"mean {_cm_s(status.mean_speed_m_s)}, {_of(status.evaluations, status.budget)} evaluations, "
             f"{status.agents_alive} agents, {status.evaluations_per_s:.1f} evaluations/s",
             highlight=False,
         )
@@ -67,12 +73,15 @@ class PlainDisplay:
 
 
 class LiveDisplay(PlainDisplay):
-    """A progress bar over generations (with ETA) and a table of the run's figures, refreshed live."""
+    """A progress bar (with ETA) over the evaluation budget if there is one, else over the generations, and
+    a table of the run's figures, refreshed live."""
 
-    def __init__(self, console: Console, first_generation: int, generations: int) -> None:
+    def __init__(self, console: Console, start: Status) -> None:
         super().__init__(console)
+        self._by_evaluations = start.budget is not None
+        total = start.budget if self._by_evaluations else start.generations
         self._progress = Progress(
-            TextColumn("[bold]generations"),
+            TextColumn("[bold]evaluations" if self._by_evaluations else "[bold]generations"),
             BarColumn(),
             MofNCompleteColumn(),
             TimeElapsedColumn(),
@@ -80,7 +89,8 @@ class LiveDisplay(PlainDisplay):
             TimeRemainingColumn(),
             console=console,
         )
-        self._task = self._progress.add_task("evolve", total=generations, completed=first_generation)
+        self._task = self._progress.add_task("evolve", total=total)
+        self._show(start)
         self._live = Live(self._progress, console=console, refresh_per_second=4)
 
     def __enter__(self) -> LiveDisplay:
@@ -92,14 +102,23 @@ class LiveDisplay(PlainDisplay):
     ) -> None:
         self._live.__exit__(exc_type, exc, tb)
 
+    def _show(self, status: Status) -> None:
+        if self._by_evaluations:
+            completed = float(status.evaluations)
+        else:
+            completed = status.generation + (status.done / status.size if status.size else 0.0)
+        self._progress.update(self._task, completed=completed)
+
     def update(self, status: Status) -> None:
-        fraction = status.done / status.size if status.size else 0.0
-        self._progress.update(self._task, completed=min(status.generation + fraction, status.generations))
+        self._show(status)
+        generation = status.generation + 1
+        if status.generations is not None:
+            generation = min(generation, status.generations)
         grid = Table.grid(padding=(0, 3))
         for _ in range(4):
             grid.add_column()
         grid.add_row(
-            f"generation [bold]{min(status.generation + 1, status.generations)}[/]/{status.generations}",
+            f"generation [bold]{_of(generation, status.generations)}[/]",
             f"candidates {status.done}/{status.size}",
             f"best [bold green]{_cm_s(status.best_speed_m_s)}[/]",
             f"mean {_cm_s(status.mean_speed_m_s)}",
@@ -107,7 +126,7 @@ class LiveDisplay(PlainDisplay):
         grid.add_row(
             f"agents alive [bold]{status.agents_alive}[/]",
             f"{status.evaluations_per_s:.1f} evaluations/s",
-            f"{status.evaluations} evaluations",
+            f"{_of(status.evaluations, status.budget)} evaluations",
             f"re-dispatched {status.redispatched}, rejected {status.rejected}",
         )
         self._live.update(Group(self._progress, grid))
@@ -116,8 +135,8 @@ class LiveDisplay(PlainDisplay):
         self.update(status)
 
 
-def make_display(console: Console, first_generation: int, generations: int) -> PlainDisplay:
-    """The live view when the console is a terminal, else the plain one."""
+def make_display(console: Console, start: Status) -> PlainDisplay:
+    """The live view (starting from the run's status) when the console is a terminal, else the plain one."""
     if console.is_terminal:
-        return LiveDisplay(console, first_generation, generations)
+        return LiveDisplay(console, start)
     return PlainDisplay(console)

@@ -6,6 +6,14 @@ leases, publishing events) until every candidate has one; tell the strategy; wri
 fitness.png, summary.json and best_gait.json. A run resumes from its checkpoint and results.jsonl: the
 strategy state gives the same candidates again, and only those without an outcome are dispatched.
 
+Budget (run_config.budget): the run ends after ``generations`` told generations or once ``evaluations``
+outcomes are recorded, whichever comes first. A generation that would overshoot the evaluation budget is
+truncated: only its first candidates (in ask order) are dispatched, their outcomes are recorded and the
+strategy is not told, so every run of a comparison spends exactly the same number of trials.
+
+Hopeless cuts (run_config.hopeless_cut): each candidate's TrialSettings.must_beat_m_s is the strategy's
+must_beat() when that is a completed walk's speed (outcomes.must_beat_m_s), else None.
+
 Checkpoint (checkpoint.json): ``generation``, ``strategy`` (its state), ``candidates`` (candidate_id, params,
 seed of each), ``rows`` (generations.csv so far) and ``counters`` (redispatched, rejected_messages,
 wall_time_s of the sessions before, as of that checkpoint). Counts of a session after its last checkpoint
@@ -14,10 +22,10 @@ are lost if it is killed; recorded outcomes never are.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from typing import Any
 
 from rich.console import Console
@@ -27,13 +35,14 @@ from basestation.display import PlainDisplay, Status
 from basestation.flow_control import Dispatcher, Pending
 from basestation.link import StationLink
 from basestation.local_agents import LocalAgents
+from basestation.run_config import budget, hopeless_cut, trial_settings
 from basestation.run_dir import RunDir
 from basestation.strategies import Strategy, make_strategy, strategy_from_state
-from protocol import TrialSettings, gait_space
+from protocol import gait_space
 from protocol.transport import ZenohSettings
 
 TICK_S = 0.05
-DEFAULT_TRIAL = {"robot": "ers7", "course_m": 1.0, "time_limit_s": 12.0, "ramp_s": 1.0, "camera_hz": 0.0}
+OUTPUTS_EVERY_S = 5.0  # summary, best gait, CSV and plot while running; always at the end
 
 
 class AgentsLost(RuntimeError):
@@ -52,30 +61,6 @@ class Network:
     retry_after_s: float = 0.02
 
 
-def new_config(
-    run_id: str, seed: int, generations: int, strategy: str, options: Mapping[str, Any], **extra: Any
-) -> dict[str, Any]:
-    """config.json of a new run: the strategy's full options, the trial settings and everything in extra.
-
-    ValueError for an unknown strategy or a bad option (the strategy validates its own).
-    """
-    space = gait_space("locus")
-    chosen = make_strategy(strategy, space, seed, **options)
-    trial = {**DEFAULT_TRIAL, "fitness": "true", "must_beat_m_s": None}
-    TrialSettings(**trial)  # validate at the door
-    return {
-        "run_id": run_id,
-        "strategy": strategy,
-        "strategy_options": chosen.options,
-        "seed": seed,
-        "generations": generations,
-        "gait_kind": space.kind,
-        "trial": trial,
-        "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
-        **extra,
-    }
-
-
 @dataclass
 class _Progress:
     generation: int = 0
@@ -86,20 +71,28 @@ class _Progress:
 
 
 class Evolution:
-    """One run directory's evolution, new or resumed; run() drives it to the configured generations."""
+    """One run directory's evolution, new or resumed; run() drives it to the end of its budget."""
 
     def __init__(self, run: RunDir) -> None:
         self.run_dir = run
         self.display = PlainDisplay(Console(quiet=True))
         self.config = run.config
         self.space = gait_space(self.config["gait_kind"])
-        self.generations = int(self.config["generations"])
+        self.generations, self.budget = budget(self.config)
         self.records = run.results().records
-        self._by_member = {self._member_key(r): r for r in self.records}
+        self._best = oc.best_walk(self.records)
+        self._outputs_at = -math.inf  # when outputs were last written (monotonic s)
+        self._by_params = {}
+        for record in self.records:
+            self._by_params.setdefault(self._params_key(record["params"]), record)
         checkpoint = run.load_checkpoint()
         if checkpoint is None:
             self.strategy: Strategy = make_strategy(
-                self.config["strategy"], self.space, self.config["seed"], **self.config["strategy_options"]
+                self.config["strategy"],
+                self.space,
+                self.config["seed"],
+                reevaluate=self.config.get("reevaluate", 0),
+                **self.config["strategy_options"],
             )
             self.progress = _Progress()
         else:
@@ -111,12 +104,17 @@ class Evolution:
 
     @property
     def finished(self) -> bool:
-        return self.progress.generation >= self.generations or self.strategy.stop()
+        """The budget is spent, or the strategy has nothing more to try."""
+        return (
+            (self.generations is not None and self.progress.generation >= self.generations)
+            or (self.budget is not None and len(self.records) >= self.budget)
+            or self.strategy.stop()
+        )
 
     # ----- the loop
 
     def run(self, network: Network, display: PlainDisplay | None = None) -> dict[str, Any]:
-        """Evolve until the configured generations are done, showing progress on display; the summary.
+        """Evolve until the budget is spent, showing progress on display; the summary.
 
         KeyboardInterrupt (Ctrl-C, or SIGTERM turned into it by the CLI) stops it, leaving a resumable run;
         LinkError, FileNotFoundError (no robot-agent) and AgentsLost end it with a clear message.
@@ -126,6 +124,7 @@ class Evolution:
         dispatcher = Dispatcher(
             self.config["run_id"],
             self.run_dir.append_result,
+            record_many=self.run_dir.append_results,
             lease_s=network.lease_s,
             retry_after_s=network.retry_after_s,
         )
@@ -147,13 +146,18 @@ class Evolution:
                 self._checkpoint(items)
                 if self.finished:
                     break
-                dispatcher.add(items, known)
-                self._write_outputs()  # the last generation's, while the agents walk this one
-                outcomes = self._wait(dispatcher, link, agents, items, known)
-                self._tell(vectors, items, outcomes, known)
-                self.display.generation_done(
-                    self.status(self.progress.generation - 1, len(items), len(items))
-                )
+                batch = items[: self._room(known)]
+                dispatcher.add(batch, known)
+                if time.monotonic() - self._outputs_at >= OUTPUTS_EVERY_S:
+                    self._write_outputs()  # the last generation's, while the agents walk this one
+                outcomes = self._wait(dispatcher, link, agents, batch, known)
+                self._record(batch, outcomes, known)
+                if len(batch) == len(items):
+                    self._tell(vectors, items, outcomes)
+                else:  # truncated by the evaluation budget: recorded, not told
+                    self.progress.rows.append(self._row(batch, outcomes))
+                done = self.status(self.progress.generation - 1, len(batch), len(batch))
+                self.display.generation_done(done)
             dispatcher.finish()
             self._pump(dispatcher, link, agents)
         finally:
@@ -167,16 +171,23 @@ class Evolution:
 
     def _items(self, vectors: list) -> list[Pending]:
         gen, seed = self.progress.generation, int(self.config["seed"])
+        must_beat = oc.must_beat_m_s(self.strategy.must_beat()) if hopeless_cut(self.config) else None
         return [
             Pending(
                 candidate_id=oc.candidate_id(gen, k),
                 generation=gen,
                 gait_kind=self.space.kind,
                 params=self.space.from_vector(vector),
-                trial=TrialSettings(**self.config["trial"], seed=oc.trial_seed(seed, gen, k)),
+                trial=trial_settings(self.config, oc.trial_seed(seed, gen, k), must_beat),
             )
             for k, vector in enumerate(vectors)
         ]
+
+    def _room(self, known: Mapping[str, Any]) -> int | None:
+        """How many of this generation's candidates the evaluation budget allows (None: all of them)."""
+        if self.budget is None:
+            return None
+        return self.budget - (len(self.records) - len(known))
 
     def _check_resumed(self, items: list[Pending], known: Mapping[str, Mapping[str, Any]]) -> None:
         """On resume, the strategy must ask for the checkpoint's candidates again, and the recorded outcomes
@@ -207,14 +218,12 @@ class Evolution:
     ) -> dict[str, dict[str, Any]]:
         """Every candidate's outcome, once all have one; keeps leases, events, agents and display going."""
         ids = [i.candidate_id for i in items]
-        while True:
-            outcomes = dispatcher.outcomes(ids)
+        while not dispatcher.wait_recorded(TICK_S):
             self._pump(dispatcher, link, agents)
-            new = len(outcomes) - len(known)
-            self.display.update(self.status(self.progress.generation, len(outcomes), len(ids), new))
-            if len(outcomes) == len(ids):
-                return outcomes
-            dispatcher.wait(TICK_S)
+            done = len(ids) - dispatcher.stats().open
+            self.display.update(self.status(self.progress.generation, done, len(ids), done - len(known)))
+        self._pump(dispatcher, link, agents)
+        return dispatcher.outcomes(ids)
 
     def _pump(self, dispatcher: Dispatcher, link: StationLink, agents: LocalAgents | None) -> None:
         """Expire leases, publish queued events, write queued log lines, watch the local agents."""
@@ -231,32 +240,36 @@ class Evolution:
         if agents.all_exited() and dispatcher.stats().agents_alive == 0:
             raise AgentsLost(f"every local agent exited; see their logs in {self.run_dir.path / 'agents'}")
 
-    def _tell(
-        self,
-        vectors: list,
-        items: list[Pending],
-        outcomes: Mapping[str, dict[str, Any]],
-        known: Mapping[str, Any],
+    def _record(
+        self, items: list[Pending], outcomes: Mapping[str, dict[str, Any]], known: Mapping[str, Any]
     ) -> None:
+        """Add this session's new outcomes of the generation to the run's records."""
         for item in items:
             if item.candidate_id not in known:
                 record = outcomes[item.candidate_id]
                 self.records.append(record)
-                self._by_member[self._member_key(record)] = record
-        batch = [outcomes[i.candidate_id] for i in items]
-        population = self._survivors() + batch
-        self.strategy.tell(vectors, [oc.fitness(r) for r in batch])
-        self.progress.rows.append(oc.generation_row(self.progress.generation, population, len(items)))
+                self._by_params.setdefault(self._params_key(record["params"]), record)
+                self._best = oc.best_walk([r for r in (self._best, record) if r is not None])
+
+    def _tell(self, vectors: list, items: list[Pending], outcomes: Mapping[str, dict[str, Any]]) -> None:
+        row = self._row(items, outcomes)
+        self.strategy.tell(vectors, [oc.fitness(outcomes[i.candidate_id]) for i in items])
+        self.progress.rows.append(row)
         self.progress.generation += 1
 
-    def _member_key(self, record: Mapping[str, Any]) -> tuple:
-        return (*self.space.to_vector(record["params"]).tolist(), oc.fitness(record))
+    def _row(self, items: list[Pending], outcomes: Mapping[str, dict[str, Any]]) -> dict[str, Any]:
+        """The generation's row over its outcomes and the survivors it was walked against."""
+        batch = [outcomes[i.candidate_id] for i in items]
+        return oc.generation_row(self.progress.generation, self._survivors() + batch, len(items))
+
+    def _params_key(self, params: Mapping[str, float]) -> tuple[float, ...]:
+        return tuple(self.space.to_vector(params).tolist())
 
     def _survivors(self) -> list[dict[str, Any]]:
-        """Records of the members already evaluated (the GA's survivors), for the generation's row."""
+        """First records of the members already evaluated (the GA's survivors), for the generation's row."""
         members = getattr(self.strategy, "population", ())
-        keys = [(*m.vector.tolist(), m.fitness) for m in members if m.evaluated]
-        return [self._by_member[k] for k in keys if k in self._by_member]
+        keys = [tuple(m.vector.tolist()) for m in members if m.evaluated]
+        return [self._by_params[k] for k in keys if k in self._by_params]
 
     # ----- what is written
 
@@ -283,17 +296,24 @@ class Evolution:
 
     def summary(self) -> dict[str, Any]:
         counters = self._counters()
-        best = oc.best_walk(self.records)
+        best = self._best
         accepted = self._dispatcher.accepted if self._dispatcher else 0
         return {
             "run_id": self.config["run_id"],
             "strategy": self.config["strategy"],
             "strategy_options": self.config["strategy_options"],
+            "reevaluate": self.config.get("reevaluate", 0),
             "seed": self.config["seed"],
+            "gait_kind": self.space.kind,
+            "fitness": self.config["trial"]["fitness"],
+            "hopeless_cut": hopeless_cut(self.config),
             "generations": self.progress.generation,
             "generations_planned": self.generations,
+            "evaluations_planned": self.budget,
             "finished": self.finished,
             "evaluations": len(self.records),
+            "cut_reasons": oc.cut_reasons(self.records),
+            "walking_time_s": round(oc.walking_time_s(self.records), 3),
             "initial_speed_m_s": oc.initial_speed(self.records),
             "best_speed_m_s": None if best is None else best["speed_m_s"],
             "best_candidate_id": None if best is None else best["candidate_id"],
@@ -305,9 +325,10 @@ class Evolution:
 
     def _write_outputs(self) -> dict[str, Any]:
         """Write summary.json, best_gait.json, generations.csv and fitness.png as they stand; the summary."""
+        self._outputs_at = time.monotonic()
         summary = self.summary()
         self.run_dir.write_summary(summary)
-        best = oc.best_walk(self.records)
+        best = self._best
         if best is not None:
             self.run_dir.write_best_gait(best["gait_kind"], best["params"], best["speed_m_s"])
         if self.progress.rows:
@@ -317,12 +338,13 @@ class Evolution:
 
     def status(self, generation: int, done: int, size: int, unrecorded: int = 0) -> Status:
         """The display's view: generation being evaluated, outcomes done of size, unrecorded of them new."""
-        best = oc.best_walk(self.records)
+        best = self._best
         rows, stats = self.progress.rows, self._dispatcher.stats() if self._dispatcher else None
         counters = self._counters()
         return Status(
             generation=generation,
             generations=self.generations,
+            budget=self.budget,
             done=done,
             size=size,
             best_speed_m_s=None if best is None else best["speed_m_s"],

@@ -18,7 +18,14 @@
 - Error reports: ``unknown_gait_kind`` / ``unknown_robot`` depend on the agent, so the candidate is
   re-queued for other agents; any other code is recorded as the candidate's (worst-ranked) outcome.
 - An accepted outcome is recorded durably (the ``record`` callable, e.g. RunDir.append_result) before the
-  Ack is returned. Submissions are serialised by their own lock; work requests never wait for a disk.
+  Ack is returned, by group commit: outcomes that arrive while a write is under way queue up, and the next
+  write takes them all, in one ``record_many(list)`` call (e.g. RunDir.append_results: one fsync) if given,
+  else one ``record`` call each; each is acknowledged once its write has returned, and a failed write fails
+  every submission in it (error replies, so the agents submit again).
+  Two submissions of one candidate never race: the second waits for the first's write, then is judged.
+  Work requests never wait for a disk.
+- A WorkRequest's bytes are decoded and validated once per distinct payload (an agent sends the same bytes
+  every time), so idle agents polling cost little.
 
 Callbacks must return quickly, so the dispatcher never touches the network or the log itself: events to
 publish and lines to log are queued and drained by the main loop (``drain``).
@@ -50,6 +57,9 @@ REQUEUE_CODES = ("unknown_gait_kind", "unknown_robot")
 FINISHED_RETRY_S = 1.0  # agents of a finished run look for the next one at this pace
 
 
+_REQUEST_CACHE = 4096  # distinct work-request payloads remembered (one per agent in practice)
+
+
 class Rejected(Exception):
     """A request the base station answers with a Zenoh error reply (its text is the reason)."""
 
@@ -75,6 +85,17 @@ class _Entry:
     refused_by: set[str] = field(default_factory=set)
 
 
+@dataclass
+class _Commit:
+    """One accepted outcome waiting for its group write; error is set if the write failed."""
+
+    entry: _Entry
+    outcome: Result | ErrorReport
+    record: dict[str, Any]
+    done: bool = False
+    error: Exception | None = None
+
+
 @dataclass(frozen=True)
 class Stats:
     """A snapshot for displays: counts of this base-station session, agents alive per liveliness."""
@@ -85,6 +106,7 @@ class Stats:
     redispatched: int
     rejected: int
     agents_alive: int
+    open: int  # candidates added without an outcome yet
 
 
 def outcome_record(item: Pending, outcome: Result | ErrorReport, attempt: int) -> dict[str, Any]:
@@ -114,27 +136,34 @@ def _last_attempt(entry: _Entry, agent_id: str) -> int:
 
 
 class Dispatcher:
-    """Leases, queue and outcomes of one run; ``record(dict)`` must store an outcome durably or raise."""
+    """Leases, queue and outcomes of one run. ``record(dict)`` must store an outcome durably or raise OSError
+    or ValueError; ``record_many(list of dicts)``, if given, stores several at once (all or raise)."""
 
     def __init__(
         self,
         run_id: str,
         record: Callable[[dict[str, Any]], None],
         *,
+        record_many: Callable[[list[dict[str, Any]]], None] | None = None,
         lease_s: float = 30.0,
         retry_after_s: float = 0.05,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.run_id, self.lease_s, self.retry_after_s = run_id, float(lease_s), float(retry_after_s)
-        self._record, self._clock = record, clock
+        self._record, self._record_many, self._clock = record, record_many, clock
         self._entries: dict[str, _Entry] = {}
         self._queue: deque[str] = deque()
         self._leased: set[str] = set()
         self._alive: set[str] = set()
         self._events: deque[tuple[str, Any]] = deque()
         self._lock = threading.Lock()
-        self._changed = threading.Condition(self._lock)
-        self._submit_lock = threading.Lock()
+        self._all_recorded = threading.Condition(self._lock)  # notified when no candidate is open
+        self._durable = threading.Condition(self._lock)  # notified when a group write has returned
+        self._open = 0
+        self._batch: list[_Commit] = []
+        self._writing = False
+        self._committing: set[str] = set()
+        self._requests: dict[bytes, WorkRequest] = {}
         self._finished = False
         self.accepted = self.redispatched = self.rejected = 0
 
@@ -151,7 +180,9 @@ class Dispatcher:
                 self._entries[item.candidate_id] = entry
                 if entry.record is None:
                     self._queue.append(item.candidate_id)
-            self._changed.notify_all()
+                    self._open += 1
+            if self._open == 0:
+                self._all_recorded.notify_all()
 
     def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
         """The records of those of the given candidates that have one."""
@@ -159,10 +190,10 @@ class Dispatcher:
             entries = [(cid, self._entries[cid].record) for cid in candidate_ids]
         return {cid: record for cid, record in entries if record is not None}
 
-    def wait(self, timeout_s: float) -> None:
-        """Sleep until something changes (an outcome, a dispatch, an agent) or timeout_s passes."""
-        with self._changed:
-            self._changed.wait(timeout_s)
+    def wait_recorded(self, timeout_s: float) -> bool:
+        """Sleep until every added candidate has an outcome (True) or timeout_s passes (False)."""
+        with self._all_recorded:
+            return self._all_recorded.wait_for(lambda: self._open == 0, timeout_s)
 
     def expire(self) -> int:
         """Re-queue every candidate whose lease deadline has passed; returns how many."""
@@ -174,7 +205,6 @@ class Dispatcher:
             if agent_id not in self._alive:
                 self._alive.add(agent_id)
                 self._log(f"agent {agent_id} is alive")
-            self._changed.notify_all()
 
     def agent_down(self, agent_id: str) -> None:
         """The agent's liveliness token disappeared: its leases go back to the queue at once."""
@@ -182,7 +212,6 @@ class Dispatcher:
             self._alive.discard(agent_id)
             lost = self._release(lambda e: e.holder == agent_id)
             self._log(f"agent {agent_id} is gone" + (f"; re-queued {', '.join(lost)}" if lost else ""))
-            self._changed.notify_all()
 
     def finish(self) -> None:
         """The run is over: every later work request gets Idle(done=True)."""
@@ -210,19 +239,25 @@ class Dispatcher:
                 self.redispatched,
                 self.rejected,
                 len(self._alive),
+                self._open,
             )
 
     # ----- the network's side: each returns the reply, never raises anything but Rejected
 
     def handle_work(self, payload: bytes) -> Candidate | Idle:
         """The reply to a work get(): a Candidate under a new lease, or Idle; Rejected if undecodable."""
-        try:
-            request = decode(payload, WorkRequest)
-        except ProtocolError as exc:
-            with self._lock:
-                self._reject(f"work request: {exc}")
-            raise Rejected(str(exc)) from None
-        assert isinstance(request, WorkRequest)
+        request = self._requests.get(payload)
+        if request is None:
+            try:
+                request = decode(payload, WorkRequest)
+            except ProtocolError as exc:
+                with self._lock:
+                    self._reject(f"work request: {exc}")
+                raise Rejected(str(exc)) from None
+            assert isinstance(request, WorkRequest)
+            if len(self._requests) >= _REQUEST_CACHE:
+                self._requests.clear()
+            self._requests[payload] = request
         agent, announce = request.agent_id, request.announce
         with self._lock:
             if self._finished:
@@ -261,7 +296,6 @@ class Dispatcher:
                 lease_s=self.lease_s,
             )
             self._events.append(("candidate", candidate))
-            self._changed.notify_all()
             return candidate
 
     def handle_submission(self, payload: bytes) -> Ack:
@@ -277,42 +311,81 @@ class Dispatcher:
             return Ack(candidate_id=None, status="rejected", reason=str(exc)[:1000])
         assert isinstance(outcome, Result | ErrorReport)
         cid = outcome.candidate_id
-        with self._submit_lock:
-            with self._lock:
-                verdict = self._judge(outcome)
-                if verdict is not None:
-                    return verdict
-                entry = self._entries[cid]
-                if isinstance(outcome, ErrorReport) and outcome.code in REQUEUE_CODES:
-                    entry.refused_by.add(outcome.agent_id)
-                    self._release(lambda e: e is entry and e.holder == outcome.agent_id)
-                    self._log(
-                        f"agent {outcome.agent_id} cannot run {cid} ({outcome.code}: {outcome.message})"
-                    )
-                    return Ack(candidate_id=cid, status="accepted", reason="re-queued for another agent")
-                attempt = (
-                    outcome.attempt if isinstance(outcome, Result) else _last_attempt(entry, outcome.agent_id)
-                )
-                record = outcome_record(entry.item, outcome, attempt)
-            try:
-                self._record(record)
-            except (OSError, ValueError) as exc:
-                with self._lock:
-                    self._log(f"cannot record the outcome of {cid}: {exc}")
-                raise Rejected(f"the base station could not record the outcome: {exc}") from None
-            with self._lock:
-                entry.record = record
-                if cid in self._queue:
-                    self._queue.remove(cid)
-                self._leased.discard(cid)
-                entry.holder = entry.deadline = None
-                self.accepted += 1
-                if isinstance(outcome, Result):
-                    self._events.append(("result", outcome))
-                else:
-                    self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
-                self._changed.notify_all()
+        with self._lock:
+            while cid in self._committing:  # the same candidate's outcome is being written: judge after it
+                self._durable.wait()
+            verdict = self._judge(outcome)
+            if verdict is not None:
+                return verdict
+            entry = self._entries[cid]
+            if isinstance(outcome, ErrorReport) and outcome.code in REQUEUE_CODES:
+                entry.refused_by.add(outcome.agent_id)
+                self._release(lambda e: e is entry and e.holder == outcome.agent_id)
+                self._log(f"agent {outcome.agent_id} cannot run {cid} ({outcome.code}: {outcome.message})")
+                return Ack(candidate_id=cid, status="accepted", reason="re-queued for another agent")
+            if isinstance(outcome, Result):
+                attempt = outcome.attempt
+            else:
+                attempt = _last_attempt(entry, outcome.agent_id)
+            commit = _Commit(entry, outcome, outcome_record(entry.item, outcome, attempt))
+            self._committing.add(cid)
+            self._batch.append(commit)
+            self._commit(commit)
+        if commit.error is not None:
+            raise Rejected(f"the base station could not record the outcome: {commit.error}")
         return Ack(candidate_id=cid, status="accepted", reason="")
+
+    def _commit(self, commit: _Commit) -> None:
+        """Return (lock held) once the commit's group write has returned: write the waiting batch if no
+        write is under way, else wait for the one that is (and write the next batch if it is still ours)."""
+        while not commit.done:
+            if self._writing:
+                self._durable.wait()
+                continue
+            self._writing = True
+            batch, self._batch = self._batch, []
+            self._lock.release()
+            try:
+                self._write([c.record for c in batch])
+                error = None
+            except (OSError, ValueError) as exc:
+                error = exc
+            finally:
+                self._lock.acquire()
+                self._writing = False
+            for c in batch:
+                self._finish_commit(c, error)
+            self._durable.notify_all()
+
+    def _write(self, records: list[dict[str, Any]]) -> None:
+        if self._record_many is not None:
+            self._record_many(records)
+        else:
+            for record in records:
+                self._record(record)
+
+    def _finish_commit(self, commit: _Commit, error: Exception | None) -> None:
+        """After its write: the outcome is the candidate's (or, if the write failed, nothing changes)."""
+        entry, outcome = commit.entry, commit.outcome
+        cid = entry.item.candidate_id
+        commit.done, commit.error = True, error
+        self._committing.discard(cid)
+        if error is not None:
+            self._log(f"cannot record the outcome of {cid}: {error}")
+            return
+        entry.record = commit.record
+        if cid in self._queue:
+            self._queue.remove(cid)
+        self._leased.discard(cid)
+        entry.holder = entry.deadline = None
+        self.accepted += 1
+        self._open -= 1
+        if self._open == 0:
+            self._all_recorded.notify_all()
+        if isinstance(outcome, Result):
+            self._events.append(("result", outcome))
+        else:
+            self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
 
     # ----- internals, called with self._lock held
 
@@ -368,5 +441,4 @@ class Dispatcher:
         expired = self._release(lambda e: e.deadline is not None and e.deadline <= now)
         if expired:
             self._log(f"lease expired for {', '.join(expired)}; re-queued")
-            self._changed.notify_all()
         return len(expired)

@@ -1,24 +1,34 @@
 """What the evolution makes of recorded outcomes: fitness, per-generation rows and the run's summary.
 
-Fitness mapping (the one place it is defined). Legal speeds lie in [-10, 10] m/s, so the three bands below
+Fitness mapping (the one place it is defined). Legal speeds lie in [-10, 10] m/s, so the four bands below
 never overlap and each ranks strictly below the one before it:
 
-- a walk that neither fell nor diverged: fitness = speed_m_s, in [-10, 10];
+- a completed walk (the whole course, no fall): fitness = speed_m_s, in [-10, 10];
+- a cut walk (cut short as "hopeless", "time" or "course", no fall): fitness = speed_m_s - CUT_OFFSET, in
+  [-35, -15]. Its speed is the progress over the time walked until the cut, not a course walked, so it
+  ranks below every completed walk: a hopeless cut (it could no longer beat ``must_beat_m_s``) below every
+  survivor, a walk out of time or off the course (a gait that drifts sideways) below any gait that walked
+  the course straight. Among cut walks the faster one ranks higher;
 - a failed walk (the robot fell, or the simulation diverged): fitness = speed_m_s - FAILED_OFFSET, in
-  [-35, -15]: below every walk that did not fail, and among failures the one that got further ranks higher;
+  [-60, -40]: below every cut walk, and among failures the one that got further ranks higher;
 - an error report (the candidate was refused or could not be run): fitness = ERROR_FITNESS, below every fall.
+
+Only a completed walk's fitness is a speed a candidate can be asked to beat (``must_beat``).
 """
 
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
-FAILED_OFFSET = 25.0
-ERROR_FITNESS = -50.0
+CUT_OFFSET = 25.0
+FAILED_OFFSET = 50.0
+ERROR_FITNESS = -100.0
+CUT_WALKS = ("hopeless", "time", "course")
 
 
 def is_walk(record: Mapping[str, Any]) -> bool:
@@ -31,7 +41,28 @@ def fitness(record: Mapping[str, Any]) -> float:
     if record.get("outcome") != "result":
         return ERROR_FITNESS
     speed = float(record["speed_m_s"])
-    return speed if is_walk(record) else speed - FAILED_OFFSET
+    if not is_walk(record):
+        return speed - FAILED_OFFSET
+    return speed - CUT_OFFSET if record["cut_reason"] in CUT_WALKS else speed
+
+
+def must_beat_m_s(threshold: float | None) -> float | None:
+    """A strategy's must_beat() as TrialSettings.must_beat_m_s: only a completed walk's non-negative speed
+    (a negative or cut or failed fitness is no speed an agent can time a course against), else None."""
+    if threshold is None or not 0.0 <= threshold <= 10.0:
+        return None
+    return float(threshold)
+
+
+def walking_time_s(records: Iterable[Mapping[str, Any]]) -> float:
+    """Simulated (or real) walking time of every recorded Result, s: what hopeless cuts save."""
+    return float(sum(float(r["duration_s"]) for r in records if r.get("outcome") == "result"))
+
+
+def cut_reasons(records: Iterable[Mapping[str, Any]]) -> dict[str, int]:
+    """How many Results ended each way: "completed" or their cut reason."""
+    counts = Counter(r["cut_reason"] or "completed" for r in records if r.get("outcome") == "result")
+    return dict(sorted(counts.items()))
 
 
 def trial_seed(run_seed: int, generation: int, index: int) -> int:
@@ -47,15 +78,16 @@ def candidate_id(generation: int, index: int) -> str:
 def generation_row(generation: int, population: Iterable[Mapping[str, Any]], evaluations: int) -> dict:
     """One generations.csv row over the population's records at the end of a generation.
 
-    best_speed_m_s is the best speed of a walk that did not fail (of any Result if all failed, 0 if there
-    is none); mean and worst are over every Result in the population (error reports have no speed).
+    best_speed_m_s is the speed of the best walk that did not fail (best_walk; of the fastest Result if all
+    failed, 0 if there is none); mean and worst are over every Result in the population (error reports have
+    no speed).
     """
     records = list(population)
     speeds = [float(r["speed_m_s"]) for r in records if r.get("outcome") == "result"]
-    walks = [float(r["speed_m_s"]) for r in records if is_walk(r)]
+    best = best_walk(records)
     return {
         "generation": generation,
-        "best_speed_m_s": max(walks or speeds or [0.0]),
+        "best_speed_m_s": float(best["speed_m_s"]) if best else max(speeds or [0.0]),
         "mean_speed_m_s": float(np.mean(speeds)) if speeds else 0.0,
         "worst_speed_m_s": min(speeds or [0.0]),
         "evaluations": evaluations,
@@ -63,16 +95,17 @@ def generation_row(generation: int, population: Iterable[Mapping[str, Any]], eva
 
 
 def best_walk(records: Iterable[Mapping[str, Any]]) -> Mapping[str, Any] | None:
-    """The fastest walk that did not fail (the earliest one on ties), or None."""
+    """The walk that did not fail with the highest fitness (a completed walk before any cut one; the
+    earliest on ties), or None."""
     best = None
     for record in records:
-        if is_walk(record) and (best is None or record["speed_m_s"] > best["speed_m_s"]):
+        if is_walk(record) and (best is None or fitness(record) > fitness(best)):
             best = record
     return best
 
 
 def initial_speed(records: Iterable[Mapping[str, Any]]) -> float | None:
-    """The measured speed of the default gait: generation 0's first candidate."""
+    """The measured speed of the initial gait: generation 0's first candidate (every strategy's first)."""
     first = candidate_id(0, 0)
     for record in records:
         if record["candidate_id"] == first and record.get("outcome") == "result":

@@ -4,8 +4,9 @@ Layout of a run directory:
 
 - config.json: the run's configuration, written once at creation;
 - results.jsonl: one JSON object per evaluated candidate, appended and fsynced before the base station
-  acknowledges the agent, so an acknowledged result survives a crash; a torn last line (crash mid-write,
-  never acknowledged) is ignored by readers and cut off by the next writer;
+  acknowledges the agent, so an acknowledged result survives a crash (several results that arrive together
+  share one write and one fsync: group commit); a torn last line (crash mid-write, never acknowledged) is
+  ignored by readers and cut off by the next writer;
 - checkpoint.json: replaced atomically; the flow control stores the strategy state taken right after ask()
   and the ids of that generation's candidates, so a resume re-dispatches only those without a result;
 - events.log: plain text, one timestamped line per event (rejected messages, lost agents, repairs);
@@ -159,12 +160,32 @@ class RunDir:
 
     def append_result(self, record: Mapping[str, Any]) -> None:
         """Append one result as a JSON line; returns only once it is on disk (fsync)."""
-        if not isinstance(record, Mapping):
-            raise ValueError(f"a result record must be a mapping, got {type(record).__name__}")
-        line = _json_bytes(dict(record), "result record", indent=None) + b"\n"
+        self.append_results([record])
+
+    def append_results(self, records: Iterable[Mapping[str, Any]]) -> None:
+        """Append results as JSON lines in one write and one fsync; returns only once all are on disk.
+
+        ValueError (nothing written) if one is not a JSON-serialisable mapping; OSError if the disk fails,
+        after cutting the file back to where it was, so that no failed (never acknowledged) result is left
+        to be recorded twice when it is submitted again.
+        """
+        lines = []
+        for record in records:
+            if not isinstance(record, Mapping):
+                raise ValueError(f"a result record must be a mapping, got {type(record).__name__}")
+            lines.append(_json_bytes(dict(record), "result record", indent=None) + b"\n")
         if not self._tail_checked:
             self._cut_torn_tail()
-        self._append_line(RESULTS, line)
+        with open(self.path / RESULTS, "ab", buffering=0) as f:
+            start = f.tell()
+            try:
+                data = memoryview(b"".join(lines))
+                while data:
+                    data = data[f.write(data) :]
+                os.fsync(f.fileno())
+            except OSError:
+                f.truncate(start)
+                raise
 
     def _cut_torn_tail(self) -> None:
         """Before the first append, truncate a torn last line left by a crash, and log what was cut."""

@@ -1,0 +1,63 @@
+"""`basestation evolve` options and `basestation strategies`: clear errors before any run directory exists."""
+
+import pytest
+from typer.testing import CliRunner
+
+from basestation.cli import app
+from basestation.run_config import new_config
+from protocol import ProtocolError
+
+runner = CliRunner()
+
+
+def test_strategies_lists_every_strategy_and_option():
+    result = runner.invoke(app, ["strategies"])
+    assert result.exit_code == 0
+    for text in (
+        "ga:",
+        "cmaes:",
+        "kohl_stone:",
+        "random:",
+        "sigma0 = 0.",
+        "epsilon = ",
+        "sampling = uniform",
+    ):
+        assert text in result.output
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--strategy", "pso"], "unknown strategy 'pso'; known: ga, cmaes, kohl_stone, random"),
+        (["--strategy-option", "sigma0"], "must look like KEY=VALUE, got 'sigma0'"),
+        (["--strategy", "cmaes", "--strategy-option", "sigma0=2"], "sigma0 must be a number in (0.0, 1.0]"),
+        (
+            ["--strategy", "cmaes", "--strategy-option", "r_os=0.5"],
+            "unknown option 'r_os' for strategy 'cmaes'",
+        ),
+        (["--strategy", "random", "--reevaluate", "2"], "keeps evaluated survivors"),
+        (["--population", "6", "--strategy-option", "population=4"], "not both"),
+        (["--gait", "hexapod"], "unknown gait kind 'hexapod'"),
+        (["--fitness", "guess"], "fitness must be one of true, vision"),
+        (["--course-m", "20"], "course_m"),
+    ],
+)
+def test_bad_evolve_options_exit_2_with_a_message(tmp_path, args, message):
+    run_dir = tmp_path / "run"
+    result = runner.invoke(app, ["evolve", *args, "--run-dir", str(run_dir), "--agents", "0"])
+    assert result.exit_code == 2, result.output
+    assert message in " ".join(result.output.split())
+    assert not run_dir.exists()
+
+
+def test_the_fitness_choice_sets_the_camera_and_the_budget_is_checked():
+    vision = new_config("r", 0, "cmaes", {}, fitness="vision", evaluations=50, generations=None)
+    assert vision["trial"]["fitness"] == "vision" and vision["trial"]["camera_hz"] == 30.0
+    assert vision["evaluations"] == 50 and vision["generations"] is None
+    true = new_config("r", 0, "ga", {"population": 6}, course_m=2.0, time_limit_s=20.0, hopeless_cut=False)
+    assert true["trial"]["camera_hz"] == 0.0 and true["trial"]["course_m"] == 2.0
+    assert true["strategy_options"]["population"] == 6 and not true["hopeless_cut"]
+    with pytest.raises(ValueError, match="needs a budget"):
+        new_config("r", 0, "ga", {}, generations=None)
+    with pytest.raises(ProtocolError, match="unknown gait kind"):
+        new_config("r", 0, "ga", {}, gait_kind="nope")

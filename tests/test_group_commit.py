@@ -1,0 +1,131 @@
+"""Group commit: outcomes that arrive during a write share the next one; none is acknowledged before it."""
+
+import os
+import threading
+
+import pytest
+from test_flow_control import RUN, pending, request, result
+
+from basestation import run_dir as rd
+from basestation.flow_control import Dispatcher, Rejected
+from basestation.run_dir import RunDir
+
+
+class SlowDisk:
+    """A record callable whose first write waits for release(); remembers each write's candidates."""
+
+    def __init__(self, fail: bool = False) -> None:
+        self.writes: list[list[str]] = []
+        self.started, self.gate = threading.Event(), threading.Event()
+        self.fail = fail
+
+    def __call__(self, records):
+        if not self.writes:
+            self.started.set()
+            self.gate.wait(10)
+        self.writes.append([r["candidate_id"] for r in records])
+        if self.fail:
+            raise OSError("disk full")
+
+    def durable(self) -> set[str]:
+        return {cid for write in self.writes for cid in write} if not self.fail else set()
+
+
+def submit_all(dispatcher, payloads):
+    """Submit each payload from its own thread; the Acks (or Rejected) by index, and what was durable then."""
+    outcomes: dict[int, object] = {}
+
+    def one(k, payload):
+        try:
+            outcomes[k] = dispatcher.handle_submission(payload)
+        except Rejected as exc:
+            outcomes[k] = exc
+
+    threads = [threading.Thread(target=one, args=(k, p)) for k, p in enumerate(payloads)]
+    return threads, outcomes
+
+
+def lease_all(n):
+    disk = SlowDisk()
+    dispatcher = Dispatcher(RUN, print, record_many=disk)
+    dispatcher.add([pending(k) for k in range(n)])
+    candidates = [dispatcher.handle_work(request(f"a{k}")) for k in range(n)]
+    return dispatcher, disk, candidates
+
+
+def test_outcomes_arriving_during_a_write_share_the_next_one():
+    dispatcher, disk, candidates = lease_all(6)
+    payloads = [result(c, f"a{k}") for k, c in enumerate(candidates)]
+    threads, outcomes = submit_all(dispatcher, payloads)
+    threads[0].start()
+    assert disk.started.wait(5)  # the first write is under way, and blocked
+    for t in threads[1:]:
+        t.start()
+    assert not any(t.join(0.3) or not t.is_alive() for t in threads)  # nobody acknowledged yet
+    assert len(outcomes) == 0 and dispatcher.stats().accepted == 0
+    disk.gate.set()
+    for t in threads:
+        t.join(5)
+    assert [len(w) for w in disk.writes] == [1, 5]  # one write for the first, one for the five waiting
+    assert all(outcomes[k].status == "accepted" for k in range(6))
+    assert dispatcher.stats().accepted == 6 and dispatcher.stats().open == 0
+    assert dispatcher.wait_recorded(0.0)
+
+
+def test_a_failed_group_write_fails_all_of_it_and_a_resubmission_is_recorded():
+    dispatcher, _, candidates = lease_all(3)
+    disk = SlowDisk(fail=True)
+    dispatcher._record_many = disk
+    payloads = [result(c, f"a{k}") for k, c in enumerate(candidates)]
+    threads, outcomes = submit_all(dispatcher, payloads)
+    threads[0].start()
+    assert disk.started.wait(5)
+    for t in threads[1:]:
+        t.start()
+    disk.gate.set()
+    for t in threads:
+        t.join(5)
+    assert all(isinstance(outcomes[k], Rejected) and "disk full" in str(outcomes[k]) for k in range(3))
+    assert (
+        dispatcher.stats().accepted == 0 and dispatcher.outcomes([c.candidate_id for c in candidates]) == {}
+    )
+    written = []
+    dispatcher._record_many = written.extend
+    assert dispatcher.handle_submission(payloads[1]).status == "accepted" and len(written) == 1
+
+
+def test_a_second_submission_of_a_candidate_being_written_waits_then_is_a_duplicate():
+    dispatcher, disk, candidates = lease_all(1)
+    payload = result(candidates[0], "a0")
+    threads, outcomes = submit_all(dispatcher, [payload, payload])
+    threads[0].start()
+    assert disk.started.wait(5)
+    threads[1].start()
+    threads[1].join(0.3)
+    assert threads[1].is_alive()  # waiting for the first write, not judged against a half-made record
+    disk.gate.set()
+    for t in threads:
+        t.join(5)
+    assert sorted(outcomes[k].status for k in range(2)) == ["accepted", "duplicate"]
+    assert disk.writes == [["g000-c00"]]
+
+
+def test_append_results_is_one_write_one_fsync_and_cut_back_on_failure(tmp_path, monkeypatch):
+    run = RunDir.create(tmp_path / "run", {"run_id": "r"})
+    synced = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(rd.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    run.append_results([{"candidate_id": f"c{k}"} for k in range(4)])
+    assert len(synced) == 1 and len(run.results().records) == 4
+    size = (run.path / "results.jsonl").stat().st_size
+
+    def failing(fd):
+        raise OSError("I/O error")
+
+    monkeypatch.setattr(rd.os, "fsync", failing)
+    with pytest.raises(OSError, match="I/O error"):
+        run.append_results([{"candidate_id": "c9"}])
+    assert (run.path / "results.jsonl").stat().st_size == size
+    with pytest.raises(ValueError, match="must be a mapping"):
+        run.append_results([{"candidate_id": "ok"}, [1]])
+    assert len(run.results().records) == 4
