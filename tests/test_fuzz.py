@@ -286,7 +286,13 @@ def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harm
         wait_until(lambda: list(session.get(work_key(RUN_ID), payload=probe, timeout=1.0)), 15, "the station")
         # The test holds one candidate until the flood is over, so the run is certainly live throughout.
         holder = Announce("holder", ["locus"], ["ers7"], "", 0, "")
-        held = decode(ask(session, work_key(RUN_ID), WorkRequest("holder", holder)), Candidate)
+        request = WorkRequest("holder", holder)
+
+        def take() -> Candidate | None:  # Idle until the first generation is queued
+            reply = decode(ask(session, work_key(RUN_ID), request), (Candidate, Idle))
+            return reply if isinstance(reply, Candidate) else None
+
+        held = wait_until(take, 15, "a candidate to hold")
         procs.agent("worker")  # walks the other candidates while the flood goes on
         tally, lock = Counter(), threading.Lock()
         jobs = [("result", FLOOD_RESULT // THREADS + (t < FLOOD_RESULT % THREADS)) for t in range(THREADS)]
