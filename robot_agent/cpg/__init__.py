@@ -1,0 +1,8 @@
+"""Seed 001's coordinated Matsuoka central pattern generator and the quadruped walk engine built on it.
+
+- ``matsuoka``: the oscillator of eqs. 1-6 and its exact piecewise-linear integration;
+- ``rules``: the paper's parameter rules (beta = a, frequency from tau1 and tau2, amplitude from c);
+- ``coordination``: eq. 7's error feedback, the phase estimate of eqs. 8-10, eq. 11 and the inverse map;
+- ``attitude``: body pitch and roll from the IMU; ``leg_table``: the IK tables;
+- ``quadruped``: the CPG walk engine (gait kind "cpg"); ``figures``: the paper's figures as PNGs.
+"""
