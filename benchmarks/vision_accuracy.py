@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 import statistics
 
+import numpy as np
+
 from protocol import LOCUS
 from robot_agent.trial import Trial, TrialConfig
 
@@ -41,55 +43,35 @@ GAITS: list[tuple[str, dict[str, float]]] = [
     ("wobble: high lift, square locus", {"front_lift_m": 0.045, "rear_lift_m": 0.045, "locus_shape": 1.0}),
     ("wobble: short duty, high lift", {"duty_factor": 0.38, "front_lift_m": 0.04, "rear_lift_m": 0.04}),
     ("wobble: fast period, long stride", {"period_s": 0.35, "stride_m": 0.07}),
-    # fast gaits evolved by the paper's GA (benchmarks/ga_choices.py, seeds 15, 11, 3, 19)
+    # five fast gaits the paper's GA evolved (best of five seeds of benchmarks/ga_choices.py)
     (
         "evolved 0.59",
-        dict(
-            zip(
-                LOCUS.names,
-                (0.25, 0.067, 0.013, 0.002, -0.014, 0.002, -0.003, 0.002, 0.13, 0.119, 0.35, 1.0),
-                strict=True,
-            )
+        LOCUS.from_vector(
+            np.array([0.25, 0.067, 0.013, 0.002, -0.014, 0.002, -0.003, 0.002, 0.13, 0.119, 0.35, 1.0])
         ),
     ),
     (
         "evolved 0.48",
-        dict(
-            zip(
-                LOCUS.names,
-                (0.361, 0.094, 0.014, 0.048, -0.001, -0.026, 0.025, 0.0, 0.127, 0.11, 0.431, 0.185),
-                strict=True,
-            )
+        LOCUS.from_vector(
+            np.array([0.361, 0.094, 0.014, 0.048, -0.001, -0.026, 0.025, 0.0, 0.127, 0.11, 0.431, 0.185])
         ),
     ),
     (
         "evolved 0.48b",
-        dict(
-            zip(
-                LOCUS.names,
-                (0.322, 0.063, 0.027, 0.006, -0.015, -0.02, 0.002, 0.007, 0.122, 0.1, 0.35, 0.327),
-                strict=True,
-            )
+        LOCUS.from_vector(
+            np.array([0.322, 0.063, 0.027, 0.006, -0.015, -0.02, 0.002, 0.007, 0.122, 0.1, 0.35, 0.327])
         ),
     ),
     (
         "evolved 0.47",
-        dict(
-            zip(
-                LOCUS.names,
-                (0.25, 0.057, 0.013, 0.023, -0.014, -0.03, 0.03, 0.016, 0.121, 0.094, 0.35, 0.0),
-                strict=True,
-            )
+        LOCUS.from_vector(
+            np.array([0.25, 0.057, 0.013, 0.023, -0.014, -0.03, 0.03, 0.016, 0.121, 0.094, 0.35, 0.0])
         ),
     ),
     (
         "evolved 0.45",
-        dict(
-            zip(
-                LOCUS.names,
-                (0.286, 0.079, 0.014, 0.011, -0.029, -0.046, 0.005, -0.001, 0.119, 0.094, 0.446, 0.528),
-                strict=True,
-            )
+        LOCUS.from_vector(
+            np.array([0.286, 0.079, 0.014, 0.011, -0.029, -0.046, 0.005, -0.001, 0.119, 0.094, 0.446, 0.528])
         ),
     ),
 ]
