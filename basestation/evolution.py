@@ -42,7 +42,8 @@ from protocol import gait_space
 from protocol.transport import ZenohSettings
 
 TICK_S = 0.05
-OUTPUTS_EVERY_S = 5.0  # summary, best gait, CSV and plot while running; always at the end
+OUTPUTS_EVERY_S = 5.0  # summary, best gait and CSV while running; always at the end
+PLOT_EVERY_S = 60.0  # fitness.png while running (drawing it holds the interpreter for ~0.1 s)
 
 
 class AgentsLost(RuntimeError):
@@ -81,7 +82,7 @@ class Evolution:
         self.generations, self.budget = budget(self.config)
         self.records = run.results().records
         self._best = oc.best_walk(self.records)
-        self._outputs_at = -math.inf  # when outputs were last written (monotonic s)
+        self._outputs_at = self._plotted_at = -math.inf  # when outputs were last written (monotonic s)
         self._by_params = {}
         for record in self.records:
             self._by_params.setdefault(self._params_key(record["params"]), record)
@@ -149,7 +150,7 @@ class Evolution:
                 batch = items[: self._room(known)]
                 dispatcher.add(batch, known)
                 if time.monotonic() - self._outputs_at >= OUTPUTS_EVERY_S:
-                    self._write_outputs()  # the last generation's, while the agents walk this one
+                    self._write_outputs(final=False)  # the last generation's, while agents walk this one
                 outcomes = self._wait(dispatcher, link, agents, batch, known)
                 self._record(batch, outcomes, known)
                 if len(batch) == len(items):
@@ -323,9 +324,10 @@ class Evolution:
             "rejected_messages": counters["rejected_messages"],
         }
 
-    def _write_outputs(self) -> dict[str, Any]:
-        """Write summary.json, best_gait.json, generations.csv and fitness.png as they stand; the summary."""
-        self._outputs_at = time.monotonic()
+    def _write_outputs(self, final: bool = True) -> dict[str, Any]:
+        """Write summary.json, best_gait.json, generations.csv and (at the end, or every PLOT_EVERY_S)
+        fitness.png as they stand; the summary."""
+        now = self._outputs_at = time.monotonic()
         summary = self.summary()
         self.run_dir.write_summary(summary)
         best = self._best
@@ -333,7 +335,9 @@ class Evolution:
             self.run_dir.write_best_gait(best["gait_kind"], best["params"], best["speed_m_s"])
         if self.progress.rows:
             self.run_dir.write_generations_csv(self.progress.rows)
-            self.run_dir.plot_fitness(self.progress.rows)
+            if final or now - self._plotted_at >= PLOT_EVERY_S:
+                self._plotted_at = now
+                self.run_dir.plot_fitness(self.progress.rows)
         return summary
 
     def status(self, generation: int, done: int, size: int, unrecorded: int = 0) -> Status:

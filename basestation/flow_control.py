@@ -33,6 +33,7 @@ publish and lines to log are queued and drained by the main loop (``drain``).
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections import deque
@@ -119,6 +120,7 @@ def outcome_record(item: Pending, outcome: Result | ErrorReport, attempt: int) -
         "gait_kind": item.gait_kind,
         "params": dict(item.params),
         "seed": item.trial.seed,
+        "must_beat_m_s": item.trial.must_beat_m_s,
         "recorded_at": datetime.now(UTC).isoformat(timespec="milliseconds"),
     }
     if isinstance(outcome, Result):
@@ -164,6 +166,7 @@ class Dispatcher:
         self._writing = False
         self._committing: set[str] = set()
         self._requests: dict[bytes, WorkRequest] = {}
+        self._earliest_deadline = math.inf  # no lease ends before this (a lower bound)
         self._finished = False
         self.accepted = self.redispatched = self.rejected = 0
 
@@ -281,6 +284,7 @@ class Dispatcher:
             self._queue.remove(cid)
             entry.dispatches.append(agent)
             entry.holder, entry.deadline = agent, now + self.lease_s
+            self._earliest_deadline = min(self._earliest_deadline, entry.deadline)
             self._leased.add(cid)
             attempt = len(entry.dispatches)
             if attempt > 1:
@@ -438,7 +442,11 @@ class Dispatcher:
         return ids
 
     def _expire(self, now: float) -> int:
+        if now < self._earliest_deadline:
+            return 0
         expired = self._release(lambda e: e.deadline is not None and e.deadline <= now)
+        deadlines = [self._entries[cid].deadline for cid in self._leased]
+        self._earliest_deadline = min((d for d in deadlines if d is not None), default=math.inf)
         if expired:
             self._log(f"lease expired for {', '.join(expired)}; re-queued")
         return len(expired)

@@ -1,13 +1,18 @@
 """The dispatcher on the network: the run's two queryables, the agents' liveliness and the event publishers.
 
-The only module of the base station that imports zenoh. Callbacks decode, ask the Dispatcher and reply at
-once (queries are always dropped, via ``with query``); events are published from the main loop with
+The only module of the base station that imports zenoh. Work callbacks decode, ask the Dispatcher and reply
+at once (queries are always dropped, via ``with query``); events are published from the main loop with
 congestion control "block", so no callback ever waits on the network.
+
+Submissions are answered from a pool of SUBMIT_THREADS threads instead: Zenoh runs the callbacks of one
+link one after the other, so a callback that waited for the disk would hold up every agent behind that
+link, and the dispatcher's group commit needs several submissions in flight to write them together.
 """
 
 from __future__ import annotations
 
 import json
+from concurrent.futures import ThreadPoolExecutor
 
 import zenoh
 
@@ -22,6 +27,8 @@ from protocol import (
     work_key,
 )
 from protocol.transport import ZenohSettings
+
+SUBMIT_THREADS = 64  # submissions being judged or written at once
 
 
 class LinkError(RuntimeError):
@@ -55,6 +62,7 @@ class StationLink:
             self.session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
             raise LinkError(f"cannot open the Zenoh session: {exc}") from None
+        self._submissions = ThreadPoolExecutor(SUBMIT_THREADS, thread_name_prefix="submit")
         try:
             self._declared = [
                 self.session.declare_queryable(self._work_key, self._on_work),
@@ -66,6 +74,7 @@ class StationLink:
                 for kind, key in self._event_keys.items()
             }
         except zenoh.ZError as exc:
+            self._submissions.shutdown()
             self.session.close()
             raise LinkError(f"cannot declare the base station's keys: {exc}") from None
 
@@ -80,6 +89,9 @@ class StationLink:
                 self.dispatcher.note(f"work query failed: {type(exc).__name__}: {exc}")
 
     def _on_result(self, query: zenoh.Query) -> None:
+        self._submissions.submit(self._answer_result, query)
+
+    def _answer_result(self, query: zenoh.Query) -> None:
         with query:
             try:
                 query.reply(self._result_key, encode(self.dispatcher.handle_submission(_payload(query))))
@@ -109,4 +121,5 @@ class StationLink:
             publisher.undeclare()
         for entity in self._declared:
             entity.undeclare()
+        self._submissions.shutdown(wait=True)  # answer the submissions already taken
         self.session.close()

@@ -209,8 +209,8 @@ class RunDir:
         return Results(records, torn)
 
     def save_checkpoint(self, checkpoint: Mapping[str, Any]) -> None:
-        """Replace checkpoint.json atomically and durably."""
-        _write_atomic(self.path / CHECKPOINT, _json_bytes(dict(checkpoint), "checkpoint"))
+        """Replace checkpoint.json atomically and durably (compact JSON: it is rewritten every generation)."""
+        _write_atomic(self.path / CHECKPOINT, _json_bytes(dict(checkpoint), "checkpoint", indent=None))
 
     def load_checkpoint(self) -> dict[str, Any] | None:
         """The last saved checkpoint, or None if the run has none yet."""

@@ -2,7 +2,7 @@
 
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
-from protocol.gait_space import GAIT_SPACES, LOCUS, GaitSpace, Parameter, gait_space
+from protocol.gait_space import CPG, GAIT_SPACES, LOCUS, GaitSpace, Parameter, gait_space
 from protocol.keys import (
     ANY_AGENT_ANNOUNCE,
     ANY_AGENT_TOKEN,
@@ -43,6 +43,7 @@ __all__ = [
     "ANY_AGENT_TOKEN",
     "ANY_RUN_EVENTS",
     "ANY_RUN_WORK",
+    "CPG",
     "CUT_REASONS",
     "EVENT_KINDS",
     "FITNESS_KINDS",

@@ -141,7 +141,61 @@ LOCUS = GaitSpace(
     ),
 )
 
-GAIT_SPACES: dict[str, GaitSpace] = {LOCUS.kind: LOCUS}
+# The coordinated Matsuoka CPG of seed 001 on the quadruped (robot_agent.cpg.quadruped): per leg a fore-aft
+# trajectory summed from two oscillators (the gait's frequency and three times it) and a lift oscillator, all
+# coordinated by a main oscillator with trot phase offsets; body pitch and roll fed back into them. Foot
+# positions as in LOCUS. Defaults: a hand-tuned CPG trot of the geometry of LOCUS's defaults, its feedback
+# gains and K chosen on benchmarks/cpg_push.py (recovery from sideways pushes).
+CPG = GaitSpace(
+    kind="cpg",
+    parameters=(
+        Parameter(
+            "frequency_hz", "Hz", 1.0, 4.0, 2.2, "main oscillator frequency: full trot cycles per second"
+        ),
+        Parameter("stride_m", "m", 0.0, 0.12, 0.065, "fore-aft foot travel, peak to peak"),
+        Parameter(
+            "harmonic",
+            "1",
+            0.0,
+            0.2,
+            0.111,
+            "third-harmonic oscillator's share of the fore-aft travel (1/9: a triangle)",
+        ),
+        Parameter("front_lift_m", "m", 0.0, 0.05, 0.022, "height of the front feet's swing"),
+        Parameter("rear_lift_m", "m", 0.0, 0.05, 0.022, "height of the rear feet's swing"),
+        Parameter(
+            "front_x_m", "m", -0.04, 0.07, 0.02, "centre of the front feet's travel, forward of the shoulder"
+        ),
+        Parameter(
+            "rear_x_m", "m", -0.07, 0.04, -0.02, "centre of the rear feet's travel, forward of the hip"
+        ),
+        Parameter("front_y_m", "m", -0.01, 0.04, 0.01, "front feet outward of the shoulder"),
+        Parameter("rear_y_m", "m", -0.01, 0.04, 0.005, "rear feet outward of the hip"),
+        Parameter("front_height_m", "m", 0.06, 0.13, 0.10, "shoulder height above the stance line"),
+        Parameter("rear_height_m", "m", 0.06, 0.14, 0.105, "hip height above the stance line"),
+        Parameter(
+            "lift_threshold",
+            "1",
+            -0.5,
+            0.5,
+            0.0,
+            "lift oscillator output below which a foot stays down (eq. 12)",
+        ),
+        Parameter(
+            "lift_phase_rad", "rad", 1.0, 2.2, 1.5708, "lead of each lift oscillator over its fore-aft one"
+        ),
+        Parameter(
+            "hind_phase_rad", "rad", -0.5, 0.5, 0.0, "lag of each hind leg behind its diagonal fore leg"
+        ),
+        Parameter("coupling_k", "1", 0.2, 4.0, 1.5, "K of eq. 7: gain of the coordination error feedback"),
+        Parameter(
+            "pitch_gain", "1/rad", -5.0, 5.0, -2.0, "body pitch (nose down) fed into the fore-aft oscillators"
+        ),
+        Parameter("roll_gain", "1/rad", -5.0, 5.0, -2.0, "body roll (left up) fed into the lift oscillators"),
+    ),
+)
+
+GAIT_SPACES: dict[str, GaitSpace] = {LOCUS.kind: LOCUS, CPG.kind: CPG}
 
 
 def gait_space(kind: str) -> GaitSpace:

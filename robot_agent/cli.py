@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-from protocol import LOCUS, ProtocolError
+from protocol import LOCUS, ProtocolError, gait_space
 from robot_agent.trial import TrialConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -20,10 +20,11 @@ def main() -> None:
     """Simulated robot agents for gaitevo."""
 
 
-def load_gait_file(path: Path) -> dict[str, float]:
-    """Parameters from a gait JSON file: either {"params": {...}} (as in best_gait.json) or a flat mapping.
+def load_gait_file(path: Path, kind: str = LOCUS.kind) -> tuple[str, dict[str, float]]:
+    """(gait kind, parameters) from a gait JSON file: either {"params": {...}} with an optional "gait_kind"
+    (as in best_gait.json; default ``kind``) or a flat mapping of ``kind``'s parameters.
 
-    Raises ProtocolError naming what is wrong (missing file, bad JSON, bad parameter).
+    Raises ProtocolError naming what is wrong (missing file, bad JSON, unknown kind, bad parameter).
     """
     try:
         text = path.read_text()
@@ -38,16 +39,31 @@ def load_gait_file(path: Path) -> dict[str, float]:
     except json.JSONDecodeError as exc:
         raise ProtocolError(f"gait file {str(path)!r} is not valid JSON: {exc}") from None
     if isinstance(data, dict) and isinstance(data.get("params"), dict):
-        kind = data.get("gait_kind", LOCUS.kind)
-        if kind != LOCUS.kind:
-            raise ProtocolError(f"gait file {str(path)!r} has gait_kind {kind!r}; this command runs 'locus'")
+        kind = data.get("gait_kind", kind)
+        if not isinstance(kind, str):
+            raise ProtocolError(f"gait file {str(path)!r} has a gait_kind that is not a name: {kind!r}")
         data = data["params"]
-    return LOCUS.validate(data)
+    return kind, gait_space(kind).validate(data)
+
+
+def _gait(path: Path | None, kind: str | None) -> tuple[str, dict[str, float]]:
+    """The trial's gait: the file's (of kind ``kind`` if given, which must agree with the file's
+    gait_kind), else the defaults of ``kind`` (locus if not given). ProtocolError if they disagree."""
+    if path is None:
+        space = gait_space(kind or LOCUS.kind)
+        return space.kind, space.defaults
+    file_kind, params = load_gait_file(path, kind or LOCUS.kind)
+    if kind is not None and file_kind != kind:
+        raise ProtocolError(f"gait file {str(path)!r} has gait_kind {file_kind!r}, but --kind is {kind!r}")
+    return file_kind, params
 
 
 @app.command()
 def trial(
     gait: Path | None = typer.Option(None, help="Gait JSON file (flat parameters or best_gait.json)."),
+    kind: str | None = typer.Option(
+        None, help="Gait kind: locus or cpg (default: the gait file's gait_kind, else locus)."
+    ),
     seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
     video: Path | None = typer.Option(None, help="Write a video of the walk (.mp4 or .gif)."),
@@ -62,11 +78,11 @@ def trial(
         TrialConfig.time_limit_s, help="Longest walk before the trial is cut, s."
     ),
 ) -> None:
-    """Run one speed trial of a gait (the default hand-tuned gait without --gait) and print the result."""
+    """Run one speed trial of a gait (a kind's hand-tuned default without --gait) and print the result."""
     from robot_agent.trial import Trial
 
     try:
-        params = load_gait_file(gait) if gait else LOCUS.defaults
+        kind, params = _gait(gait, kind)
         config = TrialConfig(
             course_m=course_m,
             time_limit_s=time_limit_s,
@@ -92,7 +108,9 @@ def trial(
         for hook in hooks:
             hook(world, walk_time_s)
 
-    result = runner.run(params, seed=seed, on_control_step=every_hook, keep_frames=camera_video is not None)
+    result = runner.run(
+        params, seed=seed, on_control_step=every_hook, keep_frames=camera_video is not None, kind=kind
+    )
     for hook in hooks:
         if isinstance(hook, VideoRecorder):
             hook.save(video)
@@ -153,3 +171,19 @@ def run(
     except AgentError as exc:
         err.print(f"[red]error:[/red] {exc}", soft_wrap=True, highlight=False)
         raise typer.Exit(1) from None
+
+
+@app.command("cpg-figures")
+def cpg_figures(
+    outdir: Path = typer.Argument(..., help="Directory to write the PNGs into (created if missing)."),
+) -> None:
+    """Reproduce seed 001's CPG figures (Figs. 2, 4, 5, 7, 8, 10, 11) as PNGs in OUTDIR."""
+    from robot_agent.cpg.figures import write_figures
+
+    try:
+        paths = write_figures(outdir)
+    except OSError as exc:
+        err.print(f"[red]error:[/red] cannot write figures into {str(outdir)!r}: {exc.strerror}")
+        raise typer.Exit(2) from None
+    for path in paths:
+        print(path)

@@ -13,6 +13,7 @@ from typing import Protocol
 import numpy as np
 
 from protocol import ProtocolError, gait_space
+from robot_agent.cpg.quadruped import CpgGait
 from robot_agent.locus_gait import LocusGait
 from sim_field import Sensors
 
@@ -36,7 +37,7 @@ class WalkEngine(Protocol):
         """Leg joint targets (4, 3) for control step ``step``, given what the robot senses now."""
 
 
-ENGINES: dict[str, type] = {"locus": LocusGait}
+ENGINES: dict[str, type] = {"locus": LocusGait, "cpg": CpgGait}
 
 
 def make_engine(kind: str, params: Mapping[str, object]) -> WalkEngine:

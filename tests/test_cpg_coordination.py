@@ -26,10 +26,10 @@ MAIN_HZ = 1.0
 
 
 def run(cpg: CoordinatedCpg, duration_s: float, disturb=None):
-    """(t, outputs) of a CPG stepped for duration_s; disturb(t) -> external input of every oscillator."""
+    """(t, outputs) of a CPG stepped for duration_s; disturb(t) -> the oscillators' external inputs."""
     t = np.arange(1, round(duration_s / DT_S) + 1) * DT_S
     out = np.empty((t.size, len(cpg.bank)))
-    ext = np.zeros((len(cpg.bank), 1))
+    ext = np.zeros(len(cpg.bank))
     for i, ti in enumerate(t):
         ext[:] = disturb(ti) if disturb else 0.0
         out[i] = cpg.step(ext)
@@ -101,7 +101,7 @@ def disturbed(coordinate: bool):
     c = cpg.bank.c[0]
 
     def push(ti):
-        return np.array([[0.0], [1.5 * c]]) if 4.0 <= ti < 4.5 else np.zeros((2, 1))
+        return np.array([0.0, 1.5 * c]) if 4.0 <= ti < 4.5 else np.zeros(2)
 
     t, out = run(cpg, 12.0, disturb=push)
     times, diff = phase_difference(t, out[:, 0], out[:, 1], 0.5)

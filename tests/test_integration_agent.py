@@ -40,7 +40,7 @@ def candidate(cid: str, **changes) -> Candidate:
 
 
 WORK = [
-    candidate("kind", gait_kind="cpg"),
+    candidate("kind", gait_kind="trot"),
     candidate("robot", trial=TrialSettings(robot="biped", camera_hz=0.0, fitness="true")),
     candidate("params", params={**LOCUS.defaults, "period_s": 5.0}),
     candidate("missing", params={"period_s": 0.5}),
@@ -87,4 +87,4 @@ def test_an_agent_refuses_bad_candidates_with_error_reports_and_walks_good_ones(
     good = by_id["good"]
     assert isinstance(good, Result) and good.agent_id == "picky" and good.attempt == 1
     assert good.speed_m_s == good.true_speed_m_s and good.duration_s > 0
-    assert requests[0].announce.gait_kinds == ("locus",) and requests[0].announce.robots == ("ers7",)
+    assert requests[0].announce.gait_kinds == ("locus", "cpg") and requests[0].announce.robots == ("ers7",)

@@ -18,7 +18,12 @@ robot every trial counts), and tell() gets exactly the fitness of what was walke
   seed (a few ms per generation): the state is plain JSON rather than a pickle, and the replay is checked
   against the stored candidates and generator state, so a pycma or numpy that would continue differently
   is a clear error, not a silently different run;
-- stop(): pycma's own termination criteria, or ``max_generations``.
+- defaults (population 6, sigma0 0.1) were chosen by measurement (``benchmarks/learning_curves.py`` on
+  seeds other than the reported ones): smaller steps than pycma's usual 0.2-0.3 of the range keep the
+  trot from falling, and a small population updates more often on a budget of a few hundred trials;
+- stop(): pycma's own termination criteria, or ``max_generations``;
+- pycma is imported when a CMAES is made: importing it pulls in scipy.stats and matplotlib (about a second),
+  which every other strategy and every ``basestation`` command would otherwise pay at start-up.
 """
 
 from __future__ import annotations
@@ -27,12 +32,17 @@ import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any, Self
 
-import cma
 import numpy as np
 
 from basestation.strategies import checks
 from basestation.strategies.base import Strategy, match_told
 from protocol import GaitSpace
+
+
+def _pycma_version() -> str:
+    import cma
+
+    return cma.__version__
 
 
 class CMAES(Strategy):
@@ -45,11 +55,13 @@ class CMAES(Strategy):
         space: GaitSpace,
         seed: int,
         *,
-        population: int = 8,
-        sigma0: float = 0.15,
+        population: int = 6,
+        sigma0: float = 0.1,
         initial_gait: Mapping[str, float] | None = None,
         max_generations: int | None = None,
     ) -> None:
+        import cma
+
         super().__init__(space, seed)
         start = checks.initial_gait(space, initial_gait)
         self._options: dict[str, Any] = {
@@ -134,7 +146,7 @@ class CMAES(Strategy):
     def state(self) -> dict[str, Any]:
         return {
             **self._base_state(),
-            "pycma": cma.__version__,
+            "pycma": _pycma_version(),
             "told": [list(row) for row in self._told],
             "pending": None if self._asked is None else [v.tolist() for v in self._pending],
         }
@@ -160,6 +172,6 @@ class CMAES(Strategy):
         if not same or obj._rng.bit_generator.state != state["rng"]:
             raise ValueError(
                 f"the CMA-ES state (pycma {state.get('pycma')}) does not replay to the same candidates with "
-                f"pycma {cma.__version__}: resume it where it was started"
+                f"pycma {_pycma_version()}: resume it where it was started"
             )
         return obj

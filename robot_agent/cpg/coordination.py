@@ -17,6 +17,7 @@ same type of oscillator output as the target".
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -63,10 +64,18 @@ class PhaseMap:
         est = np.maximum.accumulate(est - est[0]) + np.arange(n) * 1e-12  # strictly increasing
         self.estimated = np.append(est, TWO_PI)
         self.unit_output = np.append(cycle.outputs, cycle.outputs[0]) / cycle.amplitude
+        self._estimated_list, self._time_list = self.estimated.tolist(), self.time_phase.tolist()
 
     def uniform(self, estimated: np.ndarray | float) -> np.ndarray:
         """Time phase in [0, 2 pi) of an estimated phase (eqs. 8-10) on the limit cycle."""
         return np.mod(np.interp(np.mod(estimated, TWO_PI), self.estimated, self.time_phase), TWO_PI)
+
+    def uniform_scalar(self, estimated: float) -> float:
+        """``uniform`` of one estimated phase in [0, 2 pi], as a float (cheaper than numpy for one value)."""
+        est, tp = self._estimated_list, self._time_list
+        k = min(max(bisect.bisect_right(est, estimated), 1), len(est) - 1)
+        w = (estimated - est[k - 1]) / (est[k] - est[k - 1])
+        return (tp[k - 1] + w * (tp[k] - tp[k - 1])) % TWO_PI
 
     def inverse(self, phase: np.ndarray | float) -> np.ndarray:
         """Inv: the limit cycle's output at a time phase, for unit amplitude."""
@@ -118,13 +127,18 @@ class CoordinatedCpg:
         self.ratio = self.frequency_hz[1:] / self.frequency_hz[0]
         self.desired = np.array([t.desired_phase for _, t in targets], dtype=float)
         self.k = np.broadcast_to(np.asarray(k, dtype=float), self.ratio.shape).copy()
+        if not np.all(np.isfinite(self.k) & (self.k >= 0)):
+            raise CpgError(f"k must be finite and non-negative, got {k!r}")
         self.coordinated = True
         self._cycles = 0
         self._last_phase = 0.0
         self.main_phase = 0.0  # unwrapped time phase of the main oscillator, rad
-        self._drive = np.empty((len(self.bank), 2))
-        self._c2 = np.stack([self.bank.c, self.bank.c], axis=-1)
+        self._signed = np.zeros((4, len(self.bank)))  # the coordination error's and the external h g, |both|
+        self._inputs = self._signed[:2]
+        self.external = self._inputs[1]  # (n + 1,) view: each oscillator's external input h g
+        self._split = 0.5 * np.array([[1.0, 1.0, 1.0, 1.0], [-1.0, -1.0, 1.0, 1.0]])
         self._main_amplitude = float(self.amplitude[0])
+        self._target_amplitude = self.amplitude[1:]
 
     def start(self, main_phase: float = 0.0, target_phases: Sequence[float] | None = None) -> None:
         """Put every oscillator on its limit cycle: the main one at main_phase (rad), the targets at the
@@ -145,7 +159,7 @@ class CoordinatedCpg:
         x = float(self.bank.y[0])
         g = math.asin(min(max(x / self._main_amplitude, -1.0), 1.0))
         estimated = g % TWO_PI if self.bank.rising(0) else math.pi - g
-        phase = float(np.interp(estimated, self.map.estimated, self.map.time_phase)) % TWO_PI
+        phase = self.map.uniform_scalar(estimated)
         if phase - self._last_phase < -math.pi:
             self._cycles += 1
         elif phase - self._last_phase > math.pi:
@@ -156,26 +170,28 @@ class CoordinatedCpg:
 
     def references(self) -> np.ndarray:
         """The targets' reference outputs now: Inv of eq. 11's reference phase, scaled to their amplitude."""
-        phase = reference_phase(self._track_main(), self.ratio, self.desired)
-        return self.amplitude[1:] * np.interp(phase, self.map.time_phase, self.map.unit_output)
+        phase = np.mod(self.ratio * self._track_main() + self.desired, TWO_PI)  # eq. 11
+        return self._target_amplitude * np.interp(phase, self.map.time_phase, self.map.unit_output)
 
     def step(self, external: np.ndarray | None = None) -> np.ndarray:
-        """Advance one step with external inputs h_j g_j (n + 1, J) or None; the new outputs (n + 1,).
+        """Advance one step with one external input h g (n + 1,) per oscillator (None: those in
+        ``external``, which a caller may fill in place); the new outputs (n + 1,). With ``coordinated``
+        False the targets get no error feedback, only the external input.
 
-        With ``coordinated`` False the targets get no error feedback (only the external inputs)."""
-        bank, drive = self.bank, self._drive
-        drive[:] = self._c2
+        Each input is split by sign (eqs. 1-4); for the error, with K >= 0, that is eq. 7's selection:
+        neuron 1 gets g1 = max(K e, 0) = K max(e, 0), neuron 2 gets -g2 = -K min(e, 0)."""
+        bank, inputs = self.bank, self._inputs
         if self.coordinated:
-            g1, g2 = selection(self.references() - bank.y[1:], self.k)
-            drive[1:, 0] += g1
-            drive[1:, 1] -= g2
+            inputs[0, 1:] = self.k * (self.references() - bank.y[1:])  # K e, split by eq. 7 below
         else:
             self._track_main()
+            inputs[0] = 0.0
         if external is not None:
-            g = np.asarray(external, dtype=float).reshape(len(bank), -1)
-            drive[:, 0] += np.maximum(g, 0.0).sum(axis=1)
-            drive[:, 1] -= np.minimum(g, 0.0).sum(axis=1)
-        return bank.advance(drive)
+            self.external[:] = external
+        # neuron 1: c + sum of [g]+ = c + (sum g + sum |g|) / 2; neuron 2: c - sum of [g]- likewise
+        np.abs(inputs, out=self._signed[2:])
+        np.add(self._split @ self._signed, bank.c, out=bank.drive.T)
+        return bank.advance()
 
 
 def upward_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -14,8 +14,9 @@ excites neuron 2 (lowering Y), which makes eq. 7's error feedback a negative fee
 Integration: between sign changes of u1 and u2 the equations are linear with constant inputs (inputs are
 held over a step, as a robot's controller holds them over a control period), so each step is exact: the
 state, augmented with the two constant drives, is multiplied by a precomputed matrix exponential of the
-region (signs of u1, u2) the step starts in. The only error comes from steps in which a sign changes;
-tests/test_cpg_matsuoka.py checks the result against a fine Runge-Kutta reference.
+region (signs of u1, u2) the step starts in. The only error comes from steps in which a sign changes: one
+8 ms step keeps a 2.2 Hz oscillator within 1% of its amplitude of a fine Runge-Kutta reference over ten
+cycles, two 4 ms steps a 6.6 Hz one within 2% (tests/test_cpg_matsuoka.py).
 """
 
 from __future__ import annotations
@@ -25,8 +26,6 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import expm
-
-STATE = ("u1", "u2", "v1", "v2")
 
 
 class CpgError(ValueError):
@@ -114,18 +113,19 @@ class Bank:
         self.dt_s = float(dt_s)
         self.substeps = int(substeps)
         self.c = np.array([o.c for o in oscillators])
-        h = dt_s / substeps
-        # one set of step matrices when every oscillator is the same (the usual case), else one per oscillator
-        self._shared = len(set(oscillators)) == 1
-        if self._shared:
-            self._matrices = _step_matrices(oscillators[0], h)
-        else:
-            self._matrices = np.stack([_step_matrices(o, h) for o in oscillators])
-        self._rows = np.arange(len(oscillators))
-        self._bits = np.array([1, 2])
+        # step matrices of each distinct oscillator, and which of them each oscillator uses
+        distinct = list(dict.fromkeys(oscillators))
+        self._matrices = np.stack([_step_matrices(o, dt_s / substeps) for o in distinct])
+        self._which = 4.0 * np.array([distinct.index(o) for o in oscillators])
+        self._matrices = self._matrices.reshape(-1, 4, 6)  # (distinct * 4 regions, 4, 6)
+        self._bits = np.array([1.0, 2.0])
+        self._signs = np.array([1.0, -1.0])
+        self._next = np.zeros((len(oscillators), 4, 1))
         self._z = np.zeros((len(oscillators), 6))  # state and the two drives (c: no input yet)
         self._z[:, 4:] = self.c[:, None]
+        self.drive = self._z[:, 4:]  # (n, 2) view: the drives of neurons 1 and 2 held over the next step
         self.y = np.zeros(len(oscillators))  # the outputs of the state, eq. 6
+        self._region = self._which.astype(np.intp)  # of the state: which step matrix applies next
 
     def __len__(self) -> int:
         return len(self.oscillators)
@@ -141,7 +141,13 @@ class Bank:
         if value.shape != (len(self), 4):
             raise CpgError(f"state must have shape ({len(self)}, 4), got {value.shape}")
         self._z[:, :4] = value
-        self.y = output(self._z)
+        self._observe()
+
+    def _observe(self) -> None:
+        """The output (eq. 6) and the next step's region, from the state."""
+        positive = np.maximum(self._z[:, :2], 0.0)  # [u1]+, [u2]+
+        self.y = positive @ self._signs
+        self._region = (self._which + np.sign(positive) @ self._bits).astype(np.intp)
 
     def rising(self, i: int = 0) -> bool:
         """Whether oscillator i's output is rising (dY/dt >= 0) with its present drives: the direction that
@@ -157,16 +163,14 @@ class Bank:
 
     def step(self, inputs: np.ndarray | None = None) -> np.ndarray:
         """Advance dt_s with inputs h_j g_j (n, J) held constant (None: no input); the new outputs (n,)."""
-        return self.advance(np.stack([self.c, self.c], axis=-1) if inputs is None else drives(self.c, inputs))
+        self.drive[:] = self.c[:, None] if inputs is None else drives(self.c, inputs)
+        return self.advance()
 
-    def advance(self, drive: np.ndarray) -> np.ndarray:
-        """Advance dt_s with the drives (n, 2) of neurons 1 and 2 (see ``drives``) held; the new outputs."""
-        z = self._z
-        z[:, 4:] = drive
-        m = self._matrices
+    def advance(self) -> np.ndarray:
+        """Advance dt_s with the drives in ``drive`` held; the new outputs (n,)."""
+        z, m = self._z, self._matrices
         for _ in range(self.substeps):
-            region = np.dot(z[:, :2] > 0.0, self._bits)
-            step = m[region] if self._shared else m[self._rows, region]
-            z[:, :4] = np.matmul(step, z[:, :, None])[:, :, 0]
-        self.y = np.maximum(z[:, 0], 0.0) - np.maximum(z[:, 1], 0.0)
+            np.matmul(m[self._region], z[:, :, None], out=self._next)
+            z[:, :4] = self._next[:, :, 0]
+            self._observe()
         return self.y

@@ -22,7 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka
+from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka, output
 
 SHAPE_A = 1.5  # inhibition a = adaptation beta
 SHAPE_B = 2.1  # tau2 / tau1: just past the onset of oscillation (b > 1 / (a - 1)), a near-sine
@@ -64,7 +64,7 @@ def limit_cycle(a: float = SHAPE_A, b: float = SHAPE_B) -> LimitCycle:
     for k in range(n):
         bank.step()
         states[k] = bank.state[0]
-    y = np.maximum(states[:, 0], 0.0) - np.maximum(states[:, 1], 0.0)
+    y = output(states)
     up = np.flatnonzero((y[:-1] < 0.0) & (y[1:] >= 0.0))
     if len(up) < 12:
         raise CpgError(f"the unit oscillator of shape a={a}, b={b} did not settle into oscillation")
@@ -74,7 +74,7 @@ def limit_cycle(a: float = SHAPE_A, b: float = SHAPE_B) -> LimitCycle:
     t_states = (np.arange(n) + 1.0) * dt
     t_table = t_up[-11] + period * np.arange(CYCLE_SAMPLES) / CYCLE_SAMPLES
     table = np.stack([np.interp(t_table, t_states, states[:, i]) for i in range(4)], axis=-1)
-    outputs = np.maximum(table[:, 0], 0.0) - np.maximum(table[:, 1], 0.0)
+    outputs = output(table)
     amplitude = float(np.max(y[up[-11] :]))
     return LimitCycle(a, b, period, amplitude, table, outputs)
 
