@@ -82,7 +82,8 @@ class Evolution:
         self.generations, self.budget = budget(self.config)
         self.records = run.results().records
         self._best = oc.best_walk(self.records)
-        self._outputs_at = self._plotted_at = -math.inf  # when outputs were last written (monotonic s)
+        self._outputs_at = -math.inf  # when outputs, and the plot, were last written (monotonic s)
+        self._plotted_at = time.monotonic()
         self._by_params = {}
         for record in self.records:
             self._by_params.setdefault(self._params_key(record["params"]), record)

@@ -167,6 +167,7 @@ class Dispatcher:
         self._committing: set[str] = set()
         self._requests: dict[bytes, WorkRequest] = {}
         self._earliest_deadline = math.inf  # no lease ends before this (a lower bound)
+        self._leases_of: dict[str, int] = {}  # agent -> leases it holds
         self._finished = False
         self.accepted = self.redispatched = self.rejected = 0
 
@@ -267,7 +268,7 @@ class Dispatcher:
                 return Idle(retry_after_s=max(self.retry_after_s, FINISHED_RETRY_S), done=True)
             now = self._clock()
             self._expire(now)
-            given_up = self._release(lambda e: e.holder == agent)
+            given_up = self._release(lambda e: e.holder == agent) if self._leases_of.get(agent) else []
             if given_up:
                 self._log(f"agent {agent} asked for work while holding {', '.join(given_up)}; re-queued")
             for cid in self._queue:
@@ -284,6 +285,7 @@ class Dispatcher:
             self._queue.remove(cid)
             entry.dispatches.append(agent)
             entry.holder, entry.deadline = agent, now + self.lease_s
+            self._leases_of[agent] = self._leases_of.get(agent, 0) + 1
             self._earliest_deadline = min(self._earliest_deadline, entry.deadline)
             self._leased.add(cid)
             attempt = len(entry.dispatches)
@@ -381,7 +383,7 @@ class Dispatcher:
         if cid in self._queue:
             self._queue.remove(cid)
         self._leased.discard(cid)
-        entry.holder = entry.deadline = None
+        self._drop_holder(entry)
         self.accepted += 1
         self._open -= 1
         if self._open == 0:
@@ -436,10 +438,16 @@ class Dispatcher:
         ids = [cid for cid in sorted(self._leased) if which(self._entries[cid])]
         for cid in reversed(ids):
             entry = self._entries[cid]
-            entry.holder = entry.deadline = None
+            self._drop_holder(entry)
             self._leased.discard(cid)
             self._queue.appendleft(cid)
         return ids
+
+    def _drop_holder(self, entry: _Entry) -> None:
+        """The entry's lease ends (result, release): it has no holder and no deadline any more."""
+        if entry.holder is not None:
+            self._leases_of[entry.holder] -= 1
+        entry.holder = entry.deadline = None
 
     def _expire(self, now: float) -> int:
         if now < self._earliest_deadline:

@@ -20,7 +20,7 @@ def test_strategies_lists_every_strategy_and_option():
         "random:",
         "sigma0 = 0.",
         "epsilon = ",
-        "sampling = uniform",
+        "sampling = local",
     ):
         assert text in result.output
 

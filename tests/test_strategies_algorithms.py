@@ -95,7 +95,7 @@ def test_kohl_stone_stays_when_the_unperturbed_policies_are_best():
 
 
 def test_random_search_samples_the_box_or_around_the_initial_gait():
-    wide = RandomSearch(LOCUS, 0, population=200)
+    wide = RandomSearch(LOCUS, 0, population=200, sampling="uniform")
     points = np.array([unit(x) for x in wide.ask()[1:]])
     assert points.min() < 0.02 and points.max() > 0.98
     local = RandomSearch(LOCUS, 0, population=200, sampling="local", radius=0.1)

@@ -10,7 +10,7 @@ SUMMARIES = {
     "ga": "the paper's GA (Xu & Chen 2009): survivors kept, worst replaced by mutants and crossovers",
     "cmaes": "CMA-ES (pycma ask/tell) in the unit box, bounds by pycma's BoundTransform",
     "kohl_stone": "Kohl & Stone 2004 policy gradient: +eps/0/-eps perturbed policies, normalised step eta",
-    "random": "random search, the floor: independent gaits uniform in the box or around the initial gait",
+    "random": "random search, the floor: independent gaits around the initial gait or uniform in the box",
 }
 
 _COMMON = {

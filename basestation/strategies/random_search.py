@@ -4,6 +4,11 @@ Each generation draws ``population`` gaits independently, either uniformly in th
 (``sampling="uniform"``) or uniformly within ``radius`` of each parameter's range around the initial gait
 (``sampling="local"``, clipped into the box). Generation 0's first candidate is the initial gait itself
 (``initial_gait``, default the space's defaults), so the run measures its starting point.
+
+The default, local sampling within 0.2 of each range, was chosen by measurement
+(``benchmarks/learning_curves.py``): uniform samples of the whole box mostly fall or time out (median best
+33.5 cm/s after 300 trials, seeds 1-5), local ones reach 38.9 cm/s after 150 (seeds 101-108), and a floor
+should be the best that no learning can do.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ class RandomSearch(Strategy):
         seed: int,
         *,
         population: int = 10,
-        sampling: str = "uniform",
+        sampling: str = "local",
         radius: float = 0.2,
         initial_gait: Mapping[str, float] | None = None,
         max_generations: int | None = None,
