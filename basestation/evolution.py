@@ -59,7 +59,7 @@ class Network:
     connect: str = ""
     agent_pace: float = 0.0
     lease_s: float = 30.0
-    retry_after_s: float = 0.02
+    retry_after_s: float = 0.005
 
 
 @dataclass

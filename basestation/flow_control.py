@@ -4,7 +4,10 @@
 ``ZenohLink`` puts it on the network. Policies:
 
 - Agents pull. A WorkRequest gets the first queued candidate the agent can run (gait kind and robot from its
-  Announce; not one it refused before) under a lease of ``lease_s`` seconds, else Idle(retry_after_s).
+  Announce; not one it refused before) under a lease of ``lease_s`` seconds, else Idle. Idle agents are told
+  to ask again after ``retry_after_s``, or IDLE_S_PER_AGENT per live agent if that is longer (at most
+  IDLE_MAX_S): a few agents pick up the next generation within milliseconds, and fifty polling agents
+  still cost the base station no more than about a thousand requests a second.
 - A lease ends when its result arrives, when it expires (a hung agent keeps its liveliness token), when the
   agent's token disappears, or when the agent asks for work again while holding it (it gave up). The
   candidate then goes back to the front of the queue; its next dispatch is attempt + 1 and counts as a
@@ -56,6 +59,8 @@ from protocol import (
 
 REQUEUE_CODES = ("unknown_gait_kind", "unknown_robot")
 FINISHED_RETRY_S = 1.0  # agents of a finished run look for the next one at this pace
+IDLE_S_PER_AGENT = 0.001  # s an idle agent waits per live agent
+IDLE_MAX_S = 0.25
 
 
 _REQUEST_CACHE = 4096  # distinct work-request payloads remembered (one per agent in practice)
@@ -281,7 +286,8 @@ class Dispatcher:
                 ):
                     break
             else:
-                return Idle(retry_after_s=self.retry_after_s, done=False)
+                wait_s = max(self.retry_after_s, min(IDLE_MAX_S, IDLE_S_PER_AGENT * len(self._alive)))
+                return Idle(retry_after_s=wait_s, done=False)
             self._queue.remove(cid)
             entry.dispatches.append(agent)
             entry.holder, entry.deadline = agent, now + self.lease_s

@@ -262,3 +262,14 @@ def test_transport_settings():
 def test_acks_are_valid_messages(setup):
     dispatcher, _, _ = setup
     assert isinstance(decode(encode(dispatcher.handle_submission(b"")), Ack), Ack)
+
+
+def test_idle_agents_wait_longer_the_more_agents_there_are():
+    dispatcher = Dispatcher(RUN, print, retry_after_s=0.002)
+    assert dispatcher.handle_work(request("a")).retry_after_s == 0.002
+    for k in range(10):
+        dispatcher.agent_up(f"a{k}")
+    assert dispatcher.handle_work(request("a")).retry_after_s == pytest.approx(0.01)
+    for k in range(1000):
+        dispatcher.agent_up(f"b{k}")
+    assert dispatcher.handle_work(request("a")).retry_after_s == 0.25

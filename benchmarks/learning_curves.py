@@ -1,0 +1,186 @@
+"""Which strategy learns fastest: best true speed against evaluations, per strategy, over several seeds.
+
+Usage: python benchmarks/learning_curves.py [--strategies ga cmaes kohl_stone random] [--seeds 1 2 3 4 5]
+       [--budget 300] [--workers 2] [--option cmaes.sigma0=0.2 ...] [--reevaluate K] [--no-hopeless-cut]
+       [--out benchmarks/results/learning_curves]
+
+Each (strategy, seed) run evolves the locus gait of the quadruped from the default gait on a budget of
+evaluations, the way `basestation evolve --evaluations N` does (same strategies, trial seeds, fitness
+bands, must_beat and truncation of the last generation), but with ground-truth trials run in this process
+(robot_agent.trial.Trial, TrialConfig(measure="true", camera_hz=0), the run's course and time limit): it
+measures the algorithms, not the distribution. Runs go to a process pool (--workers).
+
+The curve of a run is the best true speed of a completed walk (whole course, no fall) among its first e
+evaluations. Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every
+curve and the table), and prints per strategy: evaluations to reach the target (0.43 m/s) per seed and
+their median, and the median best speed at 100, 200 and 300 evaluations.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from basestation import outcomes as oc
+from basestation.run_config import DEFAULT_TRIAL
+from basestation.strategies import STRATEGIES, make_strategy, parse_options
+from protocol import LOCUS
+from robot_agent.trial import Trial, TrialConfig
+
+TARGET_M_S = 0.43
+MARKS = (100, 200, 300)
+_trial: Trial | None = None  # one per worker process
+
+
+def evolve(name: str, options: dict, seed: int, budget: int, reevaluate: int, cut: bool) -> list[dict]:
+    """The records (speed, true speed, fell, cut reason, duration) of one run, in evaluation order."""
+    global _trial
+    if _trial is None:
+        config = {k: DEFAULT_TRIAL[k] for k in ("course_m", "time_limit_s", "ramp_s")}
+        _trial = Trial(TrialConfig(**config, camera_hz=0.0, measure="true"))
+    strategy = make_strategy(name, LOCUS, seed, reevaluate=reevaluate, **options)
+    records: list[dict] = []
+    generation = 0
+    while len(records) < budget and not strategy.stop():
+        vectors = strategy.ask()
+        must_beat = oc.must_beat_m_s(strategy.must_beat()) if cut else None
+        batch = vectors[: budget - len(records)]
+        for k, vector in enumerate(batch):
+            result = _trial.run(
+                LOCUS.from_vector(vector), seed=oc.trial_seed(seed, generation, k), must_beat_m_s=must_beat
+            )
+            record = {"outcome": "result", **result.to_dict()}
+            del record["detail"], record["wall_s"]
+            records.append(record)
+        if len(batch) == len(vectors):
+            strategy.tell(vectors, [oc.fitness(r) for r in records[-len(vectors) :]])
+            generation += 1
+    return records
+
+
+def curve(records: list[dict], budget: int) -> np.ndarray:
+    """Best true speed of a completed walk among the first e evaluations, e = 1..budget (m/s; NaN before
+    the first completed walk; the last value carried on if the strategy stopped early)."""
+    best, out = np.nan, np.full(budget, np.nan)
+    for e in range(budget):
+        if e < len(records):
+            r = records[e]
+            if not r["fell"] and r["cut_reason"] is None:
+                best = r["true_speed_m_s"] if np.isnan(best) else max(best, r["true_speed_m_s"])
+        out[e] = best
+    return out
+
+
+def reach(values: np.ndarray, target: float) -> int | None:
+    """Evaluations needed to reach the target speed, or None within the budget."""
+    hits = np.nonzero(np.nan_to_num(values, nan=-np.inf) >= target)[0]
+    return int(hits[0]) + 1 if len(hits) else None
+
+
+def summarise(curves: np.ndarray, records: list[list[dict]]) -> dict:
+    """The table row of one strategy: evaluations to the target, best at the marks, walking time."""
+    reached = [reach(c, TARGET_M_S) for c in curves]
+    as_inf = np.array([np.inf if r is None else r for r in reached])
+    median = float(np.median(as_inf))
+    marks = {m: curves[:, m - 1] for m in MARKS if m <= curves.shape[1]}
+    return {
+        "evaluations_to_target": reached,
+        "median_evaluations_to_target": None if not np.isfinite(median) else median,
+        "best_at": {
+            str(m): {
+                "median": float(np.nanmedian(v)),
+                "q25": float(np.nanpercentile(v, 25)),
+                "q75": float(np.nanpercentile(v, 75)),
+            }
+            for m, v in marks.items()
+        },
+        "walking_time_s_per_run": float(np.mean([oc.walking_time_s(r) for r in records])),
+        "cut_reasons": oc.cut_reasons([r for rs in records for r in rs]),
+    }
+
+
+def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.add_subplot()
+    x = np.arange(1, budget + 1)
+    for name, c in curves.items():
+        median = 100 * np.nanmedian(c, axis=0)
+        (line,) = ax.plot(x, median, label=f"{name} (median of {len(c)} seeds)")
+        low, high = (100 * np.nanpercentile(c, q, axis=0) for q in (25, 75))
+        ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2)
+    ax.axhline(100 * TARGET_M_S, color="grey", linestyle=":", label=f"target {100 * TARGET_M_S:.0f} cm/s")
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel("best true speed so far (cm/s)")
+    ax.set_title("Learning curves: locus gait on the quadruped, from the default gait (band: quartiles)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.savefig(path, dpi=100)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES), choices=list(STRATEGIES))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
+    parser.add_argument("--budget", type=int, default=300)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--option", action="append", default=[], help="STRATEGY.KEY=VALUE (repeatable)")
+    parser.add_argument("--reevaluate", type=int, default=0, help="re-measured survivors (ga only)")
+    parser.add_argument("--no-hopeless-cut", dest="cut", action="store_false")
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves"))
+    args = parser.parse_args()
+    options: dict[str, dict] = {name: {} for name in args.strategies}
+    for text in args.option:
+        name, _, pair = text.partition(".")
+        if name not in options:
+            parser.error(f"--option {text!r}: {name!r} is not one of the strategies run")
+        options[name].update(parse_options([pair]))
+
+    jobs = [
+        (n, options[n], s, args.budget, args.reevaluate if n == "ga" else 0, args.cut)
+        for n in args.strategies
+        for s in args.seeds
+    ]
+    with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        runs = list(pool.map(evolve, *zip(*jobs, strict=True)))
+    by_name: dict[str, list[list[dict]]] = {n: [] for n in args.strategies}
+    for job, records in zip(jobs, runs, strict=True):
+        by_name[job[0]].append(records)
+
+    curves = {n: np.array([curve(r, args.budget) for r in rs]) for n, rs in by_name.items()}
+    table = {n: {"options": options[n], **summarise(curves[n], by_name[n])} for n in args.strategies}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    plot(table, curves, args.out.with_suffix(".png"), args.budget)
+    report = {
+        "budget": args.budget,
+        "seeds": args.seeds,
+        "target_m_s": TARGET_M_S,
+        "hopeless_cut": args.cut,
+        "reevaluate": args.reevaluate,
+        "table": table,
+        "curves_m_s": {
+            n: [[None if np.isnan(v) else round(float(v), 5) for v in c] for c in cs]
+            for n, cs in curves.items()
+        },
+    }
+    args.out.with_suffix(".json").write_text(json.dumps(report, indent=1))
+
+    print(f"budget {args.budget} evaluations, seeds {args.seeds}, target {100 * TARGET_M_S:.0f} cm/s")
+    header = f"{'strategy':<11} {'evals to target (per seed)':<30} {'median':>7}"
+    print(header + "".join(f" {'best@' + str(m):>9}" for m in MARKS if m <= args.budget))
+    for name, row in table.items():
+        per_seed = " ".join("-" if r is None else str(r) for r in row["evaluations_to_target"])
+        median = row["median_evaluations_to_target"]
+        line = f"{name:<11} {per_seed:<30} {'>' + str(args.budget) if median is None else f'{median:.0f}':>7}"
+        print(line + "".join(f" {100 * v['median']:>6.1f}cm" for v in row["best_at"].values()))
+    print(f"wrote {args.out.with_suffix('.png')} and {args.out.with_suffix('.json')}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,187 @@
+"""What distribution costs: evaluations per second over Zenoh against the same trials in one process.
+
+Usage: python benchmarks/throughput.py [--agents 1 2] [--evaluations 200] [--populations 10 40]
+       [--strategy ga] [--seed 1] [--out benchmarks/results/throughput.json]
+
+For each population and agent count:
+
+- zenoh: a real `basestation evolve --agents A --strategy S --population P --evaluations E` run over
+  loopback Zenoh with A local robot-agent processes (ground-truth fitness, no camera: the defaults);
+- pool: the very same trials (each record's gait, trial seed and must_beat) walked by a multiprocessing
+  pool of A workers in one process tree, without Zenoh, generation by generation (a generation's trials
+  are all handed out, then all awaited, as the base station does), and also all at once (no generation
+  barriers: the ideal). Each worker does what an agent does for a candidate but the networking: the
+  agent's safety check of the planned joint targets (robot_agent.agent.unsafe_targets), then the trial.
+
+Rates are (n - 1) / (time of the last result - time of the first), so start-up (agents building their
+worlds) is left out on both sides; "steady" is the rate between the 10th and 90th percentile of the result
+times. Also reported: the agents' idle time per evaluation over Zenoh (A * elapsed - sum of the trials'
+wall_s, over n: what an evaluation costs beyond walking it, the agent's safety check included, as the
+agent's wall_s leaves it out) and the base station's CPU time per evaluation between the first and the
+last result. On a shared machine, compare runs made at the same load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+BASESTATION = Path(sys.executable).parent / "basestation"
+_trial = None  # one per pool worker
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def rates(times: list[float]) -> dict[str, float]:
+    """Whole-run and steady (10th-90th percentile) evaluations per second from result times (s)."""
+    t = np.sort(times)
+    lo, hi = int(0.1 * len(t)), int(0.9 * len(t))
+    return {"rate": (len(t) - 1) / (t[-1] - t[0]), "steady": (hi - lo) / (t[hi] - t[lo])}
+
+
+def cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / 100.0
+
+
+def zenoh_run(agents: int, population: int, args: argparse.Namespace, root: Path) -> dict:
+    """One real run; its records and figures."""
+    run_dir = root / f"zenoh-a{agents}-p{population}"
+    argv = [str(BASESTATION), "evolve", "--agents", str(agents), "--strategy", args.strategy]
+    argv += [
+        "--population",
+        str(population),
+        "--evaluations",
+        str(args.evaluations),
+        "--seed",
+        str(args.seed),
+    ]
+    argv += ["--run-dir", str(run_dir), "--listen", f"tcp/127.0.0.1:{free_port()}"]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    samples = []  # (time s, the base station's CPU time s)
+    while proc.poll() is None:
+        try:
+            samples.append((time.time(), cpu_s(proc.pid)))
+        except OSError:
+            break
+        time.sleep(0.05)
+    if proc.wait() != 0:
+        raise SystemExit(f"basestation exited {proc.returncode}: {proc.stderr.read()[-2000:]}")
+    records = [json.loads(line) for line in (run_dir / "results.jsonl").read_text().splitlines()]
+    times = [datetime.fromisoformat(r["recorded_at"]).timestamp() for r in records]
+    elapsed = max(times) - min(times)
+    walking = sum(r["wall_s"] for r in records[1:])  # the first result's walk lies before the clock starts
+    at, cpu = np.array(samples).T
+    busy = np.interp(max(times), at, cpu) - np.interp(min(times), at, cpu)  # start-up and the end left out
+    return {
+        "records": records,
+        **rates(times),
+        "idle_ms_per_evaluation": 1000 * (agents * elapsed - walking) / (len(records) - 1),
+        "basestation_cpu_ms_per_evaluation": 1000 * busy / (len(records) - 1),
+    }
+
+
+def walk(job: tuple) -> float:
+    """Pool worker: walk one recorded trial; the time it finished (s since the epoch)."""
+    global _trial
+    from protocol import TrialSettings
+    from robot_agent.agent import unsafe_targets
+    from robot_agent.trial import Trial, TrialConfig
+
+    params, seed, must_beat, trial = job
+    if _trial is None:
+        config = TrialConfig(
+            course_m=trial["course_m"],
+            ramp_s=trial["ramp_s"],
+            time_limit_s=trial["time_limit_s"],
+            camera_hz=trial["camera_hz"],
+            measure=trial["fitness"],
+        )
+        _trial = Trial(config)
+    settings = TrialSettings(**{**trial, "seed": seed, "must_beat_m_s": must_beat})
+    if unsafe_targets("locus", params, settings) is None:
+        _trial.run(params, seed=seed, must_beat_m_s=must_beat)
+    return time.time()
+
+
+def pool_runs(records: list[dict], trial: dict, workers: int) -> dict:
+    """The recorded trials walked by a pool: by generation (with barriers) and all at once."""
+    jobs = [(r["params"], r["seed"], r.get("must_beat_m_s"), trial) for r in records]
+    generations = sorted({r["generation"] for r in records})
+    out = {}
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        pool.map(walk, jobs[: 2 * workers])  # warm up: every worker builds its world
+        times = []
+        for g in generations:
+            times += pool.map(walk, [j for j, r in zip(jobs, records, strict=True) if r["generation"] == g])
+        out["by_generation"] = rates(times)
+        out["all_at_once"] = rates(list(pool.imap_unordered(walk, jobs)))
+    return out
+
+
+def median_of(runs: list) -> dict | float:
+    """Element-wise median of nested dicts of numbers."""
+    if isinstance(runs[0], dict):
+        return {k: median_of([r[k] for r in runs]) for k in runs[0]}
+    return float(np.median(runs))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--agents", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--evaluations", type=int, default=200)
+    parser.add_argument("--populations", type=int, nargs="+", default=[10, 40])
+    parser.add_argument("--strategy", default="ga")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--repeat", type=int, default=3, help="zenoh and pool runs alternated; medians")
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/throughput.json"))
+    args = parser.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="throughput-") as tmp:
+        for population in args.populations:
+            for agents in args.agents:
+                zenohs, pools = [], []
+                for k in range(args.repeat):
+                    root = Path(tmp) / str(k)
+                    zenohs.append(zenoh_run(agents, population, args, root))
+                    config = json.loads((root / f"zenoh-a{agents}-p{population}" / "config.json").read_text())
+                    pools.append(pool_runs(zenohs[-1].pop("records"), config["trial"], agents))
+                zenoh, pool = median_of(zenohs), median_of(pools)
+                rows.append({"population": population, "agents": agents, "zenoh": zenoh, "pool": pool})
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    report = {"strategy": args.strategy, "evaluations": args.evaluations, "repeat": args.repeat, "rows": rows}
+    args.out.write_text(json.dumps(report, indent=1))
+
+    print(f"{args.strategy}, {args.evaluations} evaluations, medians of {args.repeat} alternated runs")
+    print(
+        f"{'pop':>4} {'agents':>6} {'zenoh':>15} {'pool by gen':>15} {'ratio':>13} {'pool no barrier':>16} "
+        f"{'idle ms/eval':>12} {'BS cpu ms/eval':>14}"
+    )
+    for r in rows:
+        z, p, q = r["zenoh"], r["pool"]["by_generation"], r["pool"]["all_at_once"]
+        print(
+            f"{r['population']:>4} {r['agents']:>6} {z['rate']:>7.1f} | {z['steady']:<5.1f} "
+            f"{p['rate']:>7.1f} | "
+            f"{p['steady']:<5.1f} {z['rate'] / p['rate']:>5.3f} | {z['steady'] / p['steady']:<5.3f} "
+            f"{q['rate']:>7.1f} | {q['steady']:<6.1f} {z['idle_ms_per_evaluation']:>12.1f} "
+            f"{z['basestation_cpu_ms_per_evaluation']:>14.2f}"
+        )
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
