@@ -61,8 +61,9 @@ class Strategy(ABC):
         """Report the fitness of the vectors returned by ask(); ValueError if they do not match."""
 
     def stop(self) -> bool:
-        """True when the strategy has nothing more to try; by default the caller's budget decides."""
-        return False
+        """True once the max_generations option is reached (None: no limit; the caller's budget decides)."""
+        limit = self.options.get("max_generations")
+        return limit is not None and self.generation >= limit
 
     def must_beat(self) -> float | None:
         """The fitness a candidate now asked for must beat to survive selection; None when there is no such

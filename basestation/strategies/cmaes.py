@@ -137,8 +137,7 @@ class CMAES(Strategy):
         self._asked, self._pending = None, []
 
     def stop(self) -> bool:
-        limit = self._options["max_generations"]
-        return (limit is not None and self.generation >= limit) or bool(self._es.stop())
+        return super().stop() or bool(self._es.stop())
 
     def best(self) -> tuple[np.ndarray, float] | None:
         return None if self._best is None else (self._best[0].copy(), self._best[1])

@@ -232,10 +232,6 @@ class PaperGA(Strategy):
         self._generation += 1
         self._members = survivors + self._breed(survivors)
 
-    def stop(self) -> bool:
-        limit = self._options["max_generations"]
-        return limit is not None and self._generation >= limit
-
     def must_beat(self) -> float | None:
         """The worst survivor's fitness (None in generation 0): a child no fitter ranks below every survivor
         (ties keep the older member), so it is among the round(r_os * N) replaced."""

@@ -84,10 +84,6 @@ class RandomSearch(Strategy):
         self._generation += 1
         self._pending = self._draw()
 
-    def stop(self) -> bool:
-        limit = self._options["max_generations"]
-        return limit is not None and self._generation >= limit
-
     def best(self) -> tuple[np.ndarray, float] | None:
         return None if self._best is None else (self._best[0].copy(), self._best[1])
 
