@@ -386,9 +386,10 @@ class Dispatcher:
             self._log(f"cannot record the outcome of {cid}: {error}")
             return
         entry.record = commit.record
-        if cid in self._queue:
+        if cid in self._leased:  # leased and queued exclude each other: no scan of the queue
+            self._leased.discard(cid)
+        elif cid in self._queue:  # its lease had ended and it was waiting for another agent
             self._queue.remove(cid)
-        self._leased.discard(cid)
         self._drop_holder(entry)
         self.accepted += 1
         self._open -= 1

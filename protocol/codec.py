@@ -6,14 +6,12 @@ message or raises ProtocolError, nothing else.
 
 from __future__ import annotations
 
-import dataclasses
 from reprlib import repr as show
-from typing import Any
 
 import msgpack
 
 from protocol.errors import ProtocolError
-from protocol.messages import MAX_MESSAGE_BYTES, MESSAGE_TYPES, PROTOCOL_VERSION, Message, from_fields
+from protocol.messages import MAX_MESSAGE_BYTES, MESSAGE_TYPES, PROTOCOL_VERSION, Message
 
 # Far above what a valid message needs (64 params, 32 names), far below what could hurt.
 _UNPACK_LIMITS = {
@@ -25,20 +23,11 @@ _UNPACK_LIMITS = {
 }
 
 
-def _plain(value: Any) -> Any:
-    """Nested records as maps of their fields, tuples as lists: what msgpack packs."""
-    if dataclasses.is_dataclass(value):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, tuple):
-        return [_plain(v) for v in value]
-    return value
-
-
 def encode(message: Message) -> bytes:
     """The message as msgpack bytes; ProtocolError if it is not a message or exceeds MAX_MESSAGE_BYTES."""
     if not isinstance(message, Message):
         raise ProtocolError(f"can only encode protocol messages, got {type(message).__name__}")
-    data = {"v": PROTOCOL_VERSION, "type": message.TYPE, **_plain(message)}
+    data = {"v": PROTOCOL_VERSION, "type": message.TYPE, **message.to_map()}
     packed = msgpack.packb(data, use_bin_type=True)
     if len(packed) > MAX_MESSAGE_BYTES:
         raise ProtocolError(
@@ -87,4 +76,4 @@ def decode(data: bytes, expected: type[Message] | tuple[type[Message], ...] | No
         wanted = expected if isinstance(expected, tuple) else (expected,)
         if cls not in wanted:
             raise ProtocolError(f"expected {_names(wanted)} here, got {cls.__name__}")
-    return cls(**from_fields(cls, body, cls.__name__))
+    return cls.from_map(body)

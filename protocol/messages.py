@@ -59,6 +59,8 @@ class _Number:
         return f"finite and in {'(' if self.open_low else '['}{_fmt(self.low)}, {_fmt(self.high)}]{unit}"
 
     def __call__(self, where: str, value: object) -> Any:
+        if type(value) is (int if self.integer else float) and self._inside(value):  # the common case, fast
+            return value
         kind = numbers.Integral if self.integer else numbers.Real
         if isinstance(value, bool) or not isinstance(value, kind):
             noun = "" if self.integer else "a number, "
@@ -68,6 +70,10 @@ class _Number:
         if not (finite and above and value <= self.high):
             raise ProtocolError(f"{where} must be {self.allowed}, got {show(value)}")
         return int(value) if self.integer else float(value)
+
+    def _inside(self, value: float) -> bool:
+        above = value > self.low if self.open_low else value >= self.low
+        return above and value <= self.high and (self.integer or math.isfinite(value))
 
 
 @dataclass(frozen=True)
@@ -164,7 +170,7 @@ class _Nested:
             return value
         if not isinstance(value, Mapping):
             raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
-        return self.record(**from_fields(self.record, value, where))
+        return self.record.from_map(value, where)
 
 
 BOOL, ID, OPT_ID = _Bool(), _Id(), _Optional(_Id())
@@ -180,28 +186,63 @@ def _meta(check: Any) -> dict[str, Any]:
     return {"check": check}
 
 
+def _checks(cls: type[_Record]) -> tuple[tuple[str, Any], ...]:
+    """(field name, check) of each field of a record class, in order; looked up once per class."""
+    checks = _CHECKS.get(cls)
+    if checks is None:
+        checks = _CHECKS[cls] = tuple((f.name, f.metadata["check"]) for f in fields(cls))
+    return checks
+
+
+_CHECKS: dict[type, tuple[tuple[str, Any], ...]] = {}
+
+
 def from_fields(cls: type[_Record], data: Mapping[Any, Any], where: str) -> dict[str, Any]:
     """Check that data has exactly the fields of cls and return them validated and normalised."""
-    names = [f.name for f in fields(cls)]
-    for key in data:
-        if key not in names:
-            raise ProtocolError(f"{where} has unknown field {show(key)}; its fields are {', '.join(names)}")
-    out = {}
-    for f in fields(cls):
-        if f.name not in data:
-            raise ProtocolError(f"{where} is missing field {f.name!r} ({f.metadata['check'].allowed})")
-        out[f.name] = f.metadata["check"](f"{where}.{f.name}", data[f.name])
+    checks = _checks(cls)
+    if len(data) != len(checks) or any(key not in data for key, _ in checks):
+        names = [name for name, _ in checks]
+        for key in data:
+            if key not in names:
+                known = ", ".join(names)
+                raise ProtocolError(f"{where} has unknown field {show(key)}; its fields are {known}")
+        for name, check in checks:
+            if name not in data:
+                raise ProtocolError(f"{where} is missing field {name!r} ({check.allowed})")
+    out = {name: check(f"{where}.{name}", data[name]) for name, check in checks}
     cls._check_together(out, where)
     return out
+
+
+def _plain(value: Any) -> Any:
+    """A field's value as msgpack packs it: nested records as maps, tuples as lists."""
+    if isinstance(value, _Record):
+        return value.to_map()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
 
 
 class _Record:
     """Validates and normalises every field on construction, so an invalid instance cannot exist."""
 
     def __post_init__(self) -> None:
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values = {name: getattr(self, name) for name, _ in _checks(type(self))}
         for name, value in from_fields(type(self), values, type(self).__name__).items():
             object.__setattr__(self, name, value)
+
+    @classmethod
+    def from_map(cls, data: Mapping[Any, Any], where: str | None = None) -> Any:
+        """The record whose fields are data's, validated once (ProtocolError naming ``where`` if not)."""
+        values = from_fields(cls, data, where or cls.__name__)
+        record = object.__new__(cls)
+        for name, value in values.items():
+            object.__setattr__(record, name, value)  # already validated: skip __post_init__'s second pass
+        return record
+
+    def to_map(self) -> dict[str, Any]:
+        """The fields as a plain map (nested records as maps, tuples as lists): what goes on the wire."""
+        return {name: _plain(getattr(self, name)) for name, _ in _checks(type(self))}
 
     @classmethod
     def _check_together(cls, values: dict[str, Any], where: str) -> None:
