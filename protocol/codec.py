@@ -23,16 +23,26 @@ _UNPACK_LIMITS = {
 }
 
 
+_WIRE = "_wire"  # a message's bytes, kept on the (immutable) instance: a message is packed at most once
+
+
 def encode(message: Message) -> bytes:
-    """The message as msgpack bytes; ProtocolError if it is not a message or exceeds MAX_MESSAGE_BYTES."""
+    """The message as msgpack bytes; ProtocolError if it is not a message or exceeds MAX_MESSAGE_BYTES.
+
+    The bytes are kept on the message, so sending it again (a reply, then its event) costs nothing.
+    """
     if not isinstance(message, Message):
         raise ProtocolError(f"can only encode protocol messages, got {type(message).__name__}")
+    packed = message.__dict__.get(_WIRE)
+    if packed is not None:
+        return packed
     data = {"v": PROTOCOL_VERSION, "type": message.TYPE, **message.to_map()}
     packed = msgpack.packb(data, use_bin_type=True)
     if len(packed) > MAX_MESSAGE_BYTES:
         raise ProtocolError(
             f"{type(message).__name__} is {len(packed)} bytes encoded; the limit is {MAX_MESSAGE_BYTES} bytes"
         )
+    object.__setattr__(message, _WIRE, packed)
     return packed
 
 
@@ -76,4 +86,8 @@ def decode(data: bytes, expected: type[Message] | tuple[type[Message], ...] | No
         wanted = expected if isinstance(expected, tuple) else (expected,)
         if cls not in wanted:
             raise ProtocolError(f"expected {_names(wanted)} here, got {cls.__name__}")
-    return cls.from_map(body)
+    message = cls.from_map(body)
+    object.__setattr__(
+        message, _WIRE, data
+    )  # the bytes it came in: valid, so they can be sent on as they are
+    return message

@@ -300,7 +300,7 @@ def test_sender_cannot_build_or_send_invalid_messages(monkeypatch: pytest.Monkey
         encode(TRIAL)  # type: ignore[arg-type]
     monkeypatch.setattr(protocol.codec, "MAX_MESSAGE_BYTES", 100)
     with pytest.raises(ProtocolError, match=r"Candidate is \d+ bytes encoded; the limit is 100 bytes"):
-        encode(CANDIDATE)
+        encode(dataclasses.replace(CANDIDATE))  # a new message: CANDIDATE itself has its bytes already
 
 
 # ----- nothing but ProtocolError escapes decode, whatever arrives
@@ -354,3 +354,13 @@ def test_messages_with_one_field_broken_raise_only_protocol_error(
     else:
         target[key] = data.draw(structures)
     decodes_or_rejects(packed(raw))
+
+
+def test_a_message_is_packed_once_and_a_decoded_one_keeps_the_bytes_it_came_in() -> None:
+    fresh = dataclasses.replace(CANDIDATE)
+    first = encode(fresh)
+    assert encode(fresh) is first
+    received = first + b""  # other bytes object, same content
+    decoded = decode(received, Candidate)
+    assert decoded == fresh
+    assert encode(decoded) is received
