@@ -119,25 +119,23 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
         gyro_rad_s=np.zeros(3),
         foot_contact=np.ones(4, dtype=bool),
     )
-    steps = [(-1, standing)] + [(k, engine.targets(k, sensors)) for k in range(times.size)]
-    for step, targets in steps:
-        targets = np.asarray(targets, dtype=float)
-        if targets.shape != low.shape:
-            return f"the engine planned joint targets of shape {targets.shape}, not {low.shape}"
-        bad = (
-            ~np.isfinite(targets)
-            | (targets < low - LIMIT_TOLERANCE_RAD)
-            | (targets > high + LIMIT_TOLERANCE_RAD)
-        )
-        if bad.any():
-            leg, joint = (int(i) for i in np.argwhere(bad)[0])
-            name = f"{LEGS[leg]}_{LEG_JOINTS[joint]}"
-            when = "standing" if step < 0 else f"at t = {times[step]:.3f} s"
-            return (
-                f"joint target {name} = {targets[leg, joint]:.4f} rad {when} is outside its limits "
-                f"[{low[leg, joint]:.4f}, {high[leg, joint]:.4f}] rad"
-            )
-    return None
+    # copies: an engine may hand out one buffer it refills every step
+    planned = [standing] + [np.array(engine.targets(k, sensors), dtype=float) for k in range(times.size)]
+    odd = next((p.shape for p in planned if p.shape != low.shape), None)
+    if odd is not None:
+        return f"the engine planned joint targets of shape {odd}, not {low.shape}"
+    targets = np.stack(planned)  # (1 + steps, 4, 3): standing first, then every control step
+    outside = (targets < low - LIMIT_TOLERANCE_RAD) | (targets > high + LIMIT_TOLERANCE_RAD)
+    bad = ~np.isfinite(targets) | outside
+    if not bad.any():
+        return None
+    step, leg, joint = (int(i) for i in np.argwhere(bad)[0])
+    name = f"{LEGS[leg]}_{LEG_JOINTS[joint]}"
+    when = "standing" if step == 0 else f"at t = {times[step - 1]:.3f} s"
+    return (
+        f"joint target {name} = {targets[step, leg, joint]:.4f} rad {when} is outside its limits "
+        f"[{low[leg, joint]:.4f}, {high[leg, joint]:.4f}] rad"
+    )
 
 
 class Agent:
