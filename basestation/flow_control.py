@@ -9,7 +9,8 @@
   IDLE_MAX_S): a few agents pick up the next generation within milliseconds, and fifty polling agents
   still cost the base station no more than about a thousand requests a second.
 - A lease ends when its result arrives, when it expires (a hung agent keeps its liveliness token), when the
-  agent's token disappears, or when the agent asks for work again while holding it (it gave up). The
+  agent's token disappears, or when the agent asks for work again while holding it without naming it in
+  the request's ``holding`` (it gave up; named ones are outcomes still being submitted). The
   candidate then goes back to the front of the queue; its next dispatch is attempt + 1 and counts as a
   re-dispatch. Trial seeds belong to the candidate, so every attempt walks the same trial.
 - The first valid outcome for a candidate wins, whichever attempt it comes from: a result whose lease
@@ -273,7 +274,12 @@ class Dispatcher:
                 return Idle(retry_after_s=max(self.retry_after_s, FINISHED_RETRY_S), done=True)
             now = self._clock()
             self._expire(now)
-            given_up = self._release(lambda e: e.holder == agent) if self._leases_of.get(agent) else []
+            held = request.holding  # leases whose outcomes the agent is still submitting
+            given_up = (
+                self._release(lambda e: e.holder == agent and e.item.candidate_id not in held)
+                if self._leases_of.get(agent)
+                else []
+            )
             if given_up:
                 self._log(f"agent {agent} asked for work while holding {', '.join(given_up)}; re-queued")
             for cid in self._queue:

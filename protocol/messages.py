@@ -20,10 +20,11 @@ import numpy as np
 from protocol.errors import ProtocolError
 from protocol.keys import ID_ALLOWED, check_id
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
+MAX_HOLDING = 8  # outcomes an agent may still be submitting when it asks for more work
 INT_MAX = 2**63 - 1
 CUT_REASONS = ("fall", "course", "time", "hopeless", "diverged")
 ACK_STATUSES = ("accepted", "duplicate", "late", "rejected")
@@ -136,11 +137,17 @@ class _Optional:
             raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}") from None
 
 
+@dataclass(frozen=True)
 class _Names:
-    allowed = f"a list of 1-{MAX_NAMES} names, each {_Id.allowed}"
+    low: int = 1
+    high: int = MAX_NAMES
+
+    @property
+    def allowed(self) -> str:
+        return f"a list of {self.low}-{self.high} names, each {_Id.allowed}"
 
     def __call__(self, where: str, value: object) -> tuple[str, ...]:
-        if not isinstance(value, list | tuple) or not 1 <= len(value) <= MAX_NAMES:
+        if not isinstance(value, list | tuple) or not self.low <= len(value) <= self.high:
             raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
         return tuple(check_id(f"{where}[{i}]", name) for i, name in enumerate(value))
 
@@ -273,11 +280,16 @@ class Announce(Message):
 
 @dataclass(frozen=True)
 class WorkRequest(Message):
-    """An agent asking for work (the payload of its get() on the work key); announce.agent_id == agent_id."""
+    """An agent asking for work (the payload of its get() on the work key); announce.agent_id == agent_id.
+
+    holding names the candidates whose outcomes the agent is still submitting: their leases stand. A lease
+    the agent holds but does not name is one it gave up.
+    """
 
     TYPE: ClassVar[str] = "work_request"
     agent_id: str = field(metadata=_meta(ID))
     announce: Announce = field(metadata=_meta(_Nested(Announce)))
+    holding: tuple[str, ...] = field(default=(), metadata=_meta(_Names(0, MAX_HOLDING)))
 
     @classmethod
     def _check_together(cls, values: dict[str, Any], where: str) -> None:

@@ -1,16 +1,20 @@
 """The Zenoh robot agent: pulls candidate gaits from a base station, walks them, returns what it measured.
 
 The only module of robot_agent that imports zenoh. The life cycle is PROTOCOL.md's: a client session that
-connects with retry, a liveliness token, an Announce, then ask for work -> walk -> submit, for ever. The
-agent validates every candidate before it moves a joint and answers what it cannot run with an ErrorReport,
-never by crashing. A missing or restarting base station (no reply, error replies) means: back off, ask
-again. SIGTERM (or the parent's death, with parent_pid) lets the current trial finish and submit, or abandons
-it while pacing, then undeclares the token and closes the session.
+connects with retry, a liveliness token, an Announce, then ask for work -> walk -> submit, for ever (a
+thread submits each outcome while the agent walks the next one). The agent validates every candidate
+before it moves a joint and answers what it cannot run with an ErrorReport, never by crashing. A missing or
+restarting base station (no reply, error replies) means: back off, ask again. SIGTERM (or the parent's
+death, with parent_pid) lets the current trial finish and submit, or abandons it while pacing, then
+undeclares the token and closes the session.
 
 Robot safety: before walking, the agent plans the walk engine's joint targets for every control step of the
 trial and refuses ("unsafe_gait") a candidate any of whose targets would leave the robot's joint limits. The
 engines keep their targets within the limits themselves; this is the net under them, as a real robot's
 servos would break before a simulated one complains.
+
+Robots: the candidate's ``trial.robot`` picks the robot's kit (robot_agent.robots: the quadruped "ers7" or
+the "biped"), whose trial runner is made on first use and kept.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import queue
 import socket
 import threading
 import time
@@ -49,17 +54,17 @@ from protocol import (
     work_key,
 )
 from protocol.transport import ZenohSettings
-from robot_agent.engines import ENGINES, make_engine
-from robot_agent.trial import Trial, TrialConfig
-from sim_field.ers7 import CONTROL_PERIOD_S, LEG_JOINTS, LEGS, joint_limits_rad
+from robot_agent.robots import KITS, Kit
+from robot_agent.trial import Trial
 
-GAIT_KINDS = tuple(ENGINES)  # the walk engines Trial runs
-ROBOTS = sim_field.ROBOTS  # the robot models Trial builds
+GAIT_KINDS = tuple(dict.fromkeys(k for kit in KITS.values() for k in kit.engines))  # every robot's engines
+ROBOTS = tuple(KITS)  # the robots this agent walks
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
 MAX_IDLE_S = 60.0  # never sleep longer than this on an Idle's advice
 LIMIT_TOLERANCE_RAD = 1e-6  # a target this far past a limit is rounding, not danger
+OUTBOX = 1  # outcomes waiting for the submitter beside the one it sends: then walking waits
 
 log = logging.getLogger("robot_agent")
 
@@ -92,10 +97,11 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
     return config
 
 
-def _leg_limits() -> tuple[np.ndarray, np.ndarray]:
-    limits = joint_limits_rad()
-    low = np.array([[limits[f"{leg}_{j}"][0] for j in LEG_JOINTS] for leg in LEGS])
-    high = np.array([[limits[f"{leg}_{j}"][1] for j in LEG_JOINTS] for leg in LEGS])
+def _leg_limits(model) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) joint limits (legs, joints), rad, of a robot's MJCF module."""
+    limits = model.joint_limits_rad()
+    low = np.array([[limits[f"{leg}_{j}"][0] for j in model.LEG_JOINTS] for leg in model.LEGS])
+    high = np.array([[limits[f"{leg}_{j}"][1] for j in model.LEG_JOINTS] for leg in model.LEGS])
     return low, high
 
 
@@ -105,32 +111,35 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
     The engine plans every control step of the trial (the time limit, with the trial's ramp-in) and is asked
     for each step's targets with the sensors of a robot standing still; the standing pose is checked too.
     """
-    low, high = _leg_limits()
-    engine = make_engine(kind, params)
+    robot: Kit = KITS[settings.robot]
+    model = robot.model
+    low, high = _leg_limits(model)
+    engine = robot.engine(kind, params)
     standing = np.asarray(engine.standing_joints(), dtype=float)
-    times = np.arange(1, round(settings.time_limit_s / CONTROL_PERIOD_S) + 1) * CONTROL_PERIOD_S
+    period = model.CONTROL_PERIOD_S
+    times = np.arange(1, round(settings.time_limit_s / period) + 1) * period
     ramp = np.clip(times / settings.ramp_s, 0.0, 1.0) if settings.ramp_s > 0 else np.ones_like(times)
     engine.start(times, ramp)
     sensors = sim_field.Sensors(
         time_s=0.0,
         leg_joints_rad=standing,
-        head_joints_rad=np.zeros(3),
+        head_joints_rad=np.zeros(len(model.HEAD_JOINTS)),
         accelerometer_m_s2=np.array([0.0, 0.0, 9.81]),
         gyro_rad_s=np.zeros(3),
-        foot_contact=np.ones(4, dtype=bool),
+        foot_contact=np.ones(len(model.FEET), dtype=bool),
     )
     # copies: an engine may hand out one buffer it refills every step
     planned = [standing] + [np.array(engine.targets(k, sensors), dtype=float) for k in range(times.size)]
     odd = next((p.shape for p in planned if p.shape != low.shape), None)
     if odd is not None:
         return f"the engine planned joint targets of shape {odd}, not {low.shape}"
-    targets = np.stack(planned)  # (1 + steps, 4, 3): standing first, then every control step
+    targets = np.stack(planned)  # (1 + steps, legs, joints): standing first, then every control step
     outside = (targets < low - LIMIT_TOLERANCE_RAD) | (targets > high + LIMIT_TOLERANCE_RAD)
     bad = ~np.isfinite(targets) | outside
     if not bad.any():
         return None
     step, leg, joint = (int(i) for i in np.argwhere(bad)[0])
-    name = f"{LEGS[leg]}_{LEG_JOINTS[joint]}"
+    name = f"{model.LEGS[leg]}_{model.LEG_JOINTS[joint]}"
     when = "standing" if step == 0 else f"at t = {times[step - 1]:.3f} s"
     return (
         f"joint target {name} = {targets[step, leg, joint]:.4f} rad {when} is outside its limits "
@@ -140,7 +149,8 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
 
 class Agent:
     """Serves trials on an open session until ``stop`` is set; ``pace`` > 0 stretches each trial to at
-    least duration_s / pace seconds of wall time."""
+    least duration_s / pace seconds of wall time. ``trial`` is the quadruped's runner (made on first use
+    if not given, as every other robot's is)."""
 
     def __init__(
         self,
@@ -153,7 +163,7 @@ class Agent:
     ) -> None:
         self.session, self.agent_id = session, check_id("agent id", agent_id)
         self.stop, self.pace = stop, pace
-        self.trial = trial or Trial()
+        self.trials: dict[str, object] = {} if trial is None else {"ers7": trial}
         self.announce = Announce(
             agent_id=agent_id,
             gait_kinds=GAIT_KINDS,
@@ -162,19 +172,35 @@ class Agent:
             pid=os.getpid(),
             software_version=_software_version(),
         )
-        self._request = encode(WorkRequest(agent_id=agent_id, announce=self.announce))
         self._backoff = BACKOFF_S[0]
+        self._outbox: queue.Queue[tuple[str, Result | ErrorReport, float] | None] = queue.Queue(OUTBOX)
+        self._holding: dict[str, None] = {}  # candidates whose outcomes are being submitted, in order
+        self._holding_lock = threading.Lock()
 
     def serve(self) -> None:
-        """Announce, then ask for work, walk and submit until stopped."""
+        """Announce, then ask for work, walk and submit until stopped.
+
+        Outcomes are submitted by a thread of their own while the agent asks for and walks the next
+        candidate (its work requests name them as ``holding``), so the base station's write of a result
+        to disk is not in the way of the next walk.
+        """
         self.session.put(
             announce_key(self.agent_id),
             encode(self.announce),
             congestion_control=zenoh.CongestionControl.BLOCK,
         )
+        submitter = threading.Thread(target=self._submit_outbox, name="submitter")
+        submitter.start()
+        try:
+            self._serve()
+        finally:
+            self._outbox.put(None)
+            submitter.join()
+
+    def _serve(self) -> None:
         run_id: str | None = None
         while not self.stop.is_set():
-            reply = self._get(work_key(run_id) if run_id else ANY_RUN_WORK, self._request)
+            reply = self._get(work_key(run_id) if run_id else ANY_RUN_WORK, self._work_request())
             if reply is None:
                 run_id = None
                 self._pause()
@@ -191,7 +217,7 @@ class Agent:
                 message = decode(payload, (Candidate, Idle))
             except ProtocolError as exc:
                 log.warning("unreadable work reply on %s: %s", key, exc)
-                self._submit(run_id, self._error(run_id, None, "bad_message", str(exc)), GET_TIMEOUT_S)
+                self._send(run_id, self._error(run_id, None, "bad_message", str(exc)), GET_TIMEOUT_S)
                 self._pause()
                 continue
             self._backoff = BACKOFF_S[0]
@@ -204,7 +230,30 @@ class Agent:
             log.info("walking %s attempt %d", message.candidate_id, message.attempt)
             outcome = self._walk(run_id, message)
             if outcome is not None:
-                self._submit(run_id, outcome, message.lease_s)
+                self._send(run_id, outcome, message.lease_s)
+
+    def _work_request(self) -> bytes:
+        """The WorkRequest naming the outcomes still being submitted."""
+        with self._holding_lock:
+            holding = tuple(self._holding)
+        return encode(WorkRequest(agent_id=self.agent_id, announce=self.announce, holding=holding))
+
+    def _send(self, run_id: str, outcome: Result | ErrorReport, lease_s: float) -> None:
+        """Hand an outcome to the submitter (waiting while OUTBOX others wait for it)."""
+        if outcome.candidate_id is not None:
+            with self._holding_lock:
+                self._holding[outcome.candidate_id] = None
+        self._outbox.put((run_id, outcome, lease_s))
+
+    def _submit_outbox(self) -> None:
+        """The submitter thread: submit outcomes in the order they were walked, until the None at the end."""
+        while (item := self._outbox.get()) is not None:
+            run_id, outcome, lease_s = item
+            try:
+                self._submit(run_id, outcome, lease_s)
+            finally:
+                with self._holding_lock:
+                    self._holding.pop(outcome.candidate_id, None)
 
     # ----- one candidate
 
@@ -222,10 +271,16 @@ class Agent:
         cid, settings = candidate.candidate_id, candidate.trial
         if candidate.run_id != run_id:
             return self._error(run_id, cid, "bad_message", f"candidate is for run {candidate.run_id!r}")
-        if candidate.gait_kind not in GAIT_KINDS:
-            return self._error(run_id, cid, "unknown_gait_kind", f"this agent runs {', '.join(GAIT_KINDS)}")
         if settings.robot not in ROBOTS:
             return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(ROBOTS)}")
+        robot = KITS[settings.robot]
+        if candidate.gait_kind not in robot.engines:
+            return self._error(
+                run_id,
+                cid,
+                "unknown_gait_kind",
+                f"this agent runs {', '.join(robot.engines)} on robot {robot.name!r}",
+            )
         try:
             params = gait_space(candidate.gait_kind).validate(candidate.params)
         except ProtocolError as exc:
@@ -240,16 +295,19 @@ class Agent:
             return self._error(run_id, cid, "unsafe_gait", unsafe)
         started = time.monotonic()
         try:
-            config = TrialConfig(
+            config = robot.config(
                 course_m=settings.course_m,
                 ramp_s=settings.ramp_s,
                 time_limit_s=settings.time_limit_s,
                 camera_hz=settings.camera_hz,
                 measure=settings.fitness,
             )
-            if config != self.trial.config:
-                self.trial.config = config  # same world, new course and limits
-            trial = self.trial.run(
+            runner = self.trials.get(robot.name)
+            if runner is None:
+                runner = self.trials[robot.name] = robot.trial(config)
+            elif config != runner.config:
+                runner.config = config  # same world, new course and limits
+            trial = runner.run(
                 params, seed=settings.seed, must_beat_m_s=settings.must_beat_m_s, kind=candidate.gait_kind
             )
         except Exception as exc:  # whatever the simulation raises, the agent reports it and goes on

@@ -9,6 +9,7 @@ from basestation import outcomes as oc
 from basestation.flow_control import Dispatcher, Pending, Rejected
 from protocol import (
     LOCUS,
+    PROTOCOL_VERSION,
     Ack,
     Announce,
     Candidate,
@@ -38,11 +39,11 @@ def pending(k: int, generation: int = 0) -> Pending:
     return Pending(oc.candidate_id(generation, k), generation, "locus", LOCUS.defaults, TrialSettings(seed=k))
 
 
-def request(agent: str, kinds=("locus",), robots=("ers7",)) -> bytes:
+def request(agent: str, kinds=("locus",), robots=("ers7",), holding=()) -> bytes:
     announce = Announce(
         agent_id=agent, gait_kinds=kinds, robots=robots, host="h", pid=1, software_version="t"
     )
-    return encode(WorkRequest(agent_id=agent, announce=announce))
+    return encode(WorkRequest(agent_id=agent, announce=announce, holding=holding))
 
 
 def result(candidate: Candidate, agent: str, speed: float = 0.3, fell: bool = False) -> bytes:
@@ -139,6 +140,18 @@ def test_asking_again_while_holding_a_lease_gives_it_up(setup):
     assert (again.candidate_id, again.attempt) == (first.candidate_id, 2)
 
 
+def test_a_lease_named_as_holding_stands_while_its_outcome_is_submitted(setup):
+    dispatcher, _, recorded = setup
+    dispatcher.add([pending(0), pending(1)])
+    first = dispatcher.handle_work(request("a"))
+    second = dispatcher.handle_work(request("a", holding=(first.candidate_id,)))
+    assert (second.candidate_id, second.attempt) == ("g000-c01", 1)  # the next one, not the held one again
+    assert dispatcher.stats().leased == 2 and dispatcher.redispatched == 0
+    assert dispatcher.handle_submission(result(first, "a")).status == "accepted"
+    assert dispatcher.handle_submission(result(second, "a")).status == "accepted"
+    assert [r["candidate_id"] for r in recorded] == ["g000-c00", "g000-c01"]
+
+
 def test_invalid_submissions_are_rejected_and_counted(setup):
     dispatcher, _, recorded = setup
     dispatcher.add([pending(0)])
@@ -146,7 +159,7 @@ def test_invalid_submissions_are_rejected_and_counted(setup):
     good = msgpack.unpackb(result(cand, "a"))
     cases = {
         "garbage": b"\xc1\x00garbage",
-        "version": msgpack.packb({**good, "v": 2}),
+        "version": msgpack.packb({**good, "v": PROTOCOL_VERSION + 1}),
         "nan": msgpack.packb({**good, "speed_m_s": math.nan}),
         "oversize": b"\x00" * 70_000,
         "unknown id": msgpack.packb({**good, "candidate_id": "g009-c09"}),
@@ -159,8 +172,8 @@ def test_invalid_submissions_are_rejected_and_counted(setup):
         ack = dispatcher.handle_submission(payload)
         assert ack.status == "rejected" and ack.reason, name
     assert dispatcher.rejected == len(cases) and not recorded
-    with pytest.raises(Rejected, match="protocol version 2"):
-        dispatcher.handle_work(msgpack.packb({**msgpack.unpackb(request("a")), "v": 2}))
+    with pytest.raises(Rejected, match=f"protocol version {PROTOCOL_VERSION + 1}"):
+        dispatcher.handle_work(msgpack.packb({**msgpack.unpackb(request("a")), "v": PROTOCOL_VERSION + 1}))
     assert dispatcher.rejected == len(cases) + 1
     assert dispatcher.handle_submission(result(cand, "a")).status == "accepted"  # the run goes on
     logs = [line for kind, line in dispatcher.drain() if kind == "log"]

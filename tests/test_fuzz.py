@@ -29,6 +29,7 @@ from basestation.flow_control import Dispatcher, Pending, Rejected
 from protocol import (
     LOCUS,
     MESSAGE_TYPES,
+    PROTOCOL_VERSION,
     Ack,
     Announce,
     Candidate,
@@ -83,11 +84,11 @@ def test_arbitrary_bytes_for_every_expected_type(data, expected):
 
 @st.composite
 def message_shaped(draw: st.DrawFn) -> bytes:
-    """A map with "v": 1 and a real tag, and fields taken from any message (so often the wrong ones)."""
+    """A map with this version's "v", a real tag and fields taken from any message (often the wrong ones)."""
     tag = draw(st.sampled_from(sorted(MESSAGE_TYPES)))
     own = FIELDS[MESSAGE_TYPES[tag]]
     names = draw(st.lists(st.sampled_from(ALL_FIELDS + own * 3), max_size=12, unique=True))
-    body = {"v": 1, "type": tag, **{name: draw(values) for name in names}}
+    body = {"v": PROTOCOL_VERSION, "type": tag, **{name: draw(values) for name in names}}
     return msgpack.packb(body, use_bin_type=True)
 
 

@@ -8,6 +8,7 @@ from conftest import wait_until
 
 from protocol import (
     ANY_RUN_EVENTS,
+    PROTOCOL_VERSION,
     Ack,
     Announce,
     Candidate,
@@ -36,7 +37,7 @@ PROBE = encode(
 def good_result() -> dict:
     """A well-formed Result map for a candidate of generation 0, built by hand (no constructor checks)."""
     return {
-        "v": 1,
+        "v": PROTOCOL_VERSION,
         "type": "result",
         "run_id": RUN_ID,
         "candidate_id": "g000-c00",
