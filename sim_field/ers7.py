@@ -25,6 +25,8 @@ from dataclasses import dataclass
 LEGS = ("lf", "rf", "lh", "rh")  # left/right, fore/hind
 LEG_JOINTS = ("j1", "j2", "j3")
 HEAD_JOINTS = ("neck_tilt", "head_pan", "head_tilt")
+FEET = LEGS  # paw switches "<leg>_touch"
+BUILD_HEIGHT_M = 0.15  # torso origin above the carpet at build time, m (a trial places the robot itself)
 
 SHOULDER_TO_HIP = 0.130  # m, FACTS.md
 BODY_WIDTH = 0.134  # m, between the left and right leg roots

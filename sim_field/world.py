@@ -9,14 +9,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 
 import mujoco
 import numpy as np
 
-from sim_field import ers7
+from sim_field import biped, ers7
 from sim_field import field as field_mjcf
 
-ROBOTS = ("ers7",)
+MODELS = {"ers7": ers7, "biped": biped}  # robot name -> its MJCF module (see ers7.py and biped.py)
+ROBOTS = tuple(MODELS)
 
 # Contact: one softness for every contact, chosen once (time constant 10 ms, critically damped). It changes
 # the speed of a gait by several cm/s (FACTS.md), so it is fixed here and covered by the calibration test.
@@ -31,14 +33,16 @@ class WorldError(ValueError):
 
 @dataclass(frozen=True)
 class Sensors:
-    """One reading of what the robot itself senses: joints (rad), IMU (m/s^2, rad/s), paw switches."""
+    """One reading of what the robot itself senses: joints (rad), IMU (m/s^2, rad/s), foot switches.
+    Shapes are the robot's: (4, 3) legs, (3,) head, (4,) feet for the ERS-7; (2, 6), (0,), (2,) for the
+    biped (its module's LEGS x LEG_JOINTS, HEAD_JOINTS, FEET)."""
 
     time_s: float
-    leg_joints_rad: np.ndarray  # (4, 3): legs lf, rf, lh, rh; joints j1, j2, j3
-    head_joints_rad: np.ndarray  # (3,): neck tilt, head pan, head tilt
+    leg_joints_rad: np.ndarray  # ERS-7 (4, 3): legs lf, rf, lh, rh; joints j1, j2, j3
+    head_joints_rad: np.ndarray  # ERS-7 (3,): neck tilt, head pan, head tilt
     accelerometer_m_s2: np.ndarray  # (3,) in the body frame, gravity included (reads +9.81 z standing)
     gyro_rad_s: np.ndarray  # (3,) in the body frame
-    foot_contact: np.ndarray  # (4,) bool
+    foot_contact: np.ndarray  # ERS-7 (4,) bool
 
 
 @dataclass(frozen=True)
@@ -53,7 +57,12 @@ class TruePose:
 
 
 def _mjcf(
-    robot_pos: tuple[float, float, float], robot_yaw: float, timestep: float, with_field: bool, ball: bool
+    robot: ModuleType,
+    robot_pos: tuple[float, float, float],
+    robot_yaw: float,
+    timestep: float,
+    with_field: bool,
+    ball: bool,
 ) -> str:
     world = (
         field_mjcf.field_body(ball=ball)
@@ -73,32 +82,35 @@ def _mjcf(
   <asset>{field_mjcf.field_assets()}</asset>
   <default>
     <geom solref="{CONTACT_SOLREF[0]} {CONTACT_SOLREF[1]}"/>
-    {ers7.robot_defaults()}
+    {robot.robot_defaults()}
   </default>
   <worldbody>
     {world}
-    {ers7.robot_body(robot_pos, robot_yaw)}
+    {robot.robot_body(robot_pos, robot_yaw)}
   </worldbody>
-  <actuator>{ers7.robot_actuators()}</actuator>
-  <sensor>{ers7.robot_sensors()}</sensor>
+  <actuator>{robot.robot_actuators()}</actuator>
+  <sensor>{robot.robot_sensors()}</sensor>
 </mujoco>"""
 
 
 class World:
     """A MuJoCo model and state of the field with one robot, with named access to its parts."""
 
-    def __init__(self, model: mujoco.MjModel, seed: int) -> None:
+    def __init__(self, model: mujoco.MjModel, seed: int, robot: str = "ers7") -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         self.rng = np.random.default_rng(seed)
-        leg_joint_names = [f"{leg}_{j}" for leg in ers7.LEGS for j in ers7.LEG_JOINTS]
+        self.robot = robot
+        body = MODELS[robot]
+        leg_joint_names = [f"{leg}_{j}" for leg in body.LEGS for j in body.LEG_JOINTS]
+        self._leg_shape = (len(body.LEGS), len(body.LEG_JOINTS))
         self._leg_qpos = np.array([model.joint(n).qposadr[0] for n in leg_joint_names])
-        self._head_qpos = np.array([model.joint(n).qposadr[0] for n in ers7.HEAD_JOINTS])
+        self._head_qpos = np.array([model.joint(n).qposadr[0] for n in body.HEAD_JOINTS], dtype=int)
         self._leg_act = np.array([model.actuator(n).id for n in leg_joint_names])
-        self._head_act = np.array([model.actuator(n).id for n in ers7.HEAD_JOINTS])
+        self._head_act = np.array([model.actuator(n).id for n in body.HEAD_JOINTS], dtype=int)
         self._accel = self._sensor_slice("accelerometer")
         self._gyro = self._sensor_slice("gyro")
-        self._touch = np.array([self._sensor_slice(f"{leg}_touch").start for leg in ers7.LEGS])
+        self._touch = np.array([self._sensor_slice(f"{foot}_touch").start for foot in body.FEET])
         self._root_qpos = model.joint("root").qposadr[0]
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
@@ -113,8 +125,8 @@ class World:
     def set_joint_targets(
         self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray | None = None
     ) -> None:
-        """Command the servos: leg targets (4, 3) in LEGS x LEG_JOINTS order, optional head targets (3,)."""
-        self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(12)
+        """Command the servos: leg targets (legs, joints) in LEGS x LEG_JOINTS order, optional head ones."""
+        self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(-1)
         if head_targets_rad is not None:
             self.data.ctrl[self._head_act] = head_targets_rad
 
@@ -130,7 +142,7 @@ class World:
         """Put the robot at rest in a pose (joints and torso) with its servos holding it there."""
         mujoco.mj_resetData(self.model, self.data)
         q = self.data.qpos
-        q[self._leg_qpos] = np.asarray(leg_joints_rad).reshape(12)
+        q[self._leg_qpos] = np.asarray(leg_joints_rad).reshape(-1)
         q[self._head_qpos] = head_joints_rad
         r = self._root_qpos
         q[r : r + 3] = (x_m, y_m, z_m)
@@ -155,7 +167,7 @@ class World:
         sd = self.data.sensordata
         return Sensors(
             time_s=self.time_s,
-            leg_joints_rad=self.data.qpos[self._leg_qpos].reshape(4, 3).copy(),
+            leg_joints_rad=self.data.qpos[self._leg_qpos].reshape(self._leg_shape),
             head_joints_rad=self.data.qpos[self._head_qpos].copy(),
             accelerometer_m_s2=sd[self._accel] + self.rng.normal(0.0, ACCEL_NOISE_M_S2, 3),
             gyro_rad_s=sd[self._gyro] + self.rng.normal(0.0, GYRO_NOISE_RAD_S, 3),
@@ -180,7 +192,8 @@ def build_world(
     ball: bool = False,
     robot_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> World:
-    """Build a world: the RoboCup field (or a bare carpet when ``field`` is False) and one robot.
+    """Build a world: the RoboCup field (or a bare carpet when ``field`` is False) and one robot of ROBOTS
+    (``"ers7"``, the quadruped, or ``"biped"``).
 
     ``timestep`` is the physics step in s (the servo model is stable up to 0.005 s); ``seed`` seeds the
     sensor noise; ``robot_pose`` is (x m, y m, yaw rad) of the torso at build time.
@@ -190,5 +203,8 @@ def build_world(
     if not 0.0005 <= timestep <= 0.005:
         raise WorldError(f"timestep must be in [0.0005, 0.005] s, got {timestep}")
     x, y, yaw = robot_pose
-    model = mujoco.MjModel.from_xml_string(_mjcf((x, y, 0.15), yaw, timestep, field, ball))
-    return World(model, seed)
+    body = MODELS[robot]
+    model = mujoco.MjModel.from_xml_string(
+        _mjcf(body, (x, y, body.BUILD_HEIGHT_M), yaw, timestep, field, ball)
+    )
+    return World(model, seed, robot)
