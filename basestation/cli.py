@@ -18,7 +18,7 @@ from basestation.evolution import AgentsLost, Evolution, Network
 from basestation.run_config import new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
-from protocol import GAIT_SPACES
+from protocol import GAIT_SPACES, ROBOTS
 from protocol.transport import DEFAULT_ENDPOINT, basestation_settings, local_connect_endpoint
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -125,7 +125,10 @@ def _print_results(run: RunDir, summary: dict) -> None:
         if (run.path / name).exists():
             out.print(f"  {what}: {run.path / name}", highlight=False)
     if (run.path / BEST_GAIT).exists():
-        out.print(f"replay the best gait: robot-agent trial --gait {run.path / BEST_GAIT}", highlight=False)
+        robot = run.config["trial"].get("robot", "ers7")
+        option = "" if robot == "ers7" else f"--robot {robot} "
+        replay = f"robot-agent trial {option}--gait {run.path / BEST_GAIT}"
+        out.print(f"replay the best gait: {replay}", highlight=False)
 
 
 @app.command()
@@ -140,12 +143,19 @@ def evolve(
         None, min=1, help="The strategy's population option (candidates per generation; the GA's N)."
     ),
     reevaluate: int = typer.Option(0, min=0, help=REEVALUATE_HELP),
-    gait: str = typer.Option("locus", help=f"Gait kind to evolve: {', '.join(GAIT_SPACES)}."),
+    robot: str = typer.Option("ers7", help=f"Robot to evolve a gait for: {', '.join(ROBOTS)}."),
+    gait: str | None = typer.Option(
+        None, help=f"Gait kind to evolve: {', '.join(GAIT_SPACES)} (default: the robot's first kind)."
+    ),
     fitness: str = typer.Option(
         "true", help="The fitness: 'true' (ground-truth speed, no camera) or 'vision' (30 Hz head camera)."
     ),
-    course_m: float = typer.Option(1.0, help="Length of the measured course, m."),
-    time_limit_s: float = typer.Option(12.0, help="Walking time allowed before a trial is cut ('time'), s."),
+    course_m: float | None = typer.Option(
+        None, help="Length of the measured course, m (default: the robot's, 1 m for ers7)."
+    ),
+    time_limit_s: float | None = typer.Option(
+        None, help="Walking time allowed, s (default: the robot's, 12 s for ers7, 31 s for biped)."
+    ),
     hopeless_cut: bool = typer.Option(True, "--hopeless-cut/--no-hopeless-cut", help=HOPELESS_HELP),
     seed: int = typer.Option(0, min=0, help="Seed of the run: the strategy's and every trial's randomness."),
     run_dir: Path | None = typer.Option(None, help="New run directory (default runs/<time>-seed<S>)."),
@@ -174,6 +184,7 @@ def evolve(
             generations=generations if generations or evaluations else 24,
             evaluations=evaluations,
             reevaluate=reevaluate,
+            robot_name=robot,
             gait_kind=gait,
             fitness=fitness,
             course_m=course_m,

@@ -2,7 +2,7 @@
 
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
-from protocol.gait_space import CPG, GAIT_SPACES, LOCUS, GaitSpace, Parameter, gait_space
+from protocol.gait_space import BIPED, CPG, GAIT_SPACES, LOCUS, GaitSpace, Parameter, gait_space
 from protocol.keys import (
     ANY_AGENT_ANNOUNCE,
     ANY_AGENT_TOKEN,
@@ -36,6 +36,7 @@ from protocol.messages import (
     TrialSettings,
     WorkRequest,
 )
+from protocol.robots import ROBOTS, Robot, robot
 
 __all__ = [
     "ACK_STATUSES",
@@ -43,6 +44,7 @@ __all__ = [
     "ANY_AGENT_TOKEN",
     "ANY_RUN_EVENTS",
     "ANY_RUN_WORK",
+    "BIPED",
     "CPG",
     "CUT_REASONS",
     "EVENT_KINDS",
@@ -53,6 +55,7 @@ __all__ = [
     "MAX_MESSAGE_BYTES",
     "MESSAGE_TYPES",
     "PROTOCOL_VERSION",
+    "ROBOTS",
     "Ack",
     "Announce",
     "Candidate",
@@ -63,6 +66,7 @@ __all__ = [
     "Parameter",
     "ProtocolError",
     "Result",
+    "Robot",
     "TrialSettings",
     "WorkRequest",
     "agent_id_from_token_key",
@@ -74,6 +78,7 @@ __all__ = [
     "event_key",
     "gait_space",
     "result_key",
+    "robot",
     "run_id_from_key",
     "work_key",
 ]

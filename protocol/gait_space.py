@@ -195,7 +195,27 @@ CPG = GaitSpace(
     ),
 )
 
-GAIT_SPACES: dict[str, GaitSpace] = {LOCUS.kind: LOCUS, CPG.kind: CPG}
+# Seed 001's biped (robot_agent.biped.gait): four coordinated oscillators make the stance hip's x (O1, the
+# main one) and y (O2) and the swing foot's x (O3) and height (O4, above eq. 12's threshold) in the stance
+# ankle's frame. The search tunes the sensory feedback: body pitch (nose down) into every oscillator, roll
+# (left side up) into O2, each through its own gain. The gait itself (frequency, amplitudes) is fixed
+# (robot_agent.biped.gait). Defaults: every gain 0, no feedback, with which the biped falls (seed 001, Fig.
+# 16). Bounds from one-gain scans around a walking gait (roll gain 1.5): the pitch swings about 0.15 rad
+# with every step, and beyond these bounds each gain alone made the biped fall within seconds. The main
+# oscillator's pitch gain is bounded tightest: its phase estimate (eqs. 8-10) is steep near the output's
+# peaks and sets every other oscillator's reference and the support switching.
+BIPED = GaitSpace(
+    kind="biped",
+    parameters=(
+        Parameter("pitch_hip_x", "1/rad", -0.25, 0.25, 0.0, "body pitch fed into O1, the stance hip's x"),
+        Parameter("pitch_hip_y", "1/rad", -1.0, 1.0, 0.0, "body pitch fed into O2, the stance hip's y"),
+        Parameter("pitch_foot_x", "1/rad", -1.0, 1.0, 0.0, "body pitch fed into O3, the swing foot's x"),
+        Parameter("pitch_foot_z", "1/rad", -1.0, 1.0, 0.0, "body pitch fed into O4, the swing foot's z"),
+        Parameter("roll_hip_y", "1/rad", -5.0, 5.0, 0.0, "body roll fed into O2, the stance hip's y"),
+    ),
+)
+
+GAIT_SPACES: dict[str, GaitSpace] = {LOCUS.kind: LOCUS, CPG.kind: CPG, BIPED.kind: BIPED}
 
 
 def gait_space(kind: str) -> GaitSpace:

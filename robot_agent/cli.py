@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-from protocol import LOCUS, ProtocolError, gait_space
+from protocol import LOCUS, ROBOTS, ProtocolError, gait_space, robot
 from robot_agent.trial import TrialConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -46,13 +46,13 @@ def load_gait_file(path: Path, kind: str = LOCUS.kind) -> tuple[str, dict[str, f
     return kind, gait_space(kind).validate(data)
 
 
-def _gait(path: Path | None, kind: str | None) -> tuple[str, dict[str, float]]:
+def _gait(path: Path | None, kind: str | None, default: str = LOCUS.kind) -> tuple[str, dict[str, float]]:
     """The trial's gait: the file's (of kind ``kind`` if given, which must agree with the file's
-    gait_kind), else the defaults of ``kind`` (locus if not given). ProtocolError if they disagree."""
+    gait_kind), else the defaults of ``kind`` (``default`` if not given). ProtocolError if they disagree."""
     if path is None:
-        space = gait_space(kind or LOCUS.kind)
+        space = gait_space(kind or default)
         return space.kind, space.defaults
-    file_kind, params = load_gait_file(path, kind or LOCUS.kind)
+    file_kind, params = load_gait_file(path, kind or default)
     if kind is not None and file_kind != kind:
         raise ProtocolError(f"gait file {str(path)!r} has gait_kind {file_kind!r}, but --kind is {kind!r}")
     return file_kind, params
@@ -60,9 +60,12 @@ def _gait(path: Path | None, kind: str | None) -> tuple[str, dict[str, float]]:
 
 @app.command()
 def trial(
+    robot_name: str = typer.Option("ers7", "--robot", help=f"Robot to walk: {', '.join(ROBOTS)}."),
     gait: Path | None = typer.Option(None, help="Gait JSON file (flat parameters or best_gait.json)."),
     kind: str | None = typer.Option(
-        None, help="Gait kind: locus or cpg (default: the gait file's gait_kind, else locus)."
+        None,
+        help="Gait kind: locus or cpg for ers7, biped for the biped (default: the gait file's gait_kind, "
+        "else the robot's first kind).",
     ),
     seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
@@ -72,22 +75,33 @@ def trial(
         help="Write the head camera's view with the recognised landmarks and a map of the estimated "
         "and the true path (.mp4 or .gif).",
     ),
-    measure: str = typer.Option("vision", help="Where the robot's positions come from: vision or true."),
-    course_m: float = typer.Option(TrialConfig.course_m, help="Length of the measured course, m."),
-    time_limit_s: float = typer.Option(
-        TrialConfig.time_limit_s, help="Longest walk before the trial is cut, s."
+    measure: str | None = typer.Option(
+        None, help="Where the robot's positions come from: vision or true (default: vision if it can)."
+    ),
+    course_m: float | None = typer.Option(
+        None, help=f"Length of the measured course, m (default {TrialConfig.course_m} for ers7)."
+    ),
+    time_limit_s: float | None = typer.Option(
+        None,
+        help=f"Longest walk before the trial is cut, s (default {TrialConfig.time_limit_s} for ers7); the "
+        "biped's fixed walk, ramp included (default 31).",
     ),
 ) -> None:
     """Run one speed trial of a gait (a kind's hand-tuned default without --gait) and print the result."""
-    from robot_agent.trial import Trial
+    from robot_agent.robots import kit
 
     try:
-        kind, params = _gait(gait, kind)
-        config = TrialConfig(
-            course_m=course_m,
-            time_limit_s=time_limit_s,
+        chosen, info = kit(robot_name), robot(robot_name)
+        kind, params = _gait(gait, kind, info.default_gait)
+        chosen.engine(kind, params)  # a kind this robot walks
+        measure = measure or ("vision" if "vision" in info.fitnesses else "true")
+        if measure not in info.fitnesses or (camera_video and "vision" not in info.fitnesses):
+            raise ValueError(f"robot {robot_name!r} has no camera: it measures {', '.join(info.fitnesses)}")
+        limits = {"course_m": course_m, "time_limit_s": time_limit_s}
+        config = chosen.config(
             measure=measure,
             camera_hz=TrialConfig.camera_hz if measure == "vision" or camera_video else 0.0,
+            **{k: v for k, v in limits.items() if v is not None},
         )
         for option, path in (("--video", video), ("--camera-video", camera_video)):
             if path is not None and path.suffix.lower() not in (".mp4", ".gif"):
@@ -97,7 +111,7 @@ def trial(
         raise typer.Exit(2) from None
     from robot_agent.video import CameraVideo, VideoRecorder
 
-    runner = Trial(config)
+    runner = chosen.trial(config)
     hooks = []
     if video is not None:
         hooks.append(VideoRecorder(runner.world))

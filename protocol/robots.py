@@ -1,0 +1,58 @@
+"""The robots a base station can ask for (TrialSettings.robot) and what each one walks: data both sides read.
+
+A robot names its gait kinds (the first is the default one to evolve), the fitnesses it can measure and its
+trial's default course and time limit. The agent side builds the robot's world and trial from the name
+(sim_field.ROBOTS, robot_agent.agent); the base station only reads this table, so it can validate
+``--robot`` and pick defaults without knowing how a robot is simulated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from protocol.errors import ProtocolError
+
+
+@dataclass(frozen=True)
+class Robot:
+    """One robot: its gait kinds (default first), fitnesses, and trial defaults (m, s)."""
+
+    name: str
+    gait_kinds: tuple[str, ...]
+    fitnesses: tuple[str, ...]
+    course_m: float
+    time_limit_s: float
+    doc: str
+
+    @property
+    def default_gait(self) -> str:
+        return self.gait_kinds[0]
+
+
+ROBOTS: dict[str, Robot] = {
+    "ers7": Robot(
+        "ers7",
+        ("locus", "cpg"),
+        ("true", "vision"),
+        course_m=1.0,
+        time_limit_s=12.0,
+        doc="the ERS-7-like quadruped on the RoboCup field: speed over a course, by vision or ground truth",
+    ),
+    "biped": Robot(
+        "biped",
+        ("biped",),
+        ("true",),
+        course_m=10.0,
+        time_limit_s=31.0,
+        doc="seed 001's child-sized biped on a flat floor: ground-truth speed over a fixed walk "
+        "(time_limit_s less the ramp; course_m unused), no camera",
+    ),
+}
+
+
+def robot(name: str) -> Robot:
+    """The robot of that name, or ProtocolError listing the known robots."""
+    try:
+        return ROBOTS[name]
+    except (KeyError, TypeError):
+        raise ProtocolError(f"unknown robot {name!r}; known: {', '.join(ROBOTS)}") from None
