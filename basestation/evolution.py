@@ -318,6 +318,7 @@ class Evolution:
             "walking_time_s": round(oc.walking_time_s(self.records), 3),
             "initial_speed_m_s": oc.initial_speed(self.records),
             "best_speed_m_s": None if best is None else best["speed_m_s"],
+            "best_true_speed_m_s": None if best is None else best["true_speed_m_s"],
             "best_candidate_id": None if best is None else best["candidate_id"],
             "wall_time_s": round(counters["wall_time_s"], 3),
             "evaluations_per_s": round(oc.rate(accepted, time.monotonic() - self._session_start), 3),

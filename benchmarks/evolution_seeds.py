@@ -5,8 +5,10 @@ Usage: python benchmarks/evolution_seeds.py [--seeds 1 2 3 4 5] [--generations 2
 
 Each seed runs as its own `basestation evolve --agents A --generations G --seed S` process with a fresh run
 directory and a free loopback port; the wall time is the whole process's, start-up included. Prints a table
-of seed, initial and best speed, evaluations and wall time, and how many seeds reached the target (the
-issue asks for best >= 0.43 m/s in at least 4 of 5 seeds, each under 60 s on a 2-core machine).
+of seed, initial and best speed (as measured: the fitness), the best gait's true speed, evaluations,
+simulated walking time and wall time, and how many seeds reached the target with their best gait's TRUE
+speed (with `--fitness true` the two are the same). The issues ask for >= 0.43 m/s in at least 4 of 5 seeds,
+each under 60 s (ground truth) or 90 s (vision) on a 2-core machine.
 """
 
 from __future__ import annotations
@@ -68,18 +70,21 @@ def main() -> None:
         return "-" if value is None else f"{100 * value:.1f}"
 
     table = Table(title=f"basestation evolve --agents {args.agents} --generations {args.generations}")
-    for name in ("seed", "initial cm/s", "best cm/s", "evaluations", "wall s", "reached"):
+    columns = ("seed", "initial cm/s", "best cm/s", "best true cm/s", "evaluations", "walking s", "wall s")
+    for name in (*columns, "reached"):
         table.add_column(name, justify="right")
     reached = 0
     for row in rows:
-        best = row.get("best_speed_m_s")
+        best = row.get("best_true_speed_m_s")
         ok = best is not None and best >= args.target
         reached += ok
         table.add_row(
             str(row["seed"]),
             cm(row.get("initial_speed_m_s")),
+            cm(row.get("best_speed_m_s")),
             cm(best),
             str(row.get("evaluations", "-")),
+            f"{row.get('walking_time_s', 0.0):.0f}",
             f"{row['wall_s']:.1f}",
             "yes" if ok else ("failed" if row["returncode"] else "no"),
         )
@@ -87,7 +92,7 @@ def main() -> None:
     console.print(table)
     slowest = max(row["wall_s"] for row in rows)
     console.print(
-        f"{reached} of {len(rows)} seeds reached {cm(args.target)} cm/s; "
+        f"{reached} of {len(rows)} seeds reached {cm(args.target)} cm/s (true speed of the best gait); "
         f"slowest run {slowest:.1f} s of wall time"
     )
 
