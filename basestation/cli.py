@@ -151,7 +151,7 @@ def evolve(
         "true", help="The fitness: 'true' (ground-truth speed, no camera) or 'vision' (30 Hz head camera)."
     ),
     course_m: float | None = typer.Option(
-        None, help="Length of the measured course, m (default: the robot's, 1 m for ers7)."
+        None, help="Length of the measured course, m (default: the robot's; ers7: 1 m, 2 m with vision)."
     ),
     time_limit_s: float | None = typer.Option(
         None, help="Walking time allowed, s (default: the robot's, 12 s for ers7, 31 s for biped)."

@@ -68,7 +68,7 @@ def new_config(
     trial = {
         **DEFAULT_TRIAL,
         "robot": chosen_robot.name,
-        "course_m": chosen_robot.course_m if course_m is None else course_m,
+        "course_m": chosen_robot.course_for(fitness) if course_m is None else course_m,
         "time_limit_s": chosen_robot.time_limit_s if time_limit_s is None else time_limit_s,
         "camera_hz": CAMERA_HZ[fitness],
         "fitness": fitness,

@@ -15,7 +15,11 @@ from protocol.errors import ProtocolError
 
 @dataclass(frozen=True)
 class Robot:
-    """One robot: its gait kinds (default first), fitnesses, and trial defaults (m, s)."""
+    """One robot: its gait kinds (default first), fitnesses, and trial defaults (m, s).
+
+    vision_course_m, if set, is the course when the robot measures its speed itself (fitness "vision"):
+    its position estimates are good to a few cm, so a longer course keeps the speed's error small.
+    """
 
     name: str
     gait_kinds: tuple[str, ...]
@@ -23,6 +27,11 @@ class Robot:
     course_m: float
     time_limit_s: float
     doc: str
+    vision_course_m: float | None = None
+
+    def course_for(self, fitness: str) -> float:
+        """The default course, m, for a fitness."""
+        return self.vision_course_m if fitness == "vision" and self.vision_course_m else self.course_m
 
     @property
     def default_gait(self) -> str:
@@ -37,6 +46,7 @@ ROBOTS: dict[str, Robot] = {
         course_m=1.0,
         time_limit_s=12.0,
         doc="the ERS-7-like quadruped on the RoboCup field: speed over a course, by vision or ground truth",
+        vision_course_m=2.0,  # benchmarks/vision_accuracy.py: median error 1.6% over 2 m
     ),
     "biped": Robot(
         "biped",

@@ -53,6 +53,8 @@ def test_bad_evolve_options_exit_2_with_a_message(tmp_path, args, message):
 def test_the_fitness_choice_sets_the_camera_and_the_budget_is_checked():
     vision = new_config("r", 0, "cmaes", {}, fitness="vision", evaluations=50, generations=None)
     assert vision["trial"]["fitness"] == "vision" and vision["trial"]["camera_hz"] == 30.0
+    assert vision["trial"]["course_m"] == 2.0  # the robot measures itself over a longer course
+    assert new_config("r", 0, "ga", {})["trial"]["course_m"] == 1.0  # ground truth: the robot's course
     assert vision["evaluations"] == 50 and vision["generations"] is None
     true = new_config("r", 0, "ga", {"population": 6}, course_m=2.0, time_limit_s=20.0, hopeless_cut=False)
     assert true["trial"]["camera_hz"] == 0.0 and true["trial"]["course_m"] == 2.0

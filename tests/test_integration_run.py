@@ -37,6 +37,8 @@ def test_a_short_run_evaluates_every_candidate_exactly_once(tmp_path, procs):
     assert summary["redispatched"] == 0 and summary["rejected_messages"] == 0
     walks = [r["speed_m_s"] for r in records if not r["fell"] and r["cut_reason"] != "diverged"]
     assert summary["best_speed_m_s"] == max(walks)
+    best = next(r for r in records if r["candidate_id"] == summary["best_candidate_id"])
+    assert summary["best_true_speed_m_s"] == best["true_speed_m_s"]
     assert summary["initial_speed_m_s"] == next(
         r["speed_m_s"] for r in records if r["candidate_id"] == "g000-c00"
     )
