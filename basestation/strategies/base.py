@@ -119,6 +119,35 @@ class Strategy(ABC):
         return obj
 
 
+class BestSoFar:
+    """The best vector told so far and its fitness: what ``Strategy.best()`` returns, checkpointed as
+    ``[vector, fitness]`` or None."""
+
+    def __init__(self) -> None:
+        self._best: tuple[np.ndarray, float] | None = None
+
+    def offer(self, vectors: Sequence[np.ndarray], fitnesses: Sequence[float]) -> None:
+        """Keep the first of the fittest of these if it beats the best so far."""
+        if len(vectors):
+            top = int(np.argmax(fitnesses))
+            if self._best is None or fitnesses[top] > self._best[1]:
+                self._best = (np.array(vectors[top], dtype=float), float(fitnesses[top]))
+
+    def get(self) -> tuple[np.ndarray, float] | None:
+        return None if self._best is None else (self._best[0].copy(), self._best[1])
+
+    def state(self) -> list | None:
+        return None if self._best is None else [self._best[0].tolist(), self._best[1]]
+
+    @classmethod
+    def from_state(cls, saved: Any) -> BestSoFar:
+        """From state(); TypeError, ValueError or IndexError if malformed."""
+        best = cls()
+        if saved is not None:
+            best._best = (np.asarray(saved[0], dtype=float), float(saved[1]))
+        return best
+
+
 def space_signature(space: GaitSpace) -> dict[str, Any]:
     """What a state must agree on with the space it is restored into: kind, names and bounds."""
     return {

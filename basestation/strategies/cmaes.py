@@ -35,7 +35,7 @@ from typing import Any, Self
 import numpy as np
 
 from basestation.strategies import checks
-from basestation.strategies.base import Strategy, match_told
+from basestation.strategies.base import BestSoFar, Strategy, match_told
 from protocol import GaitSpace
 
 
@@ -91,7 +91,7 @@ class CMAES(Strategy):
         self._told: list[list[float]] = []
         self._asked: list[np.ndarray] | None = None  # pycma's unit-box points
         self._pending: list[np.ndarray] = []  # the same as gait vectors
-        self._best: tuple[np.ndarray, float] | None = None
+        self._best = BestSoFar()
 
     @property
     def options(self) -> dict[str, Any]:
@@ -130,9 +130,7 @@ class CMAES(Strategy):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._es.tell(self._asked, [-f for f in fitnesses])
-        top = int(np.argmax(fitnesses))
-        if self._best is None or fitnesses[top] > self._best[1]:
-            self._best = (self._pending[top].copy(), fitnesses[top])
+        self._best.offer(self._pending, fitnesses)
         self._told.append(fitnesses)
         self._asked, self._pending = None, []
 
@@ -140,7 +138,7 @@ class CMAES(Strategy):
         return super().stop() or bool(self._es.stop())
 
     def best(self) -> tuple[np.ndarray, float] | None:
-        return None if self._best is None else (self._best[0].copy(), self._best[1])
+        return self._best.get()
 
     def state(self) -> dict[str, Any]:
         return {

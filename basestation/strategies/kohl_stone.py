@@ -28,7 +28,7 @@ from typing import Any, Self
 import numpy as np
 
 from basestation.strategies import checks
-from basestation.strategies.base import Strategy, match_told
+from basestation.strategies.base import BestSoFar, Strategy, match_told
 from protocol import GaitSpace
 
 
@@ -74,7 +74,7 @@ class KohlStone(Strategy):
         self._box = checks.UnitBox(space)
         self._start, self._policy = start, self._box.to_unit(start)
         self._generation = 0
-        self._best: tuple[np.ndarray, float] | None = None
+        self._best = BestSoFar()
         self._signs = self._draw()
 
     @property
@@ -104,9 +104,7 @@ class KohlStone(Strategy):
         ordered = np.zeros(len(pending))
         for k, fitness in zip(match_told(pending, vectors, fitnesses), fitnesses, strict=True):
             ordered[k] = float(fitness)
-        top = int(np.argmax(ordered))
-        if self._best is None or ordered[top] > self._best[1]:
-            self._best = (pending[top].copy(), float(ordered[top]))
+        self._best.offer(pending, ordered)
         scores = ordered[1:] if self._generation == 0 else ordered
         step = adjustment(self._signs, scores)
         norm = float(np.linalg.norm(step))
@@ -116,7 +114,7 @@ class KohlStone(Strategy):
         self._signs = self._draw()
 
     def best(self) -> tuple[np.ndarray, float] | None:
-        return None if self._best is None else (self._best[0].copy(), self._best[1])
+        return self._best.get()
 
     def state(self) -> dict[str, Any]:
         return {
@@ -124,7 +122,7 @@ class KohlStone(Strategy):
             "generation": self._generation,
             "policy": self._policy.tolist(),
             "signs": self._signs.tolist(),
-            "best": None if self._best is None else [self._best[0].tolist(), self._best[1]],
+            "best": self._best.state(),
         }
 
     @classmethod
@@ -134,8 +132,7 @@ class KohlStone(Strategy):
             generation = int(state["generation"])
             policy = np.asarray(state["policy"], dtype=float)
             signs = np.asarray(state["signs"], dtype=int)
-            best = state["best"]
-            best = None if best is None else (np.asarray(best[0], dtype=float), float(best[1]))
+            best = BestSoFar.from_state(state["best"])
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ValueError(f"malformed Kohl-Stone state: {exc!r}") from None
         shape = (obj._options["population"], len(space))

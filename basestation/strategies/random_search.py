@@ -19,7 +19,7 @@ from typing import Any, Self
 import numpy as np
 
 from basestation.strategies import checks
-from basestation.strategies.base import Strategy, match_told
+from basestation.strategies.base import BestSoFar, Strategy, match_told
 from protocol import GaitSpace
 
 SAMPLINGS = ("uniform", "local")
@@ -53,7 +53,7 @@ class RandomSearch(Strategy):
         self._box = checks.UnitBox(space)
         self._start = start
         self._generation = 0
-        self._best: tuple[np.ndarray, float] | None = None
+        self._best = BestSoFar()
         self._pending = self._draw()
 
     @property
@@ -78,21 +78,20 @@ class RandomSearch(Strategy):
         return [v.copy() for v in self._pending]
 
     def tell(self, vectors: Sequence[np.ndarray], fitnesses: Sequence[float]) -> None:
-        for k, fitness in zip(match_told(self._pending, vectors, fitnesses), fitnesses, strict=True):
-            if self._best is None or fitness > self._best[1]:
-                self._best = (self._pending[k].copy(), float(fitness))
+        order = match_told(self._pending, vectors, fitnesses)
+        self._best.offer([self._pending[k] for k in order], [float(f) for f in fitnesses])
         self._generation += 1
         self._pending = self._draw()
 
     def best(self) -> tuple[np.ndarray, float] | None:
-        return None if self._best is None else (self._best[0].copy(), self._best[1])
+        return self._best.get()
 
     def state(self) -> dict[str, Any]:
         return {
             **self._base_state(),
             "generation": self._generation,
             "pending": [v.tolist() for v in self._pending],
-            "best": None if self._best is None else [self._best[0].tolist(), self._best[1]],
+            "best": self._best.state(),
         }
 
     @classmethod
@@ -101,8 +100,7 @@ class RandomSearch(Strategy):
         try:
             generation = int(state["generation"])
             pending = [np.asarray(v, dtype=float) for v in state["pending"]]
-            best = state["best"]
-            best = None if best is None else (np.asarray(best[0], dtype=float), float(best[1]))
+            best = BestSoFar.from_state(state["best"])
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ValueError(f"malformed random-search state: {exc!r}") from None
         if (
