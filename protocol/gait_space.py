@@ -200,10 +200,10 @@ CPG = GaitSpace(
 # ankle's frame. The search tunes the sensory feedback: body pitch (nose down) into every oscillator, roll
 # (left side up) into O2, each through its own gain. The gait itself (frequency, amplitudes) is fixed
 # (robot_agent.biped.gait). Defaults: every gain 0, no feedback, with which the biped falls (seed 001, Fig.
-# 16). Bounds from one-gain scans around a walking gait (roll gain 1.5): the pitch swings about 0.15 rad
-# with every step, and beyond these bounds each gain alone made the biped fall within seconds. The main
-# oscillator's pitch gain is bounded tightest: its phase estimate (eqs. 8-10) is steep near the output's
-# peaks and sets every other oscillator's reference and the support switching.
+# 16). Bounds from one-gain scans around a walking gait (roll gain 2.5): within them each pitch gain alone
+# walked 30 s in nearly every trial; the main oscillator's is bounded tightest (beyond +0.1 it began to
+# fall: its phase estimate, eqs. 8-10, sets every other oscillator's reference and the support switching).
+# Roll gains from 1.5 to 5 walked, below 1.5 the biped fell as without feedback.
 BIPED = GaitSpace(
     kind="biped",
     parameters=(

@@ -19,7 +19,10 @@ on, or (a foot that never lands) at 120% of its step regardless.
 Sensory feedback (Sec. IV-B) through the g_j inputs: the torso's pitch (nose down positive, from the IMU
 through robot_agent.cpg.attitude) into all four oscillators, its roll (left side up positive) into O2, each
 scaled by its gain in protocol.BIPED. The inputs of the inverted oscillators O1 and O3 are multiplied by s,
-so that a gain acts the same way in the stance foot's frame in either support.
+so that a gain acts the same way in the stance foot's frame in either support. The pitch is low-passed
+over one stride (``PITCH_FILTER_S``) first: it swings about 0.15 rad within every step, the walk's own
+rhythm, and fed back unfiltered that swing made nearly every pitch gain beyond 0.25 fall within seconds
+(one-gain scans); filtered, only the lean is fed back. The roll is fed back as measured.
 
 The gait's shape is fixed (the constants below, chosen by hand so that the robot walks about 0.3 m/s when
 balanced and is marginally unstable without feedback); the search tunes the feedback gains.
@@ -47,7 +50,8 @@ SWAY_M = 0.025  # the pelvis's sideways sway over the stance foot
 LIFT_M = 0.03  # the swing foot's highest lift
 LIFT_THRESHOLD = 0.15  # val of eq. 12
 HIP_HEIGHT_M = 0.215  # hip joints above the ankles
-K = 1.5  # eq. 7's coordination gain
+K = 3.0  # eq. 7's gain; over 10 seeds, roll gains walked in [1.5, 2.5] with K = 1.5, in [1.5, 5] with 3
+PITCH_FILTER_S = 1.0 / FREQUENCY_HZ  # the pitch fed back is low-passed over a stride, s
 ATTITUDE_TIME_CONSTANT_S = 0.5
 SUBSTEPS = 2
 SWITCH_WINDOW = (0.8, 1.2)  # a touch-down switches support from 80% of the step; 120%: switch anyway
@@ -119,6 +123,7 @@ class BipedGait:
         self.cpg = self.oscillators(self._dt)
         self.attitude = Attitude(ATTITUDE_TIME_CONSTANT_S)
         self.step, self._airborne = 0, False
+        self._pitch = 0.0  # low-passed pitch, rad
 
     def _switch(self, contact: np.ndarray) -> None:
         """Pass the support to the swing foot when it lands in the switch window (or the window ends)."""
@@ -147,10 +152,11 @@ class BipedGait:
         if self.cpg is None:
             raise CpgError("start() must be called before targets()")
         pitch, roll = self.attitude.update(sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt)
+        self._pitch += self._dt / (PITCH_FILTER_S + self._dt) * (pitch - self._pitch)
         self._switch(sensors.foot_contact)
         s = self.support
         ext = self.cpg.external
-        ext[:] = self.pitch_gains * pitch
+        ext[:] = self.pitch_gains * self._pitch
         ext[HIP_X] *= s
         ext[FOOT_X] *= s
         ext[HIP_Y] += self.roll_gain * roll
