@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +26,7 @@ import numpy as np
 from protocol import gait_space
 from robot_agent.cpg import contact_phase as cp
 from robot_agent.trial import Trial, TrialConfig
+from sim_field import World
 from sim_field.ers7 import LEGS
 
 TOLERANCE_RAD = math.pi / 4  # an eighth of a cycle: twice the contact timing jitter of an undisturbed walk
@@ -48,22 +50,35 @@ class PushResult:
     baseline_error_rad: float  # the largest error over the reference interval
 
 
+def push_hook(
+    world: World, push: Push, then: Callable[[World, float], None] | None = None
+) -> Callable[[World, float], None]:
+    """A trial's per-control-step hook that applies the push to the torso (world +y, the robot's left when
+    it walks along +x), then calls ``then``. Clear world.data.xfrc_applied after the trial."""
+    torso = world.model.body("torso").id
+
+    def on_step(w: World, t: float) -> None:
+        w.data.xfrc_applied[torso, :] = 0.0
+        if push.at_s <= t < push.at_s + push.duration_s:
+            w.data.xfrc_applied[torso, 1] = push.force_n
+        if then is not None:
+            then(w, t)
+
+    return on_step
+
+
 def push_trial(trial: Trial, kind: str, params: dict, push: Push, seed: int = 0) -> PushResult:
     """Walk the gait with the push and measure the phase relation's recovery from the paw switches."""
     world = trial.world
     touch = [world.model.sensor(f"{leg}_touch").adr[0] for leg in LEGS]
-    torso = world.model.body("torso").id
     times, contacts = [], []
 
-    def on_step(w, t: float) -> None:
-        w.data.xfrc_applied[torso, :] = 0.0
-        if push.at_s <= t < push.at_s + push.duration_s:
-            w.data.xfrc_applied[torso, 1] = push.force_n
+    def record(w: World, t: float) -> None:
         times.append(t)
         contacts.append(w.data.sensordata[touch] > 0.0)
 
-    result = trial.run(params, seed=seed, on_control_step=on_step, kind=kind)
-    world.data.xfrc_applied[torso, :] = 0.0
+    result = trial.run(params, seed=seed, on_control_step=push_hook(world, push, record), kind=kind)
+    world.data.xfrc_applied[:] = 0.0
     events = cp.relation_events(np.array(times), np.array(contacts))
     t, error = cp.relation_errors(events, (push.at_s - REFERENCE_S, push.at_s))
     end = push.at_s + push.duration_s

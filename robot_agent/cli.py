@@ -201,3 +201,26 @@ def cpg_figures(
         raise typer.Exit(2) from None
     for path in paths:
         print(path)
+
+
+@app.command("biped-figures")
+def biped_figures(
+    outdir: Path = typer.Argument(..., help="Directory to write the PNG into (created if missing)."),
+    gait: Path | None = typer.Option(
+        None, help="Biped gait file (e.g. an evolved best_gait.json) for the run with feedback."
+    ),
+) -> None:
+    """Seed 001's Fig. 18 for the biped: Hip x, Foot x and Foot z without and with feedback, in OUTDIR."""
+    from robot_agent.biped.figures import write_figures
+
+    try:
+        gains = None if gait is None else _gait(gait, "biped")[1]
+        paths = write_figures(outdir, gains)
+    except ProtocolError as exc:
+        err.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(2) from None
+    except OSError as exc:
+        err.print(f"[red]error:[/red] cannot write figures into {str(outdir)!r}: {exc.strerror}")
+        raise typer.Exit(2) from None
+    for path in paths:
+        print(path)

@@ -9,13 +9,12 @@ import pytest
 import sim_field
 from protocol import BIPED, ROBOTS, ProtocolError
 from robot_agent.biped import kinematics
+from robot_agent.biped.figures import WALKING, write_figures
 from robot_agent.biped.gait import FREQUENCY_HZ, HIP_X_M, BipedGait
 from robot_agent.biped.trial import BipedTrial, biped_config
 from robot_agent.cpg.coordination import phase_difference
 from robot_agent.robots import KITS, kit
 from sim_field import WorldError, biped, build_world
-
-WALKING = {**BIPED.defaults, "roll_hip_y": 1.5}  # a gain that walks (benchmarks/biped_evolution.py)
 
 
 @pytest.fixture(scope="module")
@@ -118,3 +117,8 @@ def test_while_walking_the_oscillators_keep_the_seeds_phase_relations(trial):
     assert np.abs(np.diff(y[walking, 0])).max() < 1.3 * slope  # O1 has no jump at the switches
     mid = walking & (np.abs(hip_x) < 0.1 * HIP_X_M)
     assert foot_z[mid].min() > 0.5 * foot_z.max()  # the swing foot is high as the hip passes the ankle
+
+
+def test_the_fig18_plot_is_written(tmp_path):
+    (path,) = write_figures(tmp_path / "figs")
+    assert path.name == "fig18_feedback.png" and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
