@@ -5,7 +5,8 @@
 with every gain 0 (no feedback: it falls, Fig. 16) and with ``gains`` (default ``WALKING``, a roll gain
 that walks; pass evolved gains for the seed's GA-tuned walk), and plots the references the oscillators
 give the IK each control step, in the stance ankle's frame (robot_agent.biped.gait): the stance hip's x,
-the swing foot's x and height, and the pelvis's y. Writes fig18_feedback.png (matplotlib, Agg).
+the swing foot's x and height, and the pelvis's sideways sway (its y from the feet's midline, which O2
+makes). Writes fig18_feedback.png (matplotlib, Agg).
 """
 
 from __future__ import annotations
@@ -21,19 +22,21 @@ import numpy as np
 
 from protocol import BIPED
 from robot_agent.biped.trial import BipedTrial, biped_config
+from sim_field.biped import HIP_WIDTH
 
 WALKING = {**BIPED.defaults, "roll_hip_y": 2.5}  # a hand-found walking gain (tests/test_biped.py)
 DURATION_S = 8.0  # walk time plotted, ramp included
 
 
 def trajectories(trial: BipedTrial, gains: Mapping[str, float], seed: int = 0) -> tuple[np.ndarray, bool]:
-    """((n, 5) rows of walk time s, hip x, foot x, foot z, hip y (m), fell) of one walk of the gains."""
+    """((n, 5) rows of walk time s, hip x, foot x, foot z, sway (m), fell) of one walk of the gains."""
     rows = []
 
     def record(world, walk_time_s: float) -> None:
         engine = trial.engine
         pelvis, swing = engine.pelvis_m, engine.swing_m
-        rows.append((walk_time_s, pelvis[0], swing[0], swing[2], pelvis[1]))
+        sway = pelvis[1] + engine.support * HIP_WIDTH / 2  # from the stance ankle to the feet's midline
+        rows.append((walk_time_s, pelvis[0], swing[0], swing[2], sway))
 
     result = trial.run(gains, seed=seed, on_control_step=record)
     return np.array(rows), result.fell
@@ -47,7 +50,7 @@ def write_figures(outdir: Path, gains: Mapping[str, float] | None = None) -> lis
         ("no feedback", BIPED.defaults, "tab:red"),
         ("with feedback", BIPED.validate(gains or WALKING), "tab:blue"),
     ]
-    names = ("Hip x (m)", "Foot x (m)", "Foot z (m)", "Hip y (m)")
+    names = ("Hip x (m)", "Foot x (m)", "Foot z (m)", "Hip y, sway (m)")
     fig, axes = plt.subplots(len(names), 1, figsize=(8, 8.5), sharex=True)
     for label, params, colour in runs:
         data, fell = trajectories(trial, params)
