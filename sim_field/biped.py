@@ -25,8 +25,8 @@ holds the forward and inverse kinematics of this chain.
 Servo model, as in sim_field.ers7 (a DC servo): a position actuator whose torque saturates at the stall
 torque, back-EMF damping stall_torque / no_load_speed on the joint, and the reflected rotor inertia as
 armature. Numbers of a Dynamixel MX-64-class servo, the size such a robot carries: stall torque 6 N m,
-no-load speed 6.5 rad/s, armature 0.01 kg m^2; position gain 50 N m/rad (estimate: the stance knee holds
-the robot's weight within 0.05 rad).
+no-load speed 6.5 rad/s, armature 0.01 kg m^2; position gain 50 N m/rad (estimate; standing, every joint
+holds within 0.03 rad of its target, tests/test_biped.py).
 
 Sensors: joint angles, a torso IMU (accelerometer, gyro: pitch and roll come from them, through
 robot_agent.cpg.attitude), one touch sensor under each sole (``l_touch``, ``r_touch``), and the ground
@@ -44,7 +44,6 @@ LEGS = ("l", "r")
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 JOINT_AXES = dict(zip(LEG_JOINTS, "zxyyyx", strict=True))  # the body axis each joint turns about
 HEAD_JOINTS: tuple[str, ...] = ()  # no head, no camera
-LEG_SHAPE = (len(LEGS), len(LEG_JOINTS))
 FEET = LEGS  # touch sensors "<foot>_touch"
 
 HIP_WIDTH = 0.10  # m, between the two hip joints

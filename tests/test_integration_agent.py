@@ -41,7 +41,8 @@ def candidate(cid: str, **changes) -> Candidate:
 
 WORK = [
     candidate("kind", gait_kind="trot"),
-    candidate("robot", trial=TrialSettings(robot="biped", camera_hz=0.0, fitness="true")),
+    candidate("robot", trial=TrialSettings(robot="hexapod", camera_hz=0.0, fitness="true")),
+    candidate("biped", trial=TrialSettings(robot="biped", camera_hz=0.0, fitness="true")),
     candidate("params", params={**LOCUS.defaults, "period_s": 5.0}),
     candidate("missing", params={"period_s": 0.5}),
     candidate("good"),
@@ -81,10 +82,12 @@ def test_an_agent_refuses_bad_candidates_with_error_reports_and_walks_good_ones(
     by_id = {o.candidate_id: o for o in outcomes}
     assert [o.candidate_id for o in outcomes] == [c.candidate_id for c in WORK]  # one at a time, in order
     assert by_id["kind"].code == "unknown_gait_kind"
-    assert by_id["robot"].code == "unknown_robot"
+    assert by_id["robot"].code == "unknown_robot" and "ers7, biped" in by_id["robot"].message
+    assert by_id["biped"].code == "unknown_gait_kind" and "biped on robot 'biped'" in by_id["biped"].message
     assert by_id["params"].code == "bad_gait" and "period_s must be in" in by_id["params"].message
     assert by_id["missing"].code == "bad_gait" and "missing" in by_id["missing"].message
     good = by_id["good"]
     assert isinstance(good, Result) and good.agent_id == "picky" and good.attempt == 1
     assert good.speed_m_s == good.true_speed_m_s and good.duration_s > 0
-    assert requests[0].announce.gait_kinds == ("locus", "cpg") and requests[0].announce.robots == ("ers7",)
+    assert requests[0].announce.gait_kinds == ("locus", "cpg", "biped")
+    assert requests[0].announce.robots == ("ers7", "biped")

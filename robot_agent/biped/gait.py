@@ -95,10 +95,6 @@ class BipedGait:
         """Torso origin (the hip line) above the floor standing, m."""
         return HIP_HEIGHT_M + ANKLE_HEIGHT
 
-    def nominal_speed_m_s(self) -> float:
-        """Odometry: a step of 2 HIP_X_M every half stride, m/s."""
-        return 4.0 * HIP_X_M * FREQUENCY_HZ
-
     def oscillators(self, dt_s: float) -> CoordinatedCpg:
         """O1..O4 of unit amplitude, stepped every dt_s, started mid left support (O1's time phase 0; the
         ramp-in amplitude starts at 0, so the feet start side by side)."""

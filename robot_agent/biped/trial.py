@@ -59,9 +59,6 @@ class BipedTrial:
         self.control_period_s = self.substeps * self.world.model.opt.timestep
         self.engine: BipedGait | None = None  # the last trial's, for figures and tests
 
-    def close(self) -> None:
-        """Nothing to release (no camera); for the same interface as robot_agent.trial.Trial."""
-
     def run(
         self,
         params: Mapping[str, object],
@@ -72,7 +69,9 @@ class BipedTrial:
         kind: str = BipedGait.kind,
     ) -> TrialResult:
         """Walk one biped gait (ProtocolError for bad parameters, ValueError for another kind or a vision
-        measure) and measure it. ``on_control_step(world, walk_time_s)`` runs after every control step."""
+        measure) and measure it. ``on_control_step(world, walk_time_s)`` runs after every control step;
+        ``must_beat_m_s`` and ``keep_frames`` (no camera) are accepted for robot_agent.trial.Trial's
+        interface and unused."""
         started = time.perf_counter()
         cfg = self.config
         if kind != BipedGait.kind:
