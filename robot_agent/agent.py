@@ -54,7 +54,7 @@ from robot_agent.trial import Trial, TrialConfig
 from sim_field.ers7 import CONTROL_PERIOD_S, LEG_JOINTS, LEGS, joint_limits_rad
 
 GAIT_KINDS = tuple(ENGINES)  # the walk engines Trial runs
-ROBOTS = sim_field.ROBOTS  # the robot models Trial builds
+ROBOTS = sim_field.robot_names()  # the robot profiles this agent can walk
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends

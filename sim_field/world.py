@@ -7,26 +7,27 @@ of gaits, networks or evolution.
 
 from __future__ import annotations
 
+import itertools
 import math
+import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from sim_field import ers7
 from sim_field import field as field_mjcf
-
-ROBOTS = ("ers7",)
+from sim_field.errors import ProfileError, WorldError
+from sim_field.profile import LEGS, RobotProfile, load_profile
 
 # Contact: one softness for every contact, chosen once (time constant 10 ms, critically damped). It changes
-# the speed of a gait by several cm/s (FACTS.md), so it is fixed here and covered by the calibration test.
+# the speed of a gait by several cm/s (FACTS.md), so it is fixed here, set on every geom of every robot, and
+# covered by the calibration test.
 CONTACT_SOLREF = (0.01, 1.0)
 ACCEL_NOISE_M_S2 = 0.05  # standard deviation of accelerometer noise, m/s^2
 GYRO_NOISE_RAD_S = 0.005  # standard deviation of gyro noise, rad/s
-
-
-class WorldError(ValueError):
-    """A world that cannot be built as asked (unknown robot, bad timestep...)."""
+TOUCH_SITE_SCALE = 1.25  # a foot geom's touch site is this much larger than the geom
+BUILD_HEIGHT_M = 0.15  # torso height at build time (World.place puts the robot where it belongs)
 
 
 @dataclass(frozen=True)
@@ -52,9 +53,8 @@ class TruePose:
     up_z: float  # z component of the torso's up axis: 1 upright, 0 on its side, -1 upside down
 
 
-def _mjcf(
-    robot_pos: tuple[float, float, float], robot_yaw: float, timestep: float, with_field: bool, ball: bool
-) -> str:
+def _field_mjcf(timestep: float, with_field: bool, ball: bool) -> str:
+    """The world without a robot: options, rendering settings, the field (or a bare carpet)."""
     world = (
         field_mjcf.field_body(ball=ball)
         if with_field
@@ -73,34 +73,200 @@ def _mjcf(
   <asset>{field_mjcf.field_assets()}</asset>
   <default>
     <geom solref="{CONTACT_SOLREF[0]} {CONTACT_SOLREF[1]}"/>
-    {ers7.robot_defaults()}
   </default>
   <worldbody>
     {world}
-    {ers7.robot_body(robot_pos, robot_yaw)}
   </worldbody>
-  <actuator>{ers7.robot_actuators()}</actuator>
-  <sensor>{ers7.robot_sensors()}</sensor>
 </mujoco>"""
 
 
-class World:
-    """A MuJoCo model and state of the field with one robot, with named access to its parts."""
+def _names(elements) -> str:
+    named = sorted(e.name for e in elements if e.name and e.name != "world")
+    return ", ".join(named) if named else "none"
 
-    def __init__(self, model: mujoco.MjModel, seed: int) -> None:
+
+def _check_names(spec: mujoco.MjSpec, profile: RobotProfile) -> None:
+    """ProfileError naming the first joint, site, geom, body or camera the profile names and the MJCF lacks,
+    with the names of that kind the MJCF has."""
+    wanted = [("body", "imu_body", profile.imu_body, spec.body, spec.bodies)]
+    for leg, spec_leg in profile.legs.items():
+        wanted += [("joint", f"legs.{leg}.joints", j, spec.joint, spec.joints) for j in spec_leg.joints]
+        if spec_leg.foot_geom is not None:
+            wanted.append(("geom", f"legs.{leg}.foot_geom", spec_leg.foot_geom, spec.geom, spec.geoms))
+        else:
+            wanted.append(("site", f"legs.{leg}.foot_site", spec_leg.foot_site, spec.site, spec.sites))
+    wanted += [("joint", "head_joints", j, spec.joint, spec.joints) for j in profile.head_joints]
+    wanted += [("joint", "limits_deg", j, spec.joint, spec.joints) for j in profile.limits_rad]
+    if profile.camera is not None:
+        wanted.append(("camera", "camera", profile.camera, spec.camera, spec.cameras))
+    for kind, key, name, find, every in wanted:
+        if find(name) is None:
+            raise ProfileError(
+                f"{profile.where()}: {key} names {kind} {name!r}, which {str(profile.mjcf)!r} does not have; "
+                f"its {'bodies' if kind == 'body' else kind + 's'}: {_names(every)}"
+            )
+
+
+def _robot_spec(profile: RobotProfile) -> mujoco.MjSpec:
+    """The robot's MJCF with a touch site per foot and an IMU site, checked against its profile."""
+    try:
+        spec = mujoco.MjSpec.from_file(str(profile.mjcf))
+    except ValueError as exc:
+        raise ProfileError(f"{profile.where()}: cannot read its MJCF {str(profile.mjcf)!r}: {exc}") from None
+    _check_names(spec, profile)
+    root = spec.body(profile.imu_body)
+    if root.parent.name != "world" or [j.type for j in root.joints] != [mujoco.mjtJoint.mjJNT_FREE]:
+        raise ProfileError(
+            f"{profile.where()}: imu_body {profile.imu_body!r} must be the robot's free-floating root body "
+            "(a child of the worldbody with a <freejoint/>)"
+        )
+    for geom in spec.geoms:
+        geom.solref = CONTACT_SOLREF
+    root.add_site(name="imu", size=[0.005] * 3, rgba=[0, 0, 0, 0])
+    for leg, spec_leg in profile.legs.items():
+        if spec_leg.foot_geom is not None:
+            geom = spec.geom(spec_leg.foot_geom)
+            if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
+                raise ProfileError(
+                    f"{profile.where()}: legs.{leg}.foot_geom {geom.name!r} is not a sphere; "
+                    "name a foot_site (with foot_radius_m) instead"
+                )
+            size = [TOUCH_SITE_SCALE * geom.size[0]] * 3
+            geom.parent.add_site(name=f"{leg}_touch", pos=geom.pos, size=size, rgba=[0, 0, 0, 0])
+    return spec
+
+
+def _compose(profile: RobotProfile, timestep: float, with_field: bool, ball: bool, pose) -> mujoco.MjModel:
+    """The field with the robot attached at pose (x m, y m, yaw rad), sensors added, compiled."""
+    world = mujoco.MjSpec.from_string(_field_mjcf(timestep, with_field, ball))
+    robot = _robot_spec(profile)
+    x, y, yaw = pose
+    frame = world.worldbody.add_frame(
+        pos=[x, y, BUILD_HEIGHT_M], quat=[math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
+    )
+    with _quiet_mujoco():  # an empty prefix keeps the profile's names (MuJoCo warns it cannot save them)
+        frame.attach_body(robot.body(profile.imu_body), "", "")
+        for name, kind in (("accelerometer", "accelerometer"), ("gyro", "gyro")):
+            world.add_sensor(
+                name=name,
+                type=getattr(mujoco.mjtSensor, f"mjSENS_{kind.upper()}"),
+                objtype=mujoco.mjtObj.mjOBJ_SITE,
+                objname="imu",
+            )
+        for leg, spec_leg in profile.legs.items():
+            site = f"{leg}_touch" if spec_leg.foot_geom is not None else spec_leg.foot_site
+            world.add_sensor(
+                name=f"{leg}_touch",
+                type=mujoco.mjtSensor.mjSENS_TOUCH,
+                objtype=mujoco.mjtObj.mjOBJ_SITE,
+                objname=site,
+            )
+        try:
+            return world.compile()
+        except ValueError as exc:
+            raise ProfileError(f"{profile.where()}: the robot does not compile on the field: {exc}") from None
+
+
+@contextmanager
+def _quiet_mujoco():
+    """Silence MuJoCo's warnings (C and Python) for the duration."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mujoco.set_mju_user_warning(lambda _message: None)
+        try:
+            yield
+        finally:
+            mujoco.set_mju_user_warning(None)
+
+
+@dataclass(frozen=True)
+class LegFrames:
+    """One leg's kinematics at the model's reference pose (qpos0), in the root body's frame (m, rad): the
+    three hinge axes (3, 3) through their anchors (3, 3), the foot point, and the reference joint angles.
+    With these, FK is a product of rotations about the axes (robot_agent.kinematics)."""
+
+    anchors: np.ndarray
+    axes: np.ndarray
+    foot: np.ndarray
+    reference_rad: np.ndarray
+    foot_radius_m: float
+
+
+class World:
+    """A MuJoCo model and state of the field with one robot, with named access to its parts.
+
+    Leg arrays are (4, 3): legs in LEGS order (lf, rf, lh, rh), each leg's joints as its profile lists them.
+    """
+
+    def __init__(self, model: mujoco.MjModel, seed: int, profile: RobotProfile) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         self.rng = np.random.default_rng(seed)
-        leg_joint_names = [f"{leg}_{j}" for leg in ers7.LEGS for j in ers7.LEG_JOINTS]
-        self._leg_qpos = np.array([model.joint(n).qposadr[0] for n in leg_joint_names])
-        self._head_qpos = np.array([model.joint(n).qposadr[0] for n in ers7.HEAD_JOINTS])
-        self._leg_act = np.array([model.actuator(n).id for n in leg_joint_names])
-        self._head_act = np.array([model.actuator(n).id for n in ers7.HEAD_JOINTS])
+        self.profile = profile
+        leg_joints = [model.joint(j) for leg in LEGS for j in profile.legs[leg].joints]
+        head_joints = [model.joint(j) for j in profile.head_joints]
+        for joint in leg_joints + head_joints:
+            if joint.type[0] != mujoco.mjtJoint.mjJNT_HINGE:
+                raise ProfileError(f"{profile.where()}: joint {joint.name!r} is not a hinge")
+        self._leg_qpos = np.array([j.qposadr[0] for j in leg_joints])
+        self._leg_dof = np.array([j.dofadr[0] for j in leg_joints])
+        self._head_qpos = np.array([j.qposadr[0] for j in head_joints], dtype=int)
+        self._leg_act, self._leg_gear = self._actuators(leg_joints, profile.actuator)
+        self._head_act, _ = self._actuators(head_joints, "position")
+        self.leg_low, self.leg_high = self._limits(leg_joints)
+        self.head_low, self.head_high = self._limits(head_joints)
         self._accel = self._sensor_slice("accelerometer")
         self._gyro = self._sensor_slice("gyro")
-        self._touch = np.array([self._sensor_slice(f"{leg}_touch").start for leg in ers7.LEGS])
-        self._root_qpos = model.joint("root").qposadr[0]
+        self._touch = np.array([self._sensor_slice(f"{leg}_touch").start for leg in LEGS])
+        self.root_body = model.body(profile.imu_body).id
+        self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
+        self.camera = profile.camera
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
+
+    def _actuators(self, joints, kind: str) -> tuple[np.ndarray, np.ndarray]:
+        """Ids and gears of the actuator of each joint; ProfileError if one lacks it or it is not ``kind``."""
+        m, where = self.model, self.profile.where()
+        ids, gears = [], []
+        for joint in joints:
+            found = [
+                a
+                for a in range(m.nu)
+                if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and m.actuator_trnid[a, 0] == joint.id
+            ]
+            if not found:
+                raise ProfileError(
+                    f"{where}: joint {joint.name!r} has no actuator in {str(self.profile.mjcf)!r}"
+                )
+            a = found[0]
+            is_position = (
+                m.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and m.actuator_biasprm[a, 1] < 0
+            )
+            is_motor = m.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE and m.actuator_gainprm[a, 0] == 1
+            if not (is_position if kind == "position" else is_motor):
+                raise ProfileError(
+                    f"{where}: the actuator of joint {joint.name!r} is not a {kind} actuator "
+                    f"(a <{'position' if kind == 'position' else 'motor'}> element)"
+                )
+            ids.append(a)
+            gears.append(m.actuator_gear[a, 0])
+        return np.array(ids, dtype=int), np.array(gears)
+
+    def _limits(self, joints) -> tuple[np.ndarray, np.ndarray]:
+        """Servo limits (rad) of the joints: the profile's, else the model's joint range."""
+        low, high = [], []
+        for joint in joints:
+            limits = self.profile.limits_rad.get(joint.name)
+            if limits is None:
+                if not self.model.jnt_limited[joint.id]:
+                    raise ProfileError(
+                        f"{self.profile.where()}: joint {joint.name!r} has no range in the model; "
+                        "give it one there or in [limits_deg]"
+                    )
+                limits = tuple(self.model.jnt_range[joint.id])
+            low.append(limits[0])
+            high.append(limits[1])
+        shape = (4, 3) if len(joints) == 12 else (len(joints),)
+        return np.array(low).reshape(shape), np.array(high).reshape(shape)
 
     def _sensor_slice(self, name: str) -> slice:
         s = self.model.sensor(name)
@@ -110,13 +276,68 @@ class World:
     def time_s(self) -> float:
         return float(self.data.time)
 
+    def leg_frames(self) -> list[LegFrames]:
+        """Each leg's kinematics at the reference pose (a scratch MjData: the world's state is untouched)."""
+        m, d = self.model, mujoco.MjData(self.model)
+        d.qpos[:] = m.qpos0
+        r = self._root_qpos
+        d.qpos[r : r + 7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        mujoco.mj_kinematics(m, d)
+        out = []
+        for i, leg in enumerate(LEGS):
+            spec_leg = self.profile.legs[leg]
+            joints = [m.joint(j).id for j in spec_leg.joints]
+            self._check_chain(leg, joints)
+            if spec_leg.foot_geom is not None:
+                foot = d.geom(spec_leg.foot_geom).xpos.copy()
+                radius = float(m.geom(spec_leg.foot_geom).size[0])
+            else:
+                foot = d.site(spec_leg.foot_site).xpos.copy()
+                radius = 0.0
+            out.append(
+                LegFrames(
+                    anchors=d.xanchor[joints].copy(),
+                    axes=d.xaxis[joints].copy(),
+                    foot=foot,
+                    reference_rad=m.qpos0[self._leg_qpos[3 * i : 3 * i + 3]].copy(),
+                    foot_radius_m=radius if spec_leg.foot_radius_m is None else spec_leg.foot_radius_m,
+                )
+            )
+        return out
+
+    def _check_chain(self, leg: str, joints: list[int]) -> None:
+        """ProfileError unless each joint of the leg is on the path from the previous one to the foot."""
+        m, spec_leg = self.model, self.profile.legs[leg]
+        foot = spec_leg.foot_geom or spec_leg.foot_site
+        foot_body = m.geom(foot).bodyid[0] if spec_leg.foot_geom else m.site(foot).bodyid[0]
+        chain = [m.jnt_bodyid[j] for j in joints] + [foot_body]
+        for parent, child in itertools.pairwise(chain):
+            body = child
+            while body not in (parent, 0):
+                body = m.body_parentid[body]
+            if body != parent:
+                names = ", ".join(spec_leg.joints)
+                raise ProfileError(
+                    f"{self.profile.where()}: legs.{leg}: joints {names} and foot {foot!r} must follow each "
+                    f"other from the body outwards, but {m.body(child).name!r} is not below "
+                    f"{m.body(parent).name!r}"
+                )
+
     def set_joint_targets(
         self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray | None = None
     ) -> None:
-        """Command the servos: leg targets (4, 3) in LEGS x LEG_JOINTS order, optional head targets (3,)."""
+        """Command position servos: leg targets (4, 3), optional head targets (3,)."""
         self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(12)
-        if head_targets_rad is not None:
+        if head_targets_rad is not None and self._head_act.size:
             self.data.ctrl[self._head_act] = head_targets_rad
+
+    def set_leg_torques(self, torques_nm: np.ndarray) -> None:
+        """Command torque motors: joint torques (4, 3), N m (the actuators' control ranges clip them)."""
+        self.data.ctrl[self._leg_act] = np.asarray(torques_nm).reshape(12) / self._leg_gear
+
+    def leg_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Leg joint angles (4, 3), rad, and speeds (4, 3), rad/s, now (what a motor's encoder reads)."""
+        return self.data.qpos[self._leg_qpos].reshape(4, 3), self.data.qvel[self._leg_dof].reshape(4, 3)
 
     def place(
         self,
@@ -127,7 +348,8 @@ class World:
         z_m: float,
         yaw_rad: float,
     ) -> None:
-        """Put the robot at rest in a pose (joints and torso) with its servos holding it there."""
+        """Put the robot at rest in a pose (joints and torso); position servos are set to hold it there,
+        torque motors are left at zero (their PD loop is the agent's)."""
         mujoco.mj_resetData(self.model, self.data)
         q = self.data.qpos
         q[self._leg_qpos] = np.asarray(leg_joints_rad).reshape(12)
@@ -135,7 +357,8 @@ class World:
         r = self._root_qpos
         q[r : r + 3] = (x_m, y_m, z_m)
         q[r + 3 : r + 7] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
-        self.set_joint_targets(leg_joints_rad, head_joints_rad)
+        if self.profile.actuator == "position":
+            self.set_joint_targets(leg_joints_rad, head_joints_rad)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, n: int = 1) -> None:
@@ -173,7 +396,7 @@ class World:
 
 
 def build_world(
-    robot: str = "ers7",
+    robot: str | RobotProfile = "ers7",
     field: bool = True,
     timestep: float = 0.004,
     seed: int = 0,
@@ -182,13 +405,11 @@ def build_world(
 ) -> World:
     """Build a world: the RoboCup field (or a bare carpet when ``field`` is False) and one robot.
 
-    ``timestep`` is the physics step in s (the servo model is stable up to 0.005 s); ``seed`` seeds the
-    sensor noise; ``robot_pose`` is (x m, y m, yaw rad) of the torso at build time.
+    ``robot`` is a profile name or path (sim_field.profile) or a loaded profile; ``timestep`` is the physics
+    step in s (the ERS-7's servo model is stable up to 0.005 s); ``seed`` seeds the sensor noise;
+    ``robot_pose`` is (x m, y m, yaw rad) of the torso at build time.
     """
-    if robot not in ROBOTS:
-        raise WorldError(f"unknown robot {robot!r}; known: {', '.join(ROBOTS)}")
     if not 0.0005 <= timestep <= 0.005:
         raise WorldError(f"timestep must be in [0.0005, 0.005] s, got {timestep}")
-    x, y, yaw = robot_pose
-    model = mujoco.MjModel.from_xml_string(_mjcf((x, y, 0.15), yaw, timestep, field, ball))
-    return World(model, seed)
+    profile = load_profile(robot)
+    return World(_compose(profile, timestep, field, ball, robot_pose), seed, profile)

@@ -56,7 +56,7 @@ def test_forward_kinematics_matches_the_mujoco_model():
         world.place(joints, np.zeros(3), 0.0, 0.0, 0.5, 0.0)
         torso = world.data.body("torso").xpos
         for i, name in enumerate(LEGS):
-            site = world.data.site(f"{name}_foot").xpos - torso - np.array(LEG_GEOMETRY[name].root)
+            site = world.data.geom(f"{name}_foot").xpos - torso - np.array(LEG_GEOMETRY[name].root)
             np.testing.assert_allclose(kinematics.forward(LEG_GEOMETRY[name], joints[i]), site, atol=1e-12)
 
 

@@ -39,8 +39,8 @@ def _robot_bodies(world):
 def test_leg_lengths_and_body_dimensions(world):
     m = world.model
     assert m.body("lf_lower").pos[2] == pytest.approx(-0.0695)
-    assert m.site("lf_foot").pos[2] == pytest.approx(-0.077)
-    assert m.site("lh_foot").pos[2] == pytest.approx(-0.083)
+    assert m.geom("lf_foot").pos[2] == pytest.approx(-0.077)
+    assert m.geom("lh_foot").pos[2] == pytest.approx(-0.083)
     lf, lh, rf = (m.body(n).pos for n in ("lf_upper", "lh_upper", "rf_upper"))
     assert lf[0] - lh[0] == pytest.approx(0.130)
     assert lf[1] - rf[1] == pytest.approx(0.134)
