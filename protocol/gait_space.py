@@ -113,6 +113,51 @@ class GaitSpace:
         """The vector with every entry clipped into its bounds."""
         return np.clip(np.asarray(vector, dtype=float), self.lows, self.highs)
 
+    def scaled(
+        self,
+        length_scale: float,
+        defaults: Mapping[str, float] | None = None,
+        bounds: Mapping[str, tuple[float, ...]] | None = None,
+    ) -> GaitSpace:
+        """This space for a robot ``length_scale`` times this one's size, dynamically similar (equal Froude
+        number): lengths (m) scale by k, times (s) by sqrt(k), frequencies (Hz) by 1/sqrt(k), the rest stay.
+        A parameter in ``defaults`` gets that default, its range shifted with it; one in ``bounds`` gets
+        (low, high) or (low, high, default) as given. ProtocolError for an unknown name or a bad range."""
+        k = float(length_scale)
+        if not (math.isfinite(k) and k > 0):
+            raise ProtocolError(f"length_scale must be a positive number, got {length_scale!r}")
+        defaults, bounds = dict(defaults or {}), dict(bounds or {})
+        for name in [*defaults, *bounds]:
+            self.parameter(name)  # names the known parameters if this one is unknown
+        factor = {"m": k, "s": math.sqrt(k), "Hz": 1.0 / math.sqrt(k)}
+        out = []
+        for p in self.parameters:
+            f = factor.get(p.unit, 1.0)
+            default = defaults.get(p.name, p.default * f)
+            shift = default - p.default * f  # 0.0 when nothing moves: the bounds stay bit for bit
+            low, high = p.low * f + shift, p.high * f + shift
+            if p.name in bounds:
+                low, high, *given = bounds[p.name]
+                default = given[0] if given else min(max(default, low), high)
+            try:
+                out.append(Parameter(p.name, p.unit, low, high, default, p.doc))
+            except ValueError as exc:
+                raise ProtocolError(f"{self.kind} gait space scaled by {k:g}: {exc}") from None
+        return GaitSpace(self.kind, tuple(out))
+
+    def to_dict(self) -> dict:
+        """The space as plain data (JSON): kind and parameters with unit, low, high, default, doc."""
+        return {"kind": self.kind, "parameters": [vars(p).copy() for p in self.parameters]}
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> GaitSpace:
+        """A space from ``to_dict``'s data; ProtocolError if it is malformed."""
+        try:
+            params = tuple(Parameter(**dict(p)) for p in data["parameters"])
+            return cls(str(data["kind"]), params)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ProtocolError(f"malformed gait space: {exc}") from None
+
 
 # The foot-locus trot of seed 000 (Fig. 2), in the spirit of the UNSW PWalk and Kohl-Stone walks.
 # Foot positions are relative to the shoulder (front) or hip (rear) joint, in the body frame: x forward,

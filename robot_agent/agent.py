@@ -22,6 +22,7 @@ import socket
 import threading
 import time
 from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
 
 import numpy as np
 import zenoh
@@ -43,18 +44,18 @@ from protocol import (
     check_id,
     decode,
     encode,
-    gait_space,
     result_key,
     run_id_from_key,
     work_key,
 )
 from protocol.transport import ZenohSettings
 from robot_agent.engines import ENGINES, make_engine
+from robot_agent.robot import Robot, load_robot
 from robot_agent.trial import Trial, TrialConfig
-from sim_field.ers7 import CONTROL_PERIOD_S, LEG_JOINTS, LEGS, joint_limits_rad
+from sim_field import LEGS, WorldError
+from sim_field.ers7 import CONTROL_PERIOD_S
 
 GAIT_KINDS = tuple(ENGINES)  # the walk engines Trial runs
-ROBOTS = sim_field.robot_names()  # the robot profiles this agent can walk
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
@@ -92,21 +93,18 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
     return config
 
 
-def _leg_limits() -> tuple[np.ndarray, np.ndarray]:
-    limits = joint_limits_rad()
-    low = np.array([[limits[f"{leg}_{j}"][0] for j in LEG_JOINTS] for leg in LEGS])
-    high = np.array([[limits[f"{leg}_{j}"][1] for j in LEG_JOINTS] for leg in LEGS])
-    return low, high
-
-
-def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings) -> str | None:
-    """Why the walk engine's joint targets for this trial would leave the robot's joint limits, or None.
+def unsafe_targets(
+    kind: str, params: dict[str, float], settings: TrialSettings, robot: Robot | None = None
+) -> str | None:
+    """Why the walk engine's joint targets for this trial would leave the robot's (default the ERS-7's)
+    joint limits, or None.
 
     The engine plans every control step of the trial (the time limit, with the trial's ramp-in) and is asked
     for each step's targets with the sensors of a robot standing still; the standing pose is checked too.
     """
-    low, high = _leg_limits()
-    engine = make_engine(kind, params)
+    robot = robot or load_robot()
+    low, high = robot.low, robot.high
+    engine = make_engine(kind, params, robot)
     standing = np.asarray(engine.standing_joints(), dtype=float)
     times = np.arange(1, round(settings.time_limit_s / CONTROL_PERIOD_S) + 1) * CONTROL_PERIOD_S
     ramp = np.clip(times / settings.ramp_s, 0.0, 1.0) if settings.ramp_s > 0 else np.ones_like(times)
@@ -114,7 +112,7 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
     sensors = sim_field.Sensors(
         time_s=0.0,
         leg_joints_rad=standing,
-        head_joints_rad=np.zeros(3),
+        head_joints_rad=np.zeros(robot.head_low.size),
         accelerometer_m_s2=np.array([0.0, 0.0, 9.81]),
         gyro_rad_s=np.zeros(3),
         foot_contact=np.ones(4, dtype=bool),
@@ -131,7 +129,7 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
         )
         if bad.any():
             leg, joint = (int(i) for i in np.argwhere(bad)[0])
-            name = f"{LEGS[leg]}_{LEG_JOINTS[joint]}"
+            name = robot.profile.legs[LEGS[leg]].joints[joint]
             when = "standing" if step < 0 else f"at t = {times[step]:.3f} s"
             return (
                 f"joint target {name} = {targets[leg, joint]:.4f} rad {when} is outside its limits "
@@ -142,7 +140,8 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
 
 class Agent:
     """Serves trials on an open session until ``stop`` is set; ``pace`` > 0 stretches each trial to at
-    least duration_s / pace seconds of wall time."""
+    least duration_s / pace seconds of wall time. It walks every robot whose profile it can resolve
+    (sim_field.profile: built-in, $GAITEVO_ROBOTS, then ``robots_dirs``), one Trial (world) per robot."""
 
     def __init__(
         self,
@@ -152,14 +151,17 @@ class Agent:
         *,
         trial: Trial | None = None,
         pace: float = 0.0,
+        robots_dirs: tuple[Path, ...] = (),
     ) -> None:
         self.session, self.agent_id = session, check_id("agent id", agent_id)
-        self.stop, self.pace = stop, pace
-        self.trial = trial or Trial()
+        self.stop, self.pace, self.robots_dirs = stop, pace, robots_dirs
+        trial = trial or Trial()
+        self.trials = {trial.robot.name: trial}
+        self.robots = sim_field.robot_names(robots_dirs)
         self.announce = Announce(
             agent_id=agent_id,
             gait_kinds=GAIT_KINDS,
-            robots=ROBOTS,
+            robots=self.robots,
             host=socket.gethostname()[:128],
             pid=os.getpid(),
             software_version=_software_version(),
@@ -226,14 +228,18 @@ class Agent:
             return self._error(run_id, cid, "bad_message", f"candidate is for run {candidate.run_id!r}")
         if candidate.gait_kind not in GAIT_KINDS:
             return self._error(run_id, cid, "unknown_gait_kind", f"this agent runs {', '.join(GAIT_KINDS)}")
-        if settings.robot not in ROBOTS:
-            return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(ROBOTS)}")
+        if settings.robot not in self.robots:
+            return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(self.robots)}")
         try:
-            params = gait_space(candidate.gait_kind).validate(candidate.params)
+            runner = self._trial(settings.robot)
+        except WorldError as exc:
+            return self._error(run_id, cid, "unknown_robot", str(exc))
+        try:
+            params = runner.robot.gait_space(candidate.gait_kind).validate(candidate.params)
         except ProtocolError as exc:
             return self._error(run_id, cid, "bad_gait", str(exc))
         try:
-            unsafe = unsafe_targets(candidate.gait_kind, params, settings)
+            unsafe = unsafe_targets(candidate.gait_kind, params, settings, runner.robot)
         except Exception as exc:  # an engine that cannot even plan the walk fails the trial, not the agent
             log.exception("planning %s failed", cid)
             return self._error(run_id, cid, "trial_failed", f"planning the walk: {type(exc).__name__}: {exc}")
@@ -249,9 +255,9 @@ class Agent:
                 camera_hz=settings.camera_hz,
                 measure=settings.fitness,
             )
-            if config != self.trial.config:
-                self.trial.config = config  # same world, new course and limits
-            trial = self.trial.run(
+            if config != runner.config:
+                runner.config = config  # same world, new course and limits
+            trial = runner.run(
                 params, seed=settings.seed, must_beat_m_s=settings.must_beat_m_s, kind=candidate.gait_kind
             )
         except Exception as exc:  # whatever the simulation raises, the agent reports it and goes on
@@ -282,6 +288,13 @@ class Agent:
             "%s attempt %d: %.1f cm/s%s", cid, candidate.attempt, 100 * speed, " (fell)" if trial.fell else ""
         )
         return result
+
+    def _trial(self, robot: str) -> Trial:
+        """The trial runner of a robot, its world built on first use; WorldError for a bad profile."""
+        if robot not in self.trials:
+            profile = sim_field.load_profile(robot, self.robots_dirs)
+            self.trials[robot] = Trial(TrialConfig(camera_hz=0.0, measure="true"), robot=profile)
+        return self.trials[robot]
 
     def _submit(self, run_id: str, outcome: Result | ErrorReport, lease_s: float) -> None:
         """Send the outcome until an Ack arrives, backing off, while the lease (plus a grace) lasts."""
@@ -348,7 +361,14 @@ def watch_parent(parent_pid: int, stop: threading.Event) -> None:
     threading.Thread(target=loop, name="watch-parent", daemon=True).start()
 
 
-def run_agent(settings: ZenohSettings, agent_id: str, stop: threading.Event, *, pace: float = 0.0) -> None:
+def run_agent(
+    settings: ZenohSettings,
+    agent_id: str,
+    stop: threading.Event,
+    *,
+    pace: float = 0.0,
+    robots_dirs: tuple[Path, ...] = (),
+) -> None:
     """Open the session (in a thread: with connect retry, open blocks until the base station is up, and
     only a thread keeps SIGTERM answerable), serve until stop, close everything."""
     config = zenoh_config(settings)
@@ -374,7 +394,7 @@ def run_agent(settings: ZenohSettings, agent_id: str, stop: threading.Event, *, 
     try:
         with session.liveliness().declare_token(agent_token_key(agent_id)):
             log.info("agent %s connected", agent_id)
-            Agent(session, agent_id, stop, trial=trial, pace=pace).serve()
+            Agent(session, agent_id, stop, trial=trial, pace=pace, robots_dirs=robots_dirs).serve()
     finally:
         session.close()
         log.info("agent %s stopped", agent_id)

@@ -1,8 +1,8 @@
 """Walk engines: what turns a gait's parameters into joint targets, one control step at a time.
 
 Every engine offers the trial the same small interface (``WalkEngine``), so a new engine (the CPG of seed
-001, say) is one class and one line in ``ENGINES``. An engine is built from parameters that its gait space
-in ``protocol`` validates; bad parameters raise ProtocolError.
+001, say) is one class and one line in ``ENGINES``. An engine is built for a robot (robot_agent.robot) from
+parameters that the robot's gait space validates; bad parameters raise ProtocolError.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import numpy as np
 from protocol import ProtocolError, gait_space
 from robot_agent.cpg.quadruped import CpgGait
 from robot_agent.locus_gait import LocusGait
+from robot_agent.robot import Robot
 from sim_field import Sensors
 
 
@@ -40,9 +41,10 @@ class WalkEngine(Protocol):
 ENGINES: dict[str, type] = {"locus": LocusGait, "cpg": CpgGait}
 
 
-def make_engine(kind: str, params: Mapping[str, object]) -> WalkEngine:
-    """The engine of a gait kind built from its parameters; ProtocolError for an unknown kind or bad ones."""
+def make_engine(kind: str, params: Mapping[str, object], robot: Robot | None = None) -> WalkEngine:
+    """The engine of a gait kind for a robot (default the ERS-7) built from its parameters; ProtocolError
+    for an unknown kind or bad ones."""
     gait_space(kind)  # names the known kinds if this one is unknown
     if kind not in ENGINES:
         raise ProtocolError(f"no walk engine for gait kind {kind!r}; this agent runs {', '.join(ENGINES)}")
-    return ENGINES[kind](params)
+    return ENGINES[kind](params, robot)

@@ -1,91 +1,173 @@
-"""Analytic kinematics of a three-joint ERS-7 leg (J1 pitch, J2 abduction, J3 knee), vectorised.
+"""Kinematics of any three-hinge leg, from the model: forward by a product of rotations, inverse by damped
+least squares on the analytic Jacobian, both vectorised over many targets.
 
-Foot positions are relative to the leg's root (its J1 axis) in the body frame, metres. With the joint
-conventions of sim_field.ers7, the foot of a leg with joint angles (t1, t2, t3) is at
+A leg is described by its frames at the model's reference pose (sim_field.LegFrames): hinge axes w_i
+through anchors r_i and the foot point f, in the root body's frame. Turning joint i by d_i from its
+reference angle rotates everything below it about its axis, so (the product-of-exponentials formula)
 
-    p = Ry(-t1) Rx(side * t2) [ (0, 0, -upper) + Ry(knee * t3) (0, 0, -lower) ]
+    p(q) = R1(d1) [ R2(d2) [ R3(d3) (f - r3) + r3 - r2 ] + r2 - r1 ] + r1
 
-where Ry/Rx rotate about the body's y/x axes. The inverse solves the knee from the distance to the foot,
-abduction from the sideways offset, then pitch from the remaining angle in the sagittal plane.
+whatever the order and directions of the axes. Column i of the Jacobian is w_i' x (p - r_i'), with the
+axis and anchor carried along by the rotations of the joints above it. ``inverse`` runs damped Newton
+steps from a seed (the standing pose's solution, so every target lands on the standing pose's branch: the
+knee bends the same way), clipping to the joint limits after every step; a target beyond reach ends at the
+nearest reachable point (as a real walk engine clamps it), and ``inverse`` reports how far that is.
+
+Cost: about 20 numpy operations on (n, 3) arrays per iteration and usually under 10 iterations, so a whole
+trial's targets (4 legs x 1900 control steps) take a few tens of milliseconds, once, at start().
 """
 
 from __future__ import annotations
 
+import itertools
+from dataclasses import dataclass
+
 import numpy as np
 
-from sim_field.ers7 import J3_LIMIT_DEG, LegGeometry
+from sim_field import LegFrames
+
+TOLERANCE_M = 1e-10  # a target is reached when the foot is this close to it
+MAX_ITERATIONS = 60
+REACHED_M = 1e-7  # a target missed by more than this is tried again from other seeds
+RETRY_SEEDS = np.array(list(itertools.product((0.15, 0.5, 0.85), repeat=3)))  # fractions of each range
+STALL_M = 1e-9  # a step that brings the foot no nearer than this: as near as the limits and reach allow
+DAMPING = 1e-4  # damping of the least-squares steps, as a fraction of the leg's length
 
 
-class UnreachableError(ValueError):
-    """A foot target the leg cannot reach."""
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (n, 3) arrays (np.cross costs several times more on small arrays)."""
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )
 
 
-def forward(leg: LegGeometry, joints_rad: np.ndarray) -> np.ndarray:
-    """Foot positions (..., 3) relative to the leg root for joint angles (..., 3), rad."""
-    j = np.asarray(joints_rad, dtype=float)
-    t1, t2, t3 = j[..., 0], j[..., 1] * leg.side, j[..., 2] * leg.knee
-    # knee-frame vector: upper leg plus the lower leg rotated by the knee about y
-    vx = -leg.lower * np.sin(t3)
-    vz = -leg.upper - leg.lower * np.cos(t3)
-    # abduction about x (y = 0 before it)
-    y = -vz * np.sin(t2)
-    z = vz * np.cos(t2)
-    # pitch about y by -t1
-    c, s = np.cos(-t1), np.sin(-t1)
-    x_out = vx * c + z * s
-    z_out = -vx * s + z * c
-    return np.stack([x_out, y, z_out], axis=-1)
+def _step(jac: np.ndarray, err: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """Damped least-squares joint steps (n, 3) for foot errors (n, 3) with Jacobians (n, 3, 3)."""
+    jt = np.swapaxes(jac, 1, 2)
+    return np.linalg.solve(jt @ jac + damping, jt @ err[:, :, None])[:, :, 0]
 
 
-def reach_limits(leg: LegGeometry) -> tuple[float, float]:
-    """The closest and farthest foot distances from the leg root, m, given the knee's flexion limit."""
-    max_flex = np.radians(J3_LIMIT_DEG[1])
-    d_min = np.sqrt(leg.upper**2 + leg.lower**2 + 2 * leg.upper * leg.lower * np.cos(max_flex))
-    return float(d_min), leg.upper + leg.lower
+def _rotate(axis: np.ndarray, cos: np.ndarray, sin: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rodrigues: vectors v (n, 3) rotated about unit axes (n, 3) by angles given as cos, sin (n, 1)."""
+    along = (axis * v).sum(axis=1, keepdims=True) * axis
+    return v * cos + _cross(axis, v) * sin + along * (1.0 - cos)
 
 
-def inverse(leg: LegGeometry, feet_m: np.ndarray) -> np.ndarray:
-    """Joint angles (..., 3), rad, that put the foot at each target (..., 3); UnreachableError if any is not.
+@dataclass(frozen=True)
+class Leg:
+    """One leg's kinematics. Foot positions (m) are relative to the leg root (the first joint's anchor) in
+    the root body's frame; angles (rad) are the joints' own, in the order the profile lists them."""
 
-    The knee is always flexed (t3 >= 0); pitch is wrapped into (-pi, pi].
-    """
-    p = np.asarray(feet_m, dtype=float)
-    px, py, pz = p[..., 0], p[..., 1], p[..., 2]
-    d2 = px * px + py * py + pz * pz
-    cos_knee = (d2 - leg.upper**2 - leg.lower**2) / (2 * leg.upper * leg.lower)
-    d_min, d_max = reach_limits(leg)
-    if np.any(cos_knee > 1 + 1e-12) or np.any(cos_knee < np.cos(np.radians(J3_LIMIT_DEG[1])) - 1e-9):
-        bad = np.sqrt(d2.reshape(-1))
-        raise UnreachableError(
-            f"foot target at distance {bad.min():.4f}..{bad.max():.4f} m from the {leg.name} leg root; "
-            f"reachable [{d_min:.4f}, {d_max:.4f}] m"
-        )
-    t3 = np.arccos(np.clip(cos_knee, -1.0, 1.0))
-    h = leg.upper + leg.lower * np.cos(t3)  # length of the leg projected on the abduction plane
-    if np.any(np.abs(py) > h):
-        raise UnreachableError(f"foot target too far sideways for the {leg.name} leg")
-    t2 = np.arcsin(py / h)
-    vx = -leg.lower * np.sin(leg.knee * t3)
-    vz = -h * np.cos(t2)
-    t1 = np.arctan2(vx, vz) - np.arctan2(px, pz)
-    t1 = (t1 + np.pi) % (2 * np.pi) - np.pi
-    return np.stack([t1, t2 * leg.side, t3], axis=-1)
+    name: str
+    frames: LegFrames
+    low: np.ndarray  # (3,) joint limits, rad
+    high: np.ndarray
 
+    @property
+    def root(self) -> np.ndarray:
+        return self.frames.anchors[0]
 
-def clamp_to_reach(leg: LegGeometry, feet_m: np.ndarray, margin_m: float = 1e-4) -> np.ndarray:
-    """Targets moved into the reachable workspace, as a real walk engine does: the sideways offset y is kept
-    and (x, z) is scaled along its ray from the leg root until the foot is within reach (not beyond the
-    stretched leg, not closer than the knee's flexion limit allows, and with the leg long enough in the
-    abduction plane for that y). Targets already inside are returned unchanged."""
-    p = np.asarray(feet_m, dtype=float)
-    y = np.clip(p[..., 1], -0.9 * (leg.upper + leg.lower), 0.9 * (leg.upper + leg.lower))
-    d_min_knee, d_max = reach_limits(leg)
-    # the abduction plane needs a leg length h = upper + lower cos(t3) of at least |y|
-    cos_knee_y = np.clip((np.abs(y) / 0.98 - leg.upper) / leg.lower, -1.0, 1.0)
-    d_min_y = np.sqrt(leg.upper**2 + leg.lower**2 + 2 * leg.upper * leg.lower * cos_knee_y)
-    d_min = np.maximum(d_min_knee, d_min_y) + margin_m
-    r_min = np.sqrt(np.maximum(d_min**2 - y**2, 0.0))
-    r_max = np.sqrt(np.maximum((d_max - margin_m) ** 2 - y**2, 0.0))
-    r = np.hypot(p[..., 0], p[..., 2])
-    scale = np.clip(r, r_min, r_max) / np.maximum(r, 1e-12)
-    return np.stack([p[..., 0] * scale, y, p[..., 2] * scale], axis=-1)
+    @property
+    def front(self) -> bool:
+        return self.name[1] == "f"
+
+    @property
+    def side(self) -> float:
+        """+1 for a left leg, -1 for a right one: the sign of 'outward' along y."""
+        return 1.0 if self.name[0] == "l" else -1.0
+
+    @property
+    def length_m(self) -> float:
+        """The leg's two longest segments between joint anchors and foot (thigh and shank, in most legs)."""
+        points = [*self.frames.anchors, self.frames.foot]
+        segments = sorted(float(np.linalg.norm(b - a)) for a, b in itertools.pairwise(points))
+        return segments[1] + segments[2]
+
+    def _chain(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Foot positions (n, 3) relative to the root and the Jacobians (n, 3, 3) at joint angles (n, 3)."""
+        f = self.frames
+        n = q.shape[0]
+        d = q - f.reference_rad
+        c, s = np.cos(d), np.sin(d)
+        c1, c2, c3, s1, s2, s3 = c[:, :1], c[:, 1:2], c[:, 2:], s[:, :1], s[:, 1:2], s[:, 2:]
+        r1, r2, r3 = f.anchors
+        w1, w2, w3 = (np.broadcast_to(w, (n, 3)) for w in f.axes)
+        # the foot, rotated from the innermost joint outwards, relative to r1
+        p = _rotate(w3, c3, s3, np.broadcast_to(f.foot - r3, (n, 3))) + (r3 - r2)
+        p = _rotate(w2, c2, s2, p) + (r2 - r1)
+        p = _rotate(w1, c1, s1, p)
+        # axes and anchors (relative to r1) as the joints above them have turned them
+        a2 = _rotate(w1, c1, s1, w2)
+        b2 = _rotate(w1, c1, s1, np.broadcast_to(r2 - r1, (n, 3)))
+        a3 = _rotate(w1, c1, s1, _rotate(w2, c2, s2, w3))
+        b3 = _rotate(w1, c1, s1, _rotate(w2, c2, s2, np.broadcast_to(r3 - r2, (n, 3))) + (r2 - r1))
+        jac = np.stack([_cross(w1, p), _cross(a2, p - b2), _cross(a3, p - b3)], axis=-1)
+        return p, jac
+
+    def forward(self, joints_rad: np.ndarray) -> np.ndarray:
+        """Foot positions (..., 3) relative to the leg root for joint angles (..., 3)."""
+        q = np.asarray(joints_rad, dtype=float)
+        return self._chain(q.reshape(-1, 3))[0].reshape(q.shape)
+
+    def inverse(
+        self, feet_m: np.ndarray, seed_rad: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (..., 3) within the limits that put the foot at (or nearest to) each target (..., 3),
+        and each target's remaining distance (...), m.
+
+        With ``seed_rad`` (3,), Newton starts there and stays on its branch: what a walk engine wants (no
+        jumps between knee-forward and knee-back; a target out of reach ends at the nearest point on the
+        branch). Without, it starts mid-range and a target it cannot reach from there is tried again from
+        RETRY_SEEDS spread over the joints' ranges, the nearest result kept (slower: for single poses)."""
+        targets = np.asarray(feet_m, dtype=float)
+        shape = targets.shape
+        targets = targets.reshape(-1, 3)
+        seed = 0.5 * (self.low + self.high) if seed_rad is None else np.asarray(seed_rad, dtype=float)
+        q = self._solve(targets, np.tile(seed, (targets.shape[0], 1)))
+        miss = np.linalg.norm(self._chain(q)[0] - targets, axis=-1)
+        retry = np.flatnonzero(miss > REACHED_M) if seed_rad is None else np.zeros(0, dtype=int)
+        if retry.size:
+            seeds = self.low + RETRY_SEEDS * (self.high - self.low)
+            again = np.repeat(targets[retry], len(seeds), axis=0)
+            many = self._solve(again, np.tile(seeds, (retry.size, 1)))
+            many_miss = np.linalg.norm(self._chain(many)[0] - again, axis=-1)
+            many, many_miss = (
+                many.reshape(retry.size, len(seeds), 3),
+                many_miss.reshape(retry.size, len(seeds)),
+            )
+            best = np.argmin(many_miss, axis=1)
+            better = many_miss[np.arange(retry.size), best] < miss[retry]
+            q[retry[better]] = many[better, best[better]]
+            miss[retry[better]] = many_miss[better, best[better]]
+        return q.reshape(shape), miss.reshape(shape[:-1])
+
+    def _solve(self, targets: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Damped Newton from joint angles q (n, 3) towards targets (n, 3), clipped to the limits."""
+        damping2 = (DAMPING * self.length_m) ** 2 * np.eye(3)
+        active = np.arange(targets.shape[0])
+        best = np.full(targets.shape[0], np.inf)  # each target's distance after the previous step, m
+        for _ in range(MAX_ITERATIONS):
+            p, jac = self._chain(q[active])
+            err = targets[active] - p
+            err2 = np.einsum("ij,ij->i", err, err)
+            distance = np.sqrt(err2)
+            # go on while a target is not reached and the last step brought the foot nearer to it
+            moving = (distance > TOLERANCE_M) & (distance < best[active] - STALL_M)
+            best[active] = distance
+            active, err, err2, jac = active[moving], err[moving], err2[moving], jac[moving]
+            if not active.size:
+                break
+            lm = err2[:, None, None] * np.eye(3) + damping2  # Levenberg-Marquardt: damping |e|^2
+            new = q[active] + _step(jac, err, lm)
+            held = (new < self.low) | (new > self.high)
+            rows = np.flatnonzero(held.any(axis=1))
+            if rows.size:  # a joint that reaches its limit stays there; the others take the step again
+                free = ~held[rows]
+                new[rows] = q[active[rows]] + _step(jac[rows] * free[:, None, :], err[rows], lm[rows])
+            q[active] = np.clip(new, self.low, self.high)
+        return q

@@ -5,13 +5,15 @@ the duty factor on the ground, sliding backwards along a straight stance stroke 
 and the rest in the air, returning along an arc of height ``front_lift_m``/``rear_lift_m``.
 ``locus_shape`` moves the arc from a half-ellipse-like bump (0) towards a rounded rectangle (1), the
 "modified elliptical" locus; the swing is timed with half-cosine ramps, so no target asks a joint for an
-unbounded speed. Foot targets go through the analytic IK (robot_agent.kinematics); a target beyond the
-leg's reach is moved to the nearest reachable point along its ray, so every gait in the space yields joint
-targets within the joint limits.
+unbounded speed. Foot positions are relative to each leg's root (robot_agent.robot), and go through the
+robot's leg IK (robot_agent.kinematics): a target beyond the leg's reach ends at the nearest reachable
+point within the joint limits, so every gait in the robot's space yields joint targets within them.
 
 The engine is open loop: joint targets are a function of time alone, so ``start`` computes a whole trial's
-targets at once, vectorised, and ``targets`` only looks them up (robot_agent.engines describes the
-interface every walk engine offers the trial).
+targets at once and ``targets`` only looks them up (robot_agent.engines describes the interface every walk
+engine offers the trial). At full amplitude the path repeats every period, so its IK is solved once, on
+TABLE_STEPS phases of a period, and the control steps interpolate that table; the ramp-in's steps are
+solved one by one.
 """
 
 from __future__ import annotations
@@ -21,15 +23,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from protocol import LOCUS
-from robot_agent import kinematics
-from sim_field import Sensors
-from sim_field.ers7 import FOOT_RADIUS, LEG_GEOMETRY, LEGS, joint_limits_rad
+from robot_agent.robot import Robot, load_robot
+from sim_field import LEGS, Sensors
 
-PHASE_OFFSET = {"lf": 0.0, "rh": 0.0, "rf": 0.5, "lh": 0.5}  # trot: diagonal pairs in phase
-
-_LIMITS = joint_limits_rad()
-LEG_JOINT_LOW = np.array([[_LIMITS[f"{leg}_{j}"][0] for j in ("j1", "j2", "j3")] for leg in LEGS])
-LEG_JOINT_HIGH = np.array([[_LIMITS[f"{leg}_{j}"][1] for j in ("j1", "j2", "j3")] for leg in LEGS])
+PHASE_OFFSET = np.array([{"lf": 0.0, "rh": 0.0, "rf": 0.5, "lh": 0.5}[leg] for leg in LEGS])  # trot
+TABLE_STEPS = 256  # phases of one period at which the IK of the full-amplitude path is solved
 
 
 def _smooth_ramp(v: np.ndarray) -> np.ndarray:
@@ -38,12 +36,14 @@ def _smooth_ramp(v: np.ndarray) -> np.ndarray:
 
 
 class LocusGait:
-    """A locus gait built from validated parameters (protocol.LOCUS); raises ProtocolError on bad ones."""
+    """A locus gait for a robot (default the ERS-7), from parameters its locus space (protocol.LOCUS scaled
+    to the robot) validates; ProtocolError on bad ones."""
 
     kind = LOCUS.kind
 
-    def __init__(self, params: Mapping[str, object]) -> None:
-        self.params = LOCUS.validate(params)
+    def __init__(self, params: Mapping[str, object], robot: Robot | None = None) -> None:
+        self.robot = robot or load_robot()
+        self.params = self.robot.gait_space(self.kind).validate(params)
         self._plan = np.empty((0, 4, 3))
 
     def locus(self, phase: np.ndarray, front: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -74,27 +74,33 @@ class LocusGait:
         t = np.asarray(time_s, dtype=float)
         a = np.asarray(amplitude, dtype=float)
         out = np.empty((t.size, 4, 3))
-        for i, name in enumerate(LEGS):
-            g = LEG_GEOMETRY[name]
-            front = g.front
-            phase = (t / p["period_s"] + PHASE_OFFSET[name]) % 1.0
-            x, z = self.locus(phase, front)
-            centre_x = p["front_x_m"] if front else p["rear_x_m"]
-            out_y = p["front_y_m"] if front else p["rear_y_m"]
-            height = p["front_height_m"] if front else p["rear_height_m"]
-            out[:, i, 0] = centre_x + a * x
-            out[:, i, 1] = g.side * out_y
-            out[:, i, 2] = -height + a * z
+        for i, leg in enumerate(self.robot.legs):
+            end = "front" if leg.front else "rear"
+            phase = (t / p["period_s"] + PHASE_OFFSET[i]) % 1.0
+            x, z = self.locus(phase, leg.front)
+            out[:, i, 0] = p[f"{end}_x_m"] + a * x
+            out[:, i, 1] = leg.side * p[f"{end}_y_m"]
+            out[:, i, 2] = -p[f"{end}_height_m"] + a * z
         return out
 
     def joint_targets(self, time_s: np.ndarray, amplitude: np.ndarray) -> np.ndarray:
-        """Joint targets (n, 4, 3), rad, for the foot targets of ``feet``; always within the joint limits."""
-        feet = self.feet(time_s, amplitude)
-        joints = np.empty_like(feet)
-        for i, name in enumerate(LEGS):
-            g = LEG_GEOMETRY[name]
-            joints[:, i] = kinematics.inverse(g, kinematics.clamp_to_reach(g, feet[:, i]))
-        return np.clip(joints, LEG_JOINT_LOW, LEG_JOINT_HIGH)
+        """Joint targets (n, 4, 3), rad, for the foot targets of ``feet``; always within the joint limits.
+        At full amplitude they are interpolated in the IK table of one period (see the module docstring)."""
+        t = np.asarray(time_s, dtype=float)
+        a = np.asarray(amplitude, dtype=float)
+        out = np.empty((t.size, 4, 3))
+        full = a >= 1.0
+        if not full.all():
+            out[~full] = self.robot.inverse(self.feet(t[~full], a[~full]))
+        if full.any():
+            period = self.params["period_s"]
+            table = self.robot.inverse(self.feet(np.arange(TABLE_STEPS) * (period / TABLE_STEPS), 1.0))
+            table = np.concatenate([table, table[:1]])  # the path closes on itself
+            u = (t[full] / period % 1.0) * TABLE_STEPS
+            i = np.minimum(u.astype(int), TABLE_STEPS - 1)
+            w = (u - i)[:, None, None]
+            out[full] = table[i] * (1.0 - w) + table[i + 1] * w
+        return out
 
     def nominal_speed_m_s(self) -> float:
         """The forward speed the gait would walk if no foot slipped: stride over stance time (odometry)."""
@@ -107,8 +113,7 @@ class LocusGait:
 
     def stance_height_m(self) -> float:
         """Torso height above the carpet standing on the neutral stance, m (where the trial puts it)."""
-        p = self.params
-        return 0.5 * (p["front_height_m"] + p["rear_height_m"]) + FOOT_RADIUS
+        return self.robot.stance_height_m(self.params["front_height_m"], self.params["rear_height_m"])
 
     def start(self, times_s: np.ndarray, amplitudes: np.ndarray) -> None:
         """Plan a trial: the joint targets at every control step's time and ramp amplitude."""

@@ -26,20 +26,26 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from robot_agent.drive import Drive
 from robot_agent.engines import make_engine
 from robot_agent.perception import FallDetector, Perception
-from sim_field import World, build_world
+from robot_agent.robot import Robot
+from sim_field import RobotProfile, World, build_world
 from sim_field.camera import HeadCamera
 from sim_field.ers7 import CONTROL_PERIOD_S
 
 MEASURES = ("vision", "true")
 START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
 DIVERGENCE_CHECK_EVERY = 5  # control steps between checks that the simulation is still sound (40 ms)
+PLACE_GAP_M = 0.003  # the feet are put this far above the carpet (the ERS-7's; scaled by robot size)
 
 
 @dataclass(frozen=True)
 class TrialConfig:
-    """How a trial is run. Distances in m, times in s, start pose in field coordinates (x m, y m, yaw rad)."""
+    """How a trial is run. Distances in m, times in s, start pose in field coordinates (x m, y m, yaw rad).
+
+    The course is as long as asked whatever the robot; the distances of placement (noise) and of leaving
+    the course (``course_half_width_m``) are the ERS-7's, and scale with the robot's size (Robot.scale)."""
 
     course_m: float = 2.0
     ramp_s: float = 1.0
@@ -105,11 +111,19 @@ class _Course:
 class Trial:
     """Runs trials in one world, reused between trials (building a world costs more than resetting it)."""
 
-    def __init__(self, config: TrialConfig | None = None, world: World | None = None) -> None:
+    def __init__(
+        self,
+        config: TrialConfig | None = None,
+        world: World | None = None,
+        robot: str | RobotProfile = "ers7",
+    ) -> None:
+        """A trial runner for ``world``, else a new field with ``robot`` (a profile name or path)."""
         self.config = config or TrialConfig()
-        self.world = world or build_world(robot_pose=self.config.start)
+        self.world = world or build_world(robot, robot_pose=self.config.start)
+        self.robot = Robot.from_world(self.world)
         self.substeps = max(1, round(CONTROL_PERIOD_S / self.world.model.opt.timestep))
         self.control_period_s = self.substeps * self.world.model.opt.timestep
+        self.drive = Drive(self.world, self.substeps)
         self.perception: Perception | None = None  # the last trial's, for videos and diagnostics
         self._camera: HeadCamera | None = None  # made on first use, kept for the world's lifetime
 
@@ -135,14 +149,19 @@ class Trial:
         """
         started = time.perf_counter()
         cfg = self.config
-        engine = make_engine(kind, params)
-        world = self.world
+        if cfg.camera_hz > 0 and self.world.camera is None:
+            raise ValueError(
+                f"robot {self.robot.name!r} has no camera: walk it with measure 'true', camera 0 Hz"
+            )
+        engine = make_engine(kind, params, self.robot)
+        world, scale = self.world, self.robot.scale
         rng = np.random.default_rng(seed)
         world.rng = np.random.default_rng(rng.integers(2**63))
-        x0 = cfg.start[0] + rng.normal(0.0, cfg.placement_noise_m)
-        y0 = cfg.start[1] + rng.normal(0.0, cfg.placement_noise_m)
+        x0 = cfg.start[0] + rng.normal(0.0, cfg.placement_noise_m * scale)
+        y0 = cfg.start[1] + rng.normal(0.0, cfg.placement_noise_m * scale)
         yaw0 = cfg.start[2] + rng.normal(0.0, cfg.placement_noise_rad)
-        world.place(engine.standing_joints(), np.zeros(3), x0, y0, engine.stance_height_m() + 0.003, yaw0)
+        standing, head = engine.standing_joints(), np.zeros(self.robot.head_low.size)
+        world.place(standing, head, x0, y0, engine.stance_height_m() + PLACE_GAP_M * scale, yaw0)
 
         dt = self.control_period_s
         walk_steps = round(cfg.time_limit_s / dt)
@@ -151,7 +170,7 @@ class Trial:
         engine.start(t_walk, amplitude)
         odometry_m = amplitude * engine.nominal_speed_m_s() * dt  # what the walk engine believes it walks
         for _ in range(round(cfg.settle_s / dt)):
-            world.step(self.substeps)
+            self.drive.step(standing, head)
 
         camera_every = max(1, round(1.0 / (cfg.camera_hz * dt))) if cfg.camera_hz > 0 else 0
         perception = None
@@ -166,12 +185,11 @@ class Trial:
 
         course: _Course | None = None
         cut, fell, detail, finish = "time", False, "", None
-        head = np.zeros(3)
         sensors = world.sensors()
+        half_width_m = cfg.course_half_width_m * scale
         k = 0
         for k in range(walk_steps):
-            world.set_joint_targets(engine.targets(k, sensors), head)
-            world.step(self.substeps)
+            self.drive.step(engine.targets(k, sensors), head)
             t = t_walk[k]
             sensors = world.sensors()
             if perception is not None:
@@ -202,7 +220,7 @@ class Trial:
                 cut = None
                 break
             course.previous = (t, along, true_along)
-            if abs(across) > cfg.course_half_width_m:
+            if abs(across) > half_width_m:
                 cut = "course"
                 break
             if t - course.t_mark > deadline_s:
@@ -244,7 +262,11 @@ def _speeds(course: _Course | None, finish, course_m: float) -> tuple[float, flo
 
 
 def run_trial(
-    params: Mapping[str, object], seed: int = 0, config: TrialConfig | None = None, kind: str = "locus"
+    params: Mapping[str, object],
+    seed: int = 0,
+    config: TrialConfig | None = None,
+    kind: str = "locus",
+    robot: str = "ers7",
 ) -> TrialResult:
-    """One trial of a gait in a fresh world."""
-    return Trial(config).run(params, seed=seed, kind=kind)
+    """One trial of a gait in a fresh world with the robot (a profile name or path)."""
+    return Trial(config, robot=robot).run(params, seed=seed, kind=kind)

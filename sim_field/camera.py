@@ -55,7 +55,7 @@ class _Renderer:
 
 
 class HeadCamera(_Renderer):
-    """The robot's own camera: 56.9 x 45.2 degrees at 208 x 160, looking out of the head.
+    """The robot's own camera (its profile's ``camera``): 208 x 160 pixels, the ERS-7's resolution.
 
     Like a real CMOS camera its frames are noisy: every pixel gets sensor noise (standard deviation
     ``noise_sd`` in 0-255 units) and every frame a small exposure change (``gain_sd``, relative). Drawing
@@ -70,6 +70,8 @@ class HeadCamera(_Renderer):
     def __init__(
         self, world: World, noise_sd: float = 5.0, gain_sd: float = 0.03, noise_seed: int = 0
     ) -> None:
+        if world.camera is None:
+            raise RenderError(f"robot {world.profile.name!r} has no camera in its profile")
         super().__init__(world, ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)
         shape = (self.NOISE_BANK, ers7.CAMERA_HEIGHT, ers7.CAMERA_WIDTH, 3)
         bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
@@ -78,7 +80,7 @@ class HeadCamera(_Renderer):
 
     def frame(self) -> np.ndarray:
         """The current view, (160, 208, 3) uint8 RGB, with sensor noise."""
-        image = self._render("head_camera")
+        image = self._render(self.world.camera)
         if self._noise is None and self._gain_sd == 0:
             return image
         rng = self.world.rng
@@ -106,7 +108,7 @@ class FollowCamera(_Renderer):
         super().__init__(world, width, height)
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self._camera.trackbodyid = world.model.body("torso").id
+        self._camera.trackbodyid = world.root_body
         self._camera.distance = distance_m
         self._camera.azimuth = azimuth_deg
         self._camera.elevation = elevation_deg

@@ -1,9 +1,10 @@
-"""An ERS-7-like quadruped as MJCF: dimensions, masses, joints, servos and sensors.
+"""An ERS-7-like quadruped as MJCF (sim_field/robots/ers7.xml): dimensions, masses, joints, servos, camera.
 
 Body frame: x forward, y left, z up, origin at the centre of the four leg roots. Every number below is from
 FACTS.md (Sony's ERS-7 model information) except where marked as an estimate.
 
-Joint conventions (the walk engine's analytic IK relies on them; see robot_agent.kinematics):
+Joint conventions (the walk engines need none of them: their IK reads the axes from the model; see
+robot_agent.kinematics):
 - J1 (``*_j1``, shoulder/hip pitch): positive swings the foot forward.
 - J2 (``*_j2``, abduction): positive swings the foot outward (away from the body's centre line).
 - J3 (``*_j3``, knee): positive flexes. Front knees (elbows) point backward, rear knees forward, as on a dog.

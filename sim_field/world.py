@@ -324,10 +324,11 @@ class World:
                 )
 
     def set_joint_targets(
-        self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray | None = None
+        self, leg_targets_rad: np.ndarray | None, head_targets_rad: np.ndarray | None = None
     ) -> None:
-        """Command position servos: leg targets (4, 3), optional head targets (3,)."""
-        self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(12)
+        """Command position servos: leg targets (4, 3) (None for legs on torque motors), head targets (3,)."""
+        if leg_targets_rad is not None:
+            self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(12)
         if head_targets_rad is not None and self._head_act.size:
             self.data.ctrl[self._head_act] = head_targets_rad
 
@@ -357,8 +358,8 @@ class World:
         r = self._root_qpos
         q[r : r + 3] = (x_m, y_m, z_m)
         q[r + 3 : r + 7] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
-        if self.profile.actuator == "position":
-            self.set_joint_targets(leg_joints_rad, head_joints_rad)
+        motor = self.profile.actuator == "motor"
+        self.set_joint_targets(None if motor else leg_joints_rad, head_joints_rad)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, n: int = 1) -> None:

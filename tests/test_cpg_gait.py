@@ -13,15 +13,16 @@ import numpy as np
 import pytest
 
 from protocol import CPG, ProtocolError
-from robot_agent import kinematics
 from robot_agent.cpg.attitude import Attitude
 from robot_agent.cpg.contact_phase import relation_errors, relation_events
-from robot_agent.cpg.leg_table import JOINT_HIGH, JOINT_LOW
 from robot_agent.cpg.quadruped import CpgGait
 from robot_agent.engines import make_engine
+from robot_agent.robot import load_robot
 from robot_agent.trial import Trial, TrialConfig
-from sim_field import Sensors
-from sim_field.ers7 import LEG_GEOMETRY, LEGS
+from sim_field import LEGS, Sensors
+
+ROBOT = load_robot()
+JOINT_LOW, JOINT_HIGH = ROBOT.low, ROBOT.high
 
 AGENT = str(Path(sys.executable).with_name("robot-agent"))
 FAST = TrialConfig(course_m=1.0, time_limit_s=12.0, camera_hz=0.0, measure="true")
@@ -85,17 +86,20 @@ def test_the_engine_is_closed_loop_and_its_targets_stay_within_the_joint_limits(
     assert np.abs(np.array(a) - np.array(b)).max() > 0.05  # the sensors change the targets
 
 
-def test_the_ik_tables_agree_with_the_analytic_ik():
+def test_the_ik_tables_agree_with_the_leg_ik():
+    """Interpolated table joints put the feet where the leg IK does: within a cell (2 mm) inside the reach,
+    within three cells beside the knee's fold limit (z up to 3 cm above the stance line), where the
+    table's corners are clamped to the nearest reachable point."""
     engine = CpgGait(CPG.defaults)
     rng = np.random.default_rng(1)
     for _ in range(50):
         x = engine.centre_x + rng.uniform(-0.04, 0.04, 4)
         z = -engine.height + rng.uniform(0.0, 0.03, 4)
         got = engine.table.joints(x, z)
-        for i, name in enumerate(LEGS):
-            g = LEG_GEOMETRY[name]
-            feet = kinematics.clamp_to_reach(g, np.array([x[i], engine.out_y[i], z[i]]))
-            np.testing.assert_allclose(got[i], kinematics.inverse(g, feet), atol=0.01)
+        want = ROBOT.inverse(np.column_stack([x, engine.out_y, z])[None])[0]
+        for i, leg in enumerate(ROBOT.legs):
+            error = np.linalg.norm(leg.forward(got[i]) - leg.forward(want[i]))
+            assert error < (0.002 if z[i] < -engine.height[i] + 0.02 else 0.006), leg.name
 
 
 def test_pitch_and_roll_from_the_imu():

@@ -1,77 +1,70 @@
-"""Leg kinematics: the analytic IK inverts the analytic FK, and the FK is the simulated robot's."""
+"""Leg kinematics from the model: FK is MuJoCo's, IK inverts it over random reachable targets, a target out of
+reach ends at the nearest point within the limits, and the IK of a whole trial is cheap."""
+
+import time
 
 import numpy as np
 import pytest
 
 from protocol import LOCUS
-from robot_agent import kinematics
 from robot_agent.locus_gait import LocusGait
-from sim_field import build_world
-from sim_field.ers7 import LEG_GEOMETRY, LEGS
+from robot_agent.robot import load_robot
+from sim_field import LEGS, build_world
+
+ROBOTS = ["ers7"]
 
 
-def _random_gaits(n: int, seed: int = 0) -> list[dict[str, float]]:
-    rng = np.random.default_rng(seed)
-    return [LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs)) for _ in range(n)]
-
-
-def test_ik_round_trip_over_the_whole_parameter_range():
-    """For gaits drawn from the whole space (bounds included), FK(IK(target)) hits every reachable target."""
-    gaits = [
-        *_random_gaits(150),
-        LOCUS.from_vector(LOCUS.lows),
-        LOCUS.from_vector(LOCUS.highs),
-        LOCUS.defaults,
-    ]
-    t = np.linspace(0.0, 1.0, 101)
-    worst = 0.0
-    for params in gaits:
-        gait = LocusGait(params)
-        feet = gait.feet(t * params["period_s"], np.ones_like(t))
-        for i, name in enumerate(LEGS):
-            leg = LEG_GEOMETRY[name]
-            target = kinematics.clamp_to_reach(leg, feet[:, i])
-            reached = kinematics.forward(leg, kinematics.inverse(leg, target))
-            worst = max(worst, float(np.abs(reached - target).max()))
-    assert worst < 1e-6
-
-
-def test_default_gait_needs_no_clamping():
-    """The hand-tuned gait's feet are all inside the workspace: what it asks for is what it gets."""
-    params = LOCUS.defaults
-    t = np.linspace(0.0, params["period_s"], 200)
-    feet = LocusGait(params).feet(t, np.ones_like(t))
-    for i, name in enumerate(LEGS):
-        leg = LEG_GEOMETRY[name]
-        np.testing.assert_array_equal(kinematics.clamp_to_reach(leg, feet[:, i]), feet[:, i])
-
-
-def test_forward_kinematics_matches_the_mujoco_model():
-    world = build_world(field=False)
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_forward_kinematics_matches_the_mujoco_model(robot):
+    world = build_world(robot, field=False)
+    legs = load_robot(robot).legs
     rng = np.random.default_rng(1)
     for _ in range(5):
-        joints = np.column_stack(
-            [rng.uniform(-1.5, 1.5, 4), rng.uniform(-0.15, 1.5, 4), rng.uniform(-0.4, 2.1, 4)]
-        )
-        world.place(joints, np.zeros(3), 0.0, 0.0, 0.5, 0.0)
-        torso = world.data.body("torso").xpos
+        joints = rng.uniform(world.leg_low, world.leg_high)
+        world.place(joints, np.zeros(world.head_low.size), 0.0, 0.0, 0.5, 0.0)
+        torso = world.data.xpos[world.root_body]
         for i, name in enumerate(LEGS):
-            site = world.data.geom(f"{name}_foot").xpos - torso - np.array(LEG_GEOMETRY[name].root)
-            np.testing.assert_allclose(kinematics.forward(LEG_GEOMETRY[name], joints[i]), site, atol=1e-12)
+            spec = world.profile.legs[name]
+            foot = (
+                world.data.geom(spec.foot_geom).xpos
+                if spec.foot_geom
+                else world.data.site(spec.foot_site).xpos
+            )
+            np.testing.assert_allclose(legs[i].forward(joints[i]), foot - torso - legs[i].root, atol=1e-12)
 
 
-def test_unreachable_target_is_refused():
-    leg = LEG_GEOMETRY["lf"]
-    with pytest.raises(kinematics.UnreachableError, match="reachable"):
-        kinematics.inverse(leg, np.array([0.0, 0.0, -0.5]))
-    with pytest.raises(kinematics.UnreachableError, match="reachable"):
-        kinematics.inverse(leg, np.array([0.0, 0.0, -0.01]))
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_ik_round_trip_over_random_reachable_targets(robot):
+    """FK(IK(p)) == p within 1e-4 m (in practice 1e-6) for feet put anywhere by joint angles within limits."""
+    rng = np.random.default_rng(2)
+    for leg in load_robot(robot).legs:
+        targets = leg.forward(rng.uniform(leg.low, leg.high, (500, 3)))
+        joints, miss = leg.inverse(targets)
+        assert np.all(joints >= leg.low) and np.all(joints <= leg.high)
+        reached = leg.forward(joints)
+        assert np.abs(reached - targets).max() < 1e-6 and miss.max() < 1e-6, leg.name
 
 
-def test_clamp_keeps_the_ray_and_the_sideways_offset():
-    leg = LEG_GEOMETRY["rh"]
-    far = np.array([0.2, -0.02, -0.2])
-    clamped = kinematics.clamp_to_reach(leg, far)
-    assert clamped[1] == far[1]
-    assert np.linalg.norm(clamped) < leg.upper + leg.lower
-    assert clamped[0] * far[2] - clamped[2] * far[0] == pytest.approx(0.0, abs=1e-12)  # same ray in x-z
+def test_the_default_gait_needs_no_clamping_and_its_ik_is_cheap():
+    """The hand-tuned gait's feet are all reached exactly, and a 15 s trial's plan costs milliseconds."""
+    robot = load_robot()
+    gait = LocusGait(LOCUS.defaults, robot)
+    t = np.arange(1, 1876) * 0.008
+    feet = gait.feet(t, np.clip(t, 0.0, 1.0))
+    for i, leg in enumerate(robot.legs):
+        _, miss = leg.inverse(feet[:, i], robot.standing_rad[i])
+        assert miss.max() < 1e-9, leg.name
+    started = time.perf_counter()
+    gait.start(t, np.clip(t, 0.0, 1.0))
+    assert time.perf_counter() - started < 0.2
+
+
+def test_a_target_out_of_reach_ends_at_the_nearest_point_within_the_limits():
+    robot = load_robot()
+    leg = robot.legs[LEGS.index("lf")]
+    far = np.array([0.0, 0.0, -0.5])
+    joints, miss = leg.inverse(far, robot.standing_rad[0])
+    foot = leg.forward(joints)
+    assert np.linalg.norm(foot) == pytest.approx(leg.length_m, abs=1e-4)  # the leg stretched towards it
+    assert miss == pytest.approx(0.5 - leg.length_m, abs=1e-4)
+    assert np.all(joints >= leg.low) and np.all(joints <= leg.high)

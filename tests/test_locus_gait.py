@@ -4,9 +4,12 @@ import numpy as np
 import pytest
 
 from protocol import LOCUS, ProtocolError
-from robot_agent import kinematics
-from robot_agent.locus_gait import LEG_JOINT_HIGH, LEG_JOINT_LOW, LocusGait
-from sim_field.ers7 import LEG_GEOMETRY, LEGS
+from robot_agent.locus_gait import LocusGait
+from robot_agent.robot import load_robot
+from sim_field import LEGS
+
+ROBOT = load_robot()
+LEG_JOINT_LOW, LEG_JOINT_HIGH = ROBOT.low, ROBOT.high
 
 
 def test_default_gait_stays_within_joint_limits_without_clipping():
@@ -14,9 +17,10 @@ def test_default_gait_stays_within_joint_limits_without_clipping():
     gait = LocusGait(params)
     t = np.arange(0.0, 12.0, 0.008)
     feet = gait.feet(t, np.clip(t, 0.0, 1.0))
-    for i, name in enumerate(LEGS):
-        joints = kinematics.inverse(LEG_GEOMETRY[name], feet[:, i])  # raw IK, before any clipping
-        assert np.all(joints >= LEG_JOINT_LOW[i]) and np.all(joints <= LEG_JOINT_HIGH[i]), name
+    for i, leg in enumerate(ROBOT.legs):
+        joints, miss = leg.inverse(feet[:, i], ROBOT.standing_rad[i])
+        assert miss.max() < 1e-9, leg.name  # reached exactly: no limit held the foot back
+        assert np.all(joints >= LEG_JOINT_LOW[i]) and np.all(joints <= LEG_JOINT_HIGH[i]), leg.name
 
 
 def test_any_gait_in_the_space_gives_targets_within_limits():

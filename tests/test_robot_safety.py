@@ -28,9 +28,11 @@ from protocol import (
 from protocol.transport import agent_settings, basestation_settings
 from robot_agent import engines
 from robot_agent.agent import Agent, unsafe_targets, zenoh_config
-from robot_agent.locus_gait import LEG_JOINT_HIGH, LEG_JOINT_LOW, LocusGait
+from robot_agent.locus_gait import LocusGait
+from robot_agent.robot import load_robot
 
 TRIAL = TrialSettings(camera_hz=0.0, fitness="true", seed=3)
+LEG_JOINT_LOW, LEG_JOINT_HIGH = load_robot().low, load_robot().high
 
 
 class Overreaching(LocusGait):
@@ -86,6 +88,7 @@ class NoWalking:
     """Stands in for the trial: a refused candidate must never reach it."""
 
     config = None
+    robot = load_robot()
 
     def __init__(self):
         self.runs = 0

@@ -1,24 +1,19 @@
-"""Joint targets for foot positions, tabulated through robot_agent.kinematics and read by interpolation.
+"""Joint targets for foot positions, tabulated through the robot's leg IK and read by interpolation.
 
-A closed-loop engine needs inverse kinematics every 8 ms control step, and a call of the analytic IK costs
-more than the whole oscillator bank. Each leg's feet move in a plane of constant sideways offset y, so
-``start`` tabulates, for each leg, ``kinematics.inverse(kinematics.clamp_to_reach(...))`` over a grid of
-(x, z) covering the gait's box, clipped to the ERS-7 joint limits; a step then interpolates the four legs'
-tables bilinearly. Targets outside the box are moved onto its edge. Interpolating between reachable,
-in-limit joint targets stays within the joint limits (a convex combination of values within limits).
+A closed-loop engine needs inverse kinematics every 8 ms control step, and a call of the IK costs more than
+the whole oscillator bank. Each leg's feet move in a plane of constant sideways offset y, so the engine
+tabulates, for each leg, ``Robot.inverse`` (from the standing pose, within the joint limits, the nearest
+reachable point for a target out of reach) over a grid of (x, z) covering the gait's box; a step then
+interpolates the four legs' tables bilinearly. Targets outside the box are moved onto its edge.
+Interpolating between in-limit joint targets stays within the joint limits (a convex combination).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from robot_agent import kinematics
 from robot_agent.cpg.matsuoka import CpgError
-from sim_field.ers7 import LEG_GEOMETRY, LEGS, joint_limits_rad
-
-_LIMITS = joint_limits_rad()
-JOINT_LOW = np.array([[_LIMITS[f"{leg}_{j}"][0] for j in ("j1", "j2", "j3")] for leg in LEGS])
-JOINT_HIGH = np.array([[_LIMITS[f"{leg}_{j}"][1] for j in ("j1", "j2", "j3")] for leg in LEGS])
+from robot_agent.robot import Robot
 
 
 class LegTable:
@@ -26,6 +21,7 @@ class LegTable:
 
     def __init__(
         self,
+        robot: Robot,
         y_m: np.ndarray,
         x_low_m: np.ndarray,
         z_low_m: np.ndarray,
@@ -40,13 +36,16 @@ class LegTable:
         self.x_low = np.asarray(x_low_m, dtype=float)
         self.z_low = np.asarray(z_low_m, dtype=float)
         gx, gz = np.meshgrid(np.arange(self.nx) * cell_m, np.arange(self.nz) * cell_m, indexing="ij")
-        tables = []
-        for i, name in enumerate(LEGS):
-            g = LEG_GEOMETRY[name]
-            feet = np.stack([self.x_low[i] + gx, np.full_like(gx, y_m[i]), self.z_low[i] + gz], axis=-1)
-            joints = kinematics.inverse(g, kinematics.clamp_to_reach(g, feet.reshape(-1, 3)))
-            tables.append(np.clip(joints, JOINT_LOW[i], JOINT_HIGH[i]))
-        grid = np.stack(tables).reshape(4, self.nx, self.nz, 3)
+        feet = np.stack(
+            [
+                self.x_low[:, None, None] + gx,
+                np.broadcast_to(np.asarray(y_m, dtype=float)[:, None, None], (4, *gx.shape)),
+                self.z_low[:, None, None] + gz,
+            ],
+            axis=-1,
+        )  # (4, nx, nz, 3)
+        joints = robot.inverse(np.moveaxis(feet, 0, 2).reshape(-1, 4, 3))  # (nx nz, 4, 3)
+        grid = np.moveaxis(joints.reshape(self.nx, self.nz, 4, 3), 2, 0)
         # bilinear patch per cell: q = p00 + (p10 - p00) wx + (p01 - p00) wz + (p11 - p10 - p01 + p00) wx wz
         p00, p10 = grid[:, :-1, :-1], grid[:, 1:, :-1]
         p01, p11 = grid[:, :-1, 1:], grid[:, 1:, 1:]

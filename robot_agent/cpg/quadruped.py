@@ -36,16 +36,14 @@ from robot_agent.cpg.coordination import CoordinatedCpg, Target
 from robot_agent.cpg.leg_table import LegTable
 from robot_agent.cpg.matsuoka import CpgError
 from robot_agent.cpg.rules import design
-from sim_field import Sensors
-from sim_field.ers7 import FOOT_RADIUS, LEG_GEOMETRY, LEGS
+from robot_agent.robot import Robot, load_robot
+from sim_field import LEGS, Sensors
 
-FRONT = np.array([LEG_GEOMETRY[leg].front for leg in LEGS])
-SIDE = np.array([LEG_GEOMETRY[leg].side for leg in LEGS])
 TROT_LAG_RAD = np.where(np.isin(LEGS, ("rf", "lh")), math.pi, 0.0)  # the diagonal pair half a cycle behind
 X1, X3, Z = slice(1, 5), slice(5, 9), slice(9, 13)  # oscillator indices; 0 is the main oscillator
 TABLE_CELL_M = 0.002
 TABLE_MARGIN = 1.5  # the IK box holds oscillator outputs up to this many amplitudes
-TABLE_TOP_M = 0.03  # no foot target nearer than this below its leg root (the knee cannot fold so far)
+TABLE_TOP_M = 0.03  # no foot target nearer than this below its leg root (the ERS-7's; scaled by robot size)
 ATTITUDE_TIME_CONSTANT_S = 0.5
 SUBSTEPS = 2  # exact steps per control period: the 3F oscillators run at up to 12 Hz
 
@@ -57,17 +55,20 @@ def harmonic_peak(h: float) -> float:
 
 
 class CpgGait:
-    """A CPG gait built from validated parameters (protocol.CPG); raises ProtocolError on bad ones."""
+    """A CPG gait for a robot (default the ERS-7), from parameters its cpg space (protocol.CPG scaled to the
+    robot) validates; ProtocolError on bad ones."""
 
     kind = CPG.kind
 
-    def __init__(self, params: Mapping[str, object]) -> None:
-        self.params = p = CPG.validate(params)
-        self.leg_lag = TROT_LAG_RAD + ~FRONT * p["hind_phase_rad"]  # each leg's lag behind main, rad
-        self.centre_x = np.where(FRONT, p["front_x_m"], p["rear_x_m"])
-        self.out_y = SIDE * np.where(FRONT, p["front_y_m"], p["rear_y_m"])
-        self.height = np.where(FRONT, p["front_height_m"], p["rear_height_m"])
-        self.lift = np.where(FRONT, p["front_lift_m"], p["rear_lift_m"])
+    def __init__(self, params: Mapping[str, object], robot: Robot | None = None) -> None:
+        self.robot = robot = robot or load_robot()
+        self.params = p = robot.gait_space(self.kind).validate(params)
+        front, self.side = robot.front, robot.side
+        self.leg_lag = TROT_LAG_RAD + ~front * p["hind_phase_rad"]  # each leg's lag behind main, rad
+        self.centre_x = np.where(front, p["front_x_m"], p["rear_x_m"])
+        self.out_y = self.side * np.where(front, p["front_y_m"], p["rear_y_m"])
+        self.height = np.where(front, p["front_height_m"], p["rear_height_m"])
+        self.lift = np.where(front, p["front_lift_m"], p["rear_lift_m"])
         self.x_scale = 0.5 * p["stride_m"] / harmonic_peak(p["harmonic"])
         self.val = p["lift_threshold"]
         self.table = self._table()
@@ -93,9 +94,9 @@ class CpgGait:
         reach_x = TABLE_MARGIN * (1.0 + p["harmonic"]) * self.x_scale + TABLE_CELL_M
         reach_z = float(self.lift.max()) * (TABLE_MARGIN - self.val) / (1.0 - self.val) + TABLE_CELL_M
         bottom = -self.height - TABLE_CELL_M
-        top = np.minimum(bottom + reach_z + TABLE_CELL_M, -TABLE_TOP_M)
+        top = np.minimum(bottom + reach_z + TABLE_CELL_M, -TABLE_TOP_M * self.robot.scale)
         span = (2.0 * reach_x + TABLE_CELL_M, float(np.max(top - bottom)))
-        return LegTable(self.out_y, self.centre_x - reach_x, top - span[1], span, TABLE_CELL_M)
+        return LegTable(self.robot, self.out_y, self.centre_x - reach_x, top - span[1], span, TABLE_CELL_M)
 
     def standing_joints(self) -> np.ndarray:
         """Joint angles (4, 3), rad, of the neutral stance (every foot at its centre, on the stance line)."""
@@ -103,7 +104,7 @@ class CpgGait:
 
     def stance_height_m(self) -> float:
         """Torso height above the carpet standing on the neutral stance, m."""
-        return 0.5 * (self.params["front_height_m"] + self.params["rear_height_m"]) + FOOT_RADIUS
+        return self.robot.stance_height_m(self.params["front_height_m"], self.params["rear_height_m"])
 
     def nominal_speed_m_s(self) -> float:
         """Odometry: the stride covered in each half cycle of stance, m/s."""
@@ -139,7 +140,7 @@ class CpgGait:
         pitch, roll = self.attitude.update(sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt)
         ext = self.cpg.external
         ext[X1] = self.params["pitch_gain"] * pitch
-        ext[Z] = (self.params["roll_gain"] * roll) * SIDE
+        ext[Z] = (self.params["roll_gain"] * roll) * self.side
         out = self.cpg.step()
         amplitude, cells = float(self._amplitude[step]), self._cells
         np.add(self._x_origin, amplitude * (self._x_readout @ out), out=cells[0])
