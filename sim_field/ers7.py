@@ -76,10 +76,6 @@ class LegGeometry:
     side: float  # +1 left, -1 right: sign of J2's axis about x
     knee: float  # -1 front (flexion swings the foot forward), +1 rear: sign of J3's axis about y
 
-    @property
-    def front(self) -> bool:
-        return self.name[1] == "f"
-
 
 def _leg(name: str) -> LegGeometry:
     front = name[1] == "f"

@@ -2,6 +2,7 @@
 reach ends at the nearest point within the limits, and the IK of a whole trial is cheap."""
 
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +12,8 @@ from robot_agent.locus_gait import LocusGait
 from robot_agent.robot import load_robot
 from sim_field import LEGS, build_world
 
-ROBOTS = ["ers7"]
+BIGDOG = str(Path(__file__).parents[1] / "examples" / "robots" / "bigdog" / "bigdog.toml")
+ROBOTS = ["ers7", BIGDOG]  # pitch-abduction-knee with mirrored axes; abduction-thigh-knee
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
