@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import signal
 from datetime import datetime
@@ -15,6 +16,7 @@ from rich.console import Console
 from basestation import link
 from basestation.display import make_display
 from basestation.evolution import AgentsLost, Evolution, Network
+from basestation.robots import DEFAULT_ROBOT, SEARCH_ENV
 from basestation.run_config import new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
@@ -44,6 +46,10 @@ EVALUATIONS_HELP = (
 REEVALUATE_HELP = (
     "Each generation re-measures the K best survivors and averages their fitness (noise handling; "
     "strategies that keep survivors, i.e. ga). 0: off. Hopeless cuts are off while it is on."
+)
+ROBOT_HELP = (
+    "The robot: a profile name the agents know, or a profile path (its gait space comes from `robot-agent "
+    "gait-space`; local agents are pointed at its directory). See docs/robot_profiles.md."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -81,8 +87,12 @@ def _network(
 
 
 def _drive(run: RunDir, network: Network) -> None:
-    """Run the evolution of a run directory with a display; clean stop on Ctrl-C / SIGTERM."""
+    """Run the evolution of a run directory with a display; clean stop on Ctrl-C / SIGTERM. Local agents
+    find a robot that was given as a profile path in its directory (prepended to their $GAITEVO_ROBOTS)."""
     signal.signal(signal.SIGTERM, _interrupt)
+    if run.config.get("robots_dir"):
+        search = [run.config["robots_dir"], *filter(None, os.environ.get(SEARCH_ENV, "").split(os.pathsep))]
+        os.environ[SEARCH_ENV] = os.pathsep.join(search)
     evolution = Evolution(run)
     start = evolution.status(evolution.progress.generation, 0, 0)
     config = run.config
@@ -90,7 +100,8 @@ def _drive(run: RunDir, network: Network) -> None:
         budget = [f"{config['generations']} generations"] if config.get("generations") else []
         budget += [f"{config['evaluations']} evaluations"] if config.get("evaluations") else []
         display.message(
-            f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} gait, "
+            f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} gait "
+            f"of {config['trial']['robot']}, "
             f"budget {' or '.join(budget)}, from generation {start.generation + 1}, "
             f"{network.agents} local agents, listening on {', '.join(_endpoints(network))}"
         )
@@ -125,7 +136,10 @@ def _print_results(run: RunDir, summary: dict) -> None:
         if (run.path / name).exists():
             out.print(f"  {what}: {run.path / name}", highlight=False)
     if (run.path / BEST_GAIT).exists():
-        out.print(f"replay the best gait: robot-agent trial --gait {run.path / BEST_GAIT}", highlight=False)
+        robot, where = run.config["trial"]["robot"], run.config.get("robots_dir")
+        option = f" --robot {Path(where) / f'{robot}.toml' if where else robot}"
+        command = f"robot-agent trial{'' if robot == DEFAULT_ROBOT else option} --gait {run.path / BEST_GAIT}"
+        out.print(f"replay the best gait: {command}", highlight=False)
 
 
 @app.command()
@@ -141,6 +155,7 @@ def evolve(
     ),
     reevaluate: int = typer.Option(0, min=0, help=REEVALUATE_HELP),
     gait: str = typer.Option("locus", help=f"Gait kind to evolve: {', '.join(GAIT_SPACES)}."),
+    robot: str = typer.Option(DEFAULT_ROBOT, help=ROBOT_HELP),
     fitness: str = typer.Option(
         "true", help="The fitness: 'true' (ground-truth speed, no camera) or 'vision' (30 Hz head camera)."
     ),
@@ -179,6 +194,7 @@ def evolve(
             course_m=course_m,
             time_limit_s=time_limit_s,
             hopeless_cut=hopeless_cut,
+            robot=robot,
             lease_s=lease_s,
             agents=agents,
             agent_pace=agent_pace,

@@ -35,10 +35,9 @@ from basestation.display import PlainDisplay, Status
 from basestation.flow_control import Dispatcher, Pending
 from basestation.link import StationLink
 from basestation.local_agents import LocalAgents
-from basestation.run_config import budget, hopeless_cut, trial_settings
+from basestation.run_config import budget, hopeless_cut, run_space, trial_settings
 from basestation.run_dir import RunDir
 from basestation.strategies import Strategy, make_strategy, strategy_from_state
-from protocol import gait_space
 from protocol.transport import ZenohSettings
 
 TICK_S = 0.05
@@ -78,7 +77,7 @@ class Evolution:
         self.run_dir = run
         self.display = PlainDisplay(Console(quiet=True))
         self.config = run.config
-        self.space = gait_space(self.config["gait_kind"])
+        self.space = run_space(self.config)
         self.generations, self.budget = budget(self.config)
         self.records = run.results().records
         self._best = oc.best_walk(self.records)
@@ -333,7 +332,7 @@ class Evolution:
         self.run_dir.write_summary(summary)
         best = self._best
         if best is not None:
-            self.run_dir.write_best_gait(best["gait_kind"], best["params"], best["speed_m_s"])
+            self.run_dir.write_best_gait(self.space, best["params"], best["speed_m_s"])
         if self.progress.rows:
             self.run_dir.write_generations_csv(self.progress.rows)
             if final or now - self._plotted_at >= PLOT_EVERY_S:

@@ -1,10 +1,13 @@
 """A run's config.json: strategy, budget, gait kind and trial settings, validated when the run is created.
 
-Keys (older runs lack the later ones; ``budget``, ``trial_settings`` and ``hopeless_cut`` read them with the
-values those runs had): ``strategy``, ``strategy_options`` (every option, defaults filled in), ``reevaluate``
-(k survivors re-measured per generation, 0: off), ``seed``, ``generations`` and ``evaluations`` (the budget:
-either or both; null for no limit), ``gait_kind``, ``trial`` (TrialSettings fields but the seed) and
-``hopeless_cut`` (pass the strategy's must_beat() to agents), plus the session's network settings.
+Keys (older runs lack the later ones; ``budget``, ``trial_settings``, ``hopeless_cut`` and ``run_space`` read
+them with the values those runs had): ``strategy``, ``strategy_options`` (every option, defaults filled in),
+``reevaluate`` (k survivors re-measured per generation, 0: off), ``seed``, ``generations`` and
+``evaluations`` (the budget: either or both; null for no limit), ``gait_kind``, ``gait_space`` (the robot's
+space of that kind, as GaitSpace.to_dict), ``robots_dir`` (the directory of the robot's profile, for local
+agents; null for a robot they find by name), ``trial`` (TrialSettings fields but the seed, the robot's name
+among them) and ``hopeless_cut`` (pass the strategy's must_beat() to agents), plus the session's network
+settings.
 """
 
 from __future__ import annotations
@@ -13,8 +16,9 @@ from collections.abc import Mapping
 from datetime import UTC, datetime
 from typing import Any
 
+from basestation.robots import RobotChoice, choose_robot
 from basestation.strategies import make_strategy
-from protocol import TrialSettings, gait_space
+from protocol import GaitSpace, TrialSettings, gait_space
 
 DEFAULT_TRIAL = {"robot": "ers7", "course_m": 1.0, "time_limit_s": 12.0, "ramp_s": 1.0}
 CAMERA_HZ = {"true": 0.0, "vision": 30.0}  # the head camera runs only when the fitness needs it
@@ -34,14 +38,18 @@ def new_config(
     course_m: float = DEFAULT_TRIAL["course_m"],
     time_limit_s: float = DEFAULT_TRIAL["time_limit_s"],
     hopeless_cut: bool = True,
+    robot: RobotChoice | str = DEFAULT_TRIAL["robot"],
     **extra: Any,
 ) -> dict[str, Any]:
-    """config.json of a new run: the strategy's full options, the budget, the trial settings and extra.
+    """config.json of a new run: the strategy's full options, the budget, the robot and its gait space, the
+    trial settings and extra. ``robot`` is a name or profile path (basestation.robots) or its choice.
 
-    ValueError (ProtocolError included) for an unknown strategy, gait kind or fitness, a bad option, a
-    budget without any limit, or trial settings out of their bounds.
+    ValueError (ProtocolError included) for an unknown strategy, gait kind, robot or fitness, a bad option,
+    a budget without any limit, or trial settings out of their bounds.
     """
-    space = gait_space(gait_kind)
+    gait_space(gait_kind)  # names the known kinds if this one is unknown
+    robot = robot if isinstance(robot, RobotChoice) else choose_robot(robot, gait_kind)
+    space = robot.space
     chosen = make_strategy(strategy, space, seed, reevaluate=reevaluate, **options)
     for name, value in (("generations", generations), ("evaluations", evaluations)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
@@ -52,6 +60,7 @@ def new_config(
         raise ValueError(f"fitness must be one of {', '.join(CAMERA_HZ)}, got {fitness!r}")
     trial = {
         **DEFAULT_TRIAL,
+        "robot": robot.name,
         "course_m": course_m,
         "time_limit_s": time_limit_s,
         "camera_hz": CAMERA_HZ[fitness],
@@ -68,6 +77,8 @@ def new_config(
         "generations": generations,
         "evaluations": evaluations,
         "gait_kind": space.kind,
+        "gait_space": space.to_dict(),
+        "robots_dir": robot.profile_dir,
         "trial": trial,
         "hopeless_cut": bool(hopeless_cut),
         "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -83,6 +94,13 @@ def budget(config: Mapping[str, Any]) -> tuple[int | None, int | None]:
 def hopeless_cut(config: Mapping[str, Any]) -> bool:
     """Whether the run passes must_beat to agents (runs made before the option had no cut)."""
     return bool(config.get("hopeless_cut", False))
+
+
+def run_space(config: Mapping[str, Any]) -> GaitSpace:
+    """The gait space a run searches (runs made before robot profiles searched protocol's)."""
+    if config.get("gait_space") is not None:
+        return GaitSpace.from_dict(config["gait_space"])
+    return gait_space(config["gait_kind"])
 
 
 def trial_settings(config: Mapping[str, Any], seed: int, must_beat_m_s: float | None) -> TrialSettings:

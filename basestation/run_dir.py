@@ -32,7 +32,7 @@ from typing import Any
 
 from rich.table import Table
 
-from protocol import gait_space
+from protocol import GaitSpace, gait_space
 
 CONFIG, RESULTS, CHECKPOINT, EVENTS = "config.json", "results.jsonl", "checkpoint.json", "events.log"
 SUMMARY, BEST_GAIT, GENERATIONS_CSV, FITNESS_PNG = (
@@ -229,9 +229,11 @@ class RunDir:
         _write_atomic(target, _json_bytes(dict(summary), "summary"))
         return target
 
-    def write_best_gait(self, kind: str, params: Mapping[str, float], speed_m_s: float) -> Path:
-        """best_gait.json in the format `robot-agent trial --gait FILE` loads; params validated for kind."""
-        valid = gait_space(kind).validate(params)
+    def write_best_gait(self, space: GaitSpace | str, params: Mapping[str, float], speed_m_s: float) -> Path:
+        """best_gait.json in the format `robot-agent trial --gait FILE` loads; params validated in the
+        run's gait space (or protocol's space of a kind)."""
+        space = gait_space(space) if isinstance(space, str) else space
+        kind, valid = space.kind, space.validate(params)
         if (
             isinstance(speed_m_s, bool)
             or not isinstance(speed_m_s, int | float)

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import typer
 from rich.console import Console
 
-from protocol import LOCUS, ProtocolError, gait_space
+from protocol import LOCUS, GaitSpace, ProtocolError, gait_space
 from robot_agent.trial import TrialConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -20,9 +21,16 @@ def main() -> None:
     """Simulated robot agents for gaitevo."""
 
 
-def load_gait_file(path: Path, kind: str = LOCUS.kind) -> tuple[str, dict[str, float]]:
+ROBOT_HELP = "Robot: a profile name (built-in, $GAITEVO_ROBOTS, --robots-dir) or a profile path."
+ROBOTS_DIR_HELP = "Directory of robot profiles to look names up in (repeatable), after $GAITEVO_ROBOTS."
+
+
+def load_gait_file(
+    path: Path, kind: str = LOCUS.kind, spaces: Callable[[str], GaitSpace] = gait_space
+) -> tuple[str, dict[str, float]]:
     """(gait kind, parameters) from a gait JSON file: either {"params": {...}} with an optional "gait_kind"
-    (as in best_gait.json; default ``kind``) or a flat mapping of ``kind``'s parameters.
+    (as in best_gait.json; default ``kind``) or a flat mapping of ``kind``'s parameters, validated against
+    ``spaces(kind)`` (default protocol's, the ERS-7's; a robot's own: Robot.gait_space).
 
     Raises ProtocolError naming what is wrong (missing file, bad JSON, unknown kind, bad parameter).
     """
@@ -43,16 +51,19 @@ def load_gait_file(path: Path, kind: str = LOCUS.kind) -> tuple[str, dict[str, f
         if not isinstance(kind, str):
             raise ProtocolError(f"gait file {str(path)!r} has a gait_kind that is not a name: {kind!r}")
         data = data["params"]
-    return kind, gait_space(kind).validate(data)
+    return kind, spaces(kind).validate(data)
 
 
-def _gait(path: Path | None, kind: str | None) -> tuple[str, dict[str, float]]:
+def _gait(
+    path: Path | None, kind: str | None, spaces: Callable[[str], GaitSpace]
+) -> tuple[str, dict[str, float]]:
     """The trial's gait: the file's (of kind ``kind`` if given, which must agree with the file's
-    gait_kind), else the defaults of ``kind`` (locus if not given). ProtocolError if they disagree."""
+    gait_kind), else the defaults of ``kind`` (locus if not given) in the robot's ``spaces``. ProtocolError
+    if they disagree."""
     if path is None:
-        space = gait_space(kind or LOCUS.kind)
+        space = spaces(kind or LOCUS.kind)
         return space.kind, space.defaults
-    file_kind, params = load_gait_file(path, kind or LOCUS.kind)
+    file_kind, params = load_gait_file(path, kind or LOCUS.kind, spaces)
     if kind is not None and file_kind != kind:
         raise ProtocolError(f"gait file {str(path)!r} has gait_kind {file_kind!r}, but --kind is {kind!r}")
     return file_kind, params
@@ -64,6 +75,8 @@ def trial(
     kind: str | None = typer.Option(
         None, help="Gait kind: locus or cpg (default: the gait file's gait_kind, else locus)."
     ),
+    robot: str = typer.Option("ers7", help=ROBOT_HELP),
+    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
     seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
     video: Path | None = typer.Option(None, help="Write a video of the walk (.mp4 or .gif)."),
@@ -78,11 +91,11 @@ def trial(
         TrialConfig.time_limit_s, help="Longest walk before the trial is cut, s."
     ),
 ) -> None:
-    """Run one speed trial of a gait (a kind's hand-tuned default without --gait) and print the result."""
+    """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result."""
     from robot_agent.trial import Trial
+    from sim_field import load_profile
 
     try:
-        kind, params = _gait(gait, kind)
         config = TrialConfig(
             course_m=course_m,
             time_limit_s=time_limit_s,
@@ -92,12 +105,16 @@ def trial(
         for option, path in (("--video", video), ("--camera-video", camera_video)):
             if path is not None and path.suffix.lower() not in (".mp4", ".gif"):
                 raise ValueError(f"{option} must end in .mp4 or .gif, got {path.name!r}")
-    except (ProtocolError, ValueError) as exc:
-        err.print(f"[red]error:[/red] {exc}")
+        profile = load_profile(robot, robots_dir or ())
+        if profile.camera is None and config.camera_hz > 0:
+            raise ValueError(f"robot {profile.name!r} has no camera: use --measure true (no --camera-video)")
+        runner = Trial(config, robot=profile)
+        kind, params = _gait(gait, kind, runner.robot.gait_space)
+    except (ProtocolError, ValueError) as exc:  # WorldError included
+        err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(2) from None
     from robot_agent.video import CameraVideo, VideoRecorder
 
-    runner = Trial(config)
     hooks = []
     if video is not None:
         hooks.append(VideoRecorder(runner.world))
@@ -143,6 +160,7 @@ def run(
     pace: float = typer.Option(
         0.0, min=0.0, help="Walk at most this many times faster than real time (0: as fast as possible)."
     ),
+    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
     parent_pid: int | None = typer.Option(None, hidden=True, help="Exit when this parent process dies."),
 ) -> None:
     """Serve a base station's trials over Zenoh until stopped (SIGTERM or Ctrl-C exits cleanly)."""
@@ -167,10 +185,30 @@ def run(
     if parent_pid is not None:
         watch_parent(parent_pid, stop)
     try:
-        run_agent(settings, agent_id, stop, pace=pace)
+        run_agent(settings, agent_id, stop, pace=pace, robots_dirs=tuple(robots_dir or ()))
     except AgentError as exc:
         err.print(f"[red]error:[/red] {exc}", soft_wrap=True, highlight=False)
         raise typer.Exit(1) from None
+
+
+@app.command("gait-space")
+def gait_space_command(
+    robot: str = typer.Option("ers7", help=ROBOT_HELP),
+    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
+    gait: str = typer.Option(LOCUS.kind, help="Gait kind: locus or cpg."),
+) -> None:
+    """Print a robot's gait space as JSON: {"robot": name, "profile": path, "gait_space": {...}} (what
+    `basestation evolve --robot` searches; bounds scaled to the robot, see docs/robot_profiles.md)."""
+    from robot_agent.robot import load_robot
+    from sim_field import WorldError, load_profile
+
+    try:
+        profile = load_profile(robot, robots_dir or ())
+        space = load_robot(str(profile.path)).gait_space(gait)
+    except (ProtocolError, WorldError) as exc:
+        err.print(f"[red]error:[/red] {exc}", highlight=False)
+        raise typer.Exit(2) from None
+    print(json.dumps({"robot": profile.name, "profile": str(profile.path), "gait_space": space.to_dict()}))
 
 
 @app.command("cpg-figures")

@@ -28,7 +28,6 @@ ACTUATORS = ("position", "motor")
 STANDING = ("front_x_m", "rear_x_m", "front_y_m", "rear_y_m", "front_height_m", "rear_height_m")
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]{1,64}")  # protocol's ID: a profile's name travels in messages
 _KEYS = {
-    "name",
     "mjcf",
     "imu_body",
     "camera",
@@ -56,7 +55,7 @@ class LegSpec:
 class RobotProfile:
     """A validated profile. Paths absolute; angles in rad, lengths in m, gains in N m/rad and N m s/rad."""
 
-    name: str
+    name: str  # the file's stem: what TrialSettings.robot carries and agents look up as NAME.toml
     path: Path
     mjcf: Path
     legs: dict[str, LegSpec]  # in LEGS order
@@ -131,9 +130,11 @@ def _parse(data: dict[str, Any], path: Path, where: str) -> RobotProfile:
     unknown = sorted(set(data) - _KEYS)
     if unknown:
         raise ProfileError(f"{where}: unknown key {unknown[0]!r}; known: {', '.join(sorted(_KEYS))}")
-    name = data.get("name", path.stem)
-    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
-        raise ProfileError(f"{where}: name must be 1-64 characters of A-Z a-z 0-9 _ . -, got {name!r}")
+    name = path.stem  # the name agents look it up by: NAME.toml
+    if not NAME_PATTERN.fullmatch(name):
+        raise ProfileError(
+            f"{where}: its file name (the robot's name) must be 1-64 characters of A-Z a-z 0-9 _ . -"
+        )
     mjcf = (path.parent / _text(data, "mjcf", where)).resolve()
     if not mjcf.is_file():
         raise ProfileError(f"{where}: its MJCF file {str(mjcf)!r} does not exist")

@@ -2,10 +2,13 @@
 agent's PD loop. It stands, walks its derived default gait without falling, and a stance out of reach is
 refused."""
 
+import json
+import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import BIN, read_records
 
 from robot_agent.robot import load_robot
 from robot_agent.trial import Trial, TrialConfig
@@ -52,3 +55,29 @@ def test_a_stance_out_of_reach_is_refused(tmp_path):
     with pytest.raises(ProfileError, match=r"tall.toml'.*leg lf cannot reach its standing pose.*mm away"):
         load_robot(str(path))
     assert build_world(str(path), field=False)  # the model itself is fine
+
+
+def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(tmp_path, procs):
+    """`basestation evolve --robot PATH`: the space comes from its profile, local agents find it by name."""
+    run_dir = tmp_path / "run"
+    args = ["--robot", str(BIGDOG), "--fitness", "true", "--generations", "2", "--population", "4"]
+    proc = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
+    assert procs.wait(proc, 60) == 0, procs.log("basestation")
+    config = json.loads((run_dir / "config.json").read_text())
+    assert config["trial"]["robot"] == "bigdog" and config["robots_dir"] == str(BIGDOG.parent)
+    stride = next(p for p in config["gait_space"]["parameters"] if p["name"] == "stride_m")
+    assert stride["high"] == pytest.approx(0.12 * 0.44 / 0.1495, rel=1e-3)
+    records = read_records(run_dir)
+    assert len(records) == 6 and all(r["outcome"] == "result" for r in records)
+    default = next(r for r in records if r["candidate_id"] == "g000-c00")
+    assert default["true_speed_m_s"] > 0.15 and not default["fell"]  # the derived default gait walks
+    gait = ["--gait", str(run_dir / "best_gait.json")]
+    replay = subprocess.run(
+        [str(BIN / "robot-agent"), "trial", "--robot", str(BIGDOG), "--measure", "true", "--json", *gait],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert replay.returncode == 0, replay.stderr
+    assert json.loads(replay.stdout)["true_speed_m_s"] > 0.1

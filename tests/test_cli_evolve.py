@@ -40,6 +40,8 @@ def test_strategies_lists_every_strategy_and_option():
         (["--gait", "hexapod"], "unknown gait kind 'hexapod'"),
         (["--fitness", "guess"], "fitness must be one of true, vision"),
         (["--course-m", "20"], "course_m"),
+        (["--robot", "nope"], "unknown robot 'nope': no nope.toml in"),
+        (["--robot", "missing/robot.toml"], "robot profile 'missing/robot.toml' does not exist"),
     ],
 )
 def test_bad_evolve_options_exit_2_with_a_message(tmp_path, args, message):

@@ -17,7 +17,7 @@ def test_the_ers7_model_file_is_what_its_generator_writes():
 
 
 def test_names_resolve_built_in_then_search_path_then_paths(tmp_path, monkeypatch):
-    (tmp_path / "mine.toml").write_text(_ers7_variant('name = "ers7"', 'name = "mine"'))
+    (tmp_path / "mine.toml").write_text(_ers7_variant("[gait]", "[gait]"))
     assert "mine" not in robot_names()
     monkeypatch.setenv("GAITEVO_ROBOTS", str(tmp_path))
     assert robot_names()[:2] == ("ers7", "mine")
@@ -33,10 +33,17 @@ def _ers7_variant(old: str, new: str) -> str:
     return text.replace('mjcf = "ers7.xml"', f'mjcf = "{BUILTIN_DIR / "ers7.xml"}"')
 
 
-def _write(tmp_path: Path, text: str) -> str:
-    path = tmp_path / "robot.toml"
+def _write(tmp_path: Path, text: str, name: str = "robot") -> str:
+    path = tmp_path / f"{name}.toml"
     path.write_text(text)
     return str(path)
+
+
+def test_a_profile_is_named_by_its_file(tmp_path):
+    with pytest.raises(ProfileError, match=r"its file name \(the robot's name\) must be 1-64 characters"):
+        load_profile(
+            _write(tmp_path, ERS7_TOML.replace('"ers7.xml"', f'"{BUILTIN_DIR / "ers7.xml"}"'), "my robot")
+        )
 
 
 @pytest.mark.parametrize(
@@ -48,7 +55,7 @@ def _write(tmp_path: Path, text: str) -> str:
         ("[legs.rh]", "[legs.rr]", r"\[legs\] must have exactly lf, rf, lh, rh"),
         ('"rh_j2", "rh_j3"]', '"rh_j2"]', "legs.rh.joints must list three joint names"),
         ("front_x_m = 0.02", "front_x_m = 'forward'", "standing.front_x_m must be a finite number"),
-        ('name = "ers7"', 'name = "my robot"', "name must be 1-64 characters"),
+        ('mjcf = "ers7.xml"', 'name = "mine"\nmjcf = "ers7.xml"', "unknown key 'name'"),
         ("[gait]", "[gaits]", "unknown key 'gaits'"),
     ],
 )
