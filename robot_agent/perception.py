@@ -16,7 +16,6 @@ from robot_agent import vision
 from robot_agent.localisation import PoseFilter, wrap
 from sim_field import Sensors
 from sim_field.camera import HeadCamera
-from sim_field.ers7 import HEAD_PAN_LIMIT_DEG, HEAD_TILT_LIMIT_DEG
 
 CAMERA_HEIGHT_M = 0.22  # about where the camera sits above the carpet while walking
 LANDMARK_CENTRE_HEIGHT_M = {"beacon": 0.30, "goal": 0.16}  # what the head aims at
@@ -32,8 +31,11 @@ class HeadController:
     visited in order of bearing, so the head sweeps between them like an Aibo's does while it walks.
     """
 
-    def __init__(self, landmarks: dict[str, tuple[float, float]]) -> None:
+    def __init__(
+        self, landmarks: dict[str, tuple[float, float]], head_low: np.ndarray, head_high: np.ndarray
+    ) -> None:
         self.landmarks = landmarks
+        self.head_low, self.head_high = head_low, head_high  # neck tilt, pan, head tilt limits, rad
         self._index = -1
         self._next_switch_s = 0.0
         self.target: str | None = None
@@ -56,8 +58,7 @@ class HeadController:
         bearing, self.target, distance = visible[self._index % len(visible)]
         height = LANDMARK_CENTRE_HEIGHT_M["beacon" if self.target.startswith("beacon") else "goal"]
         tilt = math.atan2(height - CAMERA_HEIGHT_M, distance)
-        pan_lim, tilt_lim = np.radians(HEAD_PAN_LIMIT_DEG), np.radians(HEAD_TILT_LIMIT_DEG)
-        return np.array([0.0, np.clip(bearing, *pan_lim), np.clip(tilt, *tilt_lim)])
+        return np.clip(np.array([0.0, bearing, tilt]), self.head_low, self.head_high)
 
 
 class FallDetector:
@@ -113,9 +114,9 @@ class Perception:
     ) -> None:
         self.landmarks = vision.landmark_positions()
         self.filter = PoseFilter(self.landmarks, start_pose, start_sd)
-        self.head = HeadController(self.landmarks)
+        self.head = HeadController(self.landmarks, camera.world.head_low, camera.world.head_high)
         self.camera = camera
-        self.camera_model = vision.CameraModel()
+        self.camera_model = vision.CameraModel(camera.world)
         self.camera_every = camera_every
         self.keep_frames = keep_frames
         self.sightings: list[Sighting] = []

@@ -149,9 +149,10 @@ class Trial:
         """
         started = time.perf_counter()
         cfg = self.config
-        if cfg.camera_hz > 0 and self.world.camera is None:
+        if cfg.camera_hz > 0 and (self.world.camera is None or self.robot.head_low.size != 3):
             raise ValueError(
-                f"robot {self.robot.name!r} has no camera: walk it with measure 'true', camera 0 Hz"
+                f"robot {self.robot.name!r} has no camera on a pan-tilt head (its profile's camera and "
+                "head_joints): walk it with measure 'true' and the camera off"
             )
         engine = make_engine(kind, params, self.robot)
         world, scale = self.world, self.robot.scale

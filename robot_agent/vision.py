@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from sim_field import ers7, field
+from sim_field import World, ers7, field
 
 # Colour classes of the table.
 UNKNOWN, CARPET, WHITE, YELLOW, SKYBLUE, PINK, ORANGE = range(7)
@@ -40,7 +40,6 @@ BEACON_COLOURED_HEIGHT_M = 2 * field.BEACON_BAND_HEIGHT  # the two bands: what t
 GOAL_HEIGHT_M = field.GOAL_HEIGHT + field.GOAL_WALL  # walls plus crossbar
 
 UP = np.array([0.0, 0.0, 1.0])  # the body's z axis: the vertical when the body is level
-FOCAL_PX = (ers7.CAMERA_HEIGHT / 2) / math.tan(math.radians(ers7.CAMERA_FOVY_DEG) / 2)
 
 
 def _build_table() -> np.ndarray:
@@ -170,45 +169,33 @@ def _touches_edge(blob: Blob, shape: tuple[int, int]) -> bool:
 
 
 class CameraModel:
-    """Pixel rays of the ERS-7 head camera and their direction in the body frame from the head joints."""
+    """Pixel rays of a robot's head camera and their direction in the body frame from the head joints, from
+    the robot's own model (World.camera_in_body): 208 x 160 pixels (HeadCamera's) over the camera's fovy."""
 
-    def __init__(self) -> None:
+    def __init__(self, world: World) -> None:
+        self.world = world
         self.cx = ers7.CAMERA_WIDTH / 2
         self.cy = ers7.CAMERA_HEIGHT / 2
+        fovy = world.model.cam_fovy[world.model.camera(world.camera).id]
+        self.focal_px = self.cy / math.tan(math.radians(fovy) / 2)
 
-    @staticmethod
-    def camera_in_body(head_joints_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def camera_in_body(self, head_joints_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Camera position (3,), m, and rotation (3, 3) (columns: camera x right, y up, z backwards) in the
-        body frame, by forward kinematics of the neck tilt, pan and head tilt joints."""
-        tilt1, pan, tilt2 = (float(v) for v in head_joints_rad)
-
-        def rot_y(a: float) -> np.ndarray:  # rotation about -y by a (the tilt joints' axis)
-            c, s = math.cos(a), math.sin(a)
-            return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-
-        c, s = math.cos(pan), math.sin(pan)
-        rot_pan = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        r_neck = rot_y(tilt1)
-        r_head = r_neck @ rot_pan @ rot_y(tilt2)
-        pos = (
-            np.array(ers7.NECK_POS)
-            + r_neck @ np.array(ers7.PAN_OFFSET)
-            + r_head @ np.array(ers7.CAMERA_OFFSET)
-        )
-        cam_axes = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # xyaxes="0 -1 0 0 0 1"
-        return pos, r_head @ cam_axes
+        body frame, by forward kinematics of the head joints."""
+        return self.world.camera_in_body(head_joints_rad)
 
     def ray(self, column: float, row: float, rotation: np.ndarray) -> np.ndarray:
         """Unit direction (3,) in the body frame of pixel position (column, row) (0.5 = middle of the first
         pixel), for the camera rotation that ``camera_in_body`` gives."""
-        d = rotation @ np.array([(column - self.cx) / FOCAL_PX, -(row - self.cy) / FOCAL_PX, -1.0])
+        f = self.focal_px
+        d = rotation @ np.array([(column - self.cx) / f, -(row - self.cy) / f, -1.0])
         return d / np.linalg.norm(d)
 
 
 def observe(
     frame: np.ndarray,
     head_joints_rad: np.ndarray,
-    camera: CameraModel | None = None,
+    camera: CameraModel,
     up: np.ndarray = UP,
 ) -> list[Observation]:
     """Every goal and beacon recognised in one RGB frame, as bearing and distance observations.
@@ -221,7 +208,6 @@ def observe(
     goal seen behind a beacon does not pass for one. The largest region of one goal colour alone is that
     goal. Landmarks cut by the image border are skipped: their size and centre would lie.
     """
-    camera = camera or CameraModel()
     classes = segment(frame)
     observations: list[Observation] = []
     goals: dict[int, Blob] = {}

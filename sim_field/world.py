@@ -221,6 +221,7 @@ class World:
         self.root_body = model.body(profile.imu_body).id
         self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
         self.camera = profile.camera
+        self._scratch: mujoco.MjData | None = None  # for camera_in_body
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
     def _actuators(self, joints, kind: str) -> tuple[np.ndarray, np.ndarray]:
@@ -304,6 +305,22 @@ class World:
                 )
             )
         return out
+
+    def camera_in_body(self, head_joints_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The camera's position (3,), m, and axes (3, 3) (columns: x right, y up, z backwards) in the root
+        body's frame with the head joints at these angles: the robot's own model of where it looks from
+        (a scratch MjData; the world's state is untouched)."""
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(self.model)
+            r = self._root_qpos
+            self._scratch.qpos[r : r + 7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        d = self._scratch
+        d.qpos[self._head_qpos] = head_joints_rad
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+        mujoco.mj_camlight(self.model, d)  # cameras are placed after the bodies
+        cam = self.model.camera(self.camera).id
+        return d.cam_xpos[cam].copy(), d.cam_xmat[cam].reshape(3, 3).copy()
 
     def _check_chain(self, leg: str, joints: list[int]) -> None:
         """ProfileError unless each joint of the leg is on the path from the previous one to the foot."""

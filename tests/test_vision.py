@@ -57,7 +57,7 @@ def test_camera_model_matches_the_simulated_camera(scene):
         cam = world.model.camera("head_camera").id
         pos = torso_rot.T @ (world.data.cam_xpos[cam] - world.data.xpos[world.model.body("torso").id])
         rot = torso_rot.T @ world.data.cam_xmat[cam].reshape(3, 3)
-        model_pos, model_rot = vision.CameraModel.camera_in_body(head)
+        model_pos, model_rot = vision.CameraModel(world).camera_in_body(head)
         np.testing.assert_allclose(model_pos, pos, atol=1e-9)
         np.testing.assert_allclose(model_rot, rot, atol=1e-9)
 
@@ -71,7 +71,7 @@ def test_beacons_are_identified_with_bearing_and_distance(scene, beacon, distanc
     x, y = beacon.x + distance * math.sin(angle), beacon.y + inward * distance * math.cos(angle)
     yaw = math.atan2(beacon.y - y, beacon.x - x) + rng.uniform(-0.25, 0.25)
     frame, head, pose = _view(scene, x, y, yaw, head=(0.0, rng.uniform(-0.2, 0.2), 0.1))
-    seen = {o.landmark: o for o in vision.observe(frame, head)}
+    seen = {o.landmark: o for o in vision.observe(frame, head, vision.CameraModel(scene[0]))}
     assert beacon.name in seen, sorted(seen)
     bearing, true_distance = _truth(pose, beacon.x, beacon.y)
     assert abs(math.degrees(seen[beacon.name].bearing_rad - bearing)) < 2.0
@@ -82,7 +82,7 @@ def test_beacons_are_identified_with_bearing_and_distance(scene, beacon, distanc
 def test_goals_are_identified_with_their_bearing(scene, goal):
     gx, _ = field.GOALS[goal]
     frame, head, pose = _view(scene, gx * 0.3, 0.4, math.atan2(-0.4, gx * 0.7) + 0.1)
-    seen = {o.landmark: o for o in vision.observe(frame, head)}
+    seen = {o.landmark: o for o in vision.observe(frame, head, vision.CameraModel(scene[0]))}
     lx, ly = vision.landmark_positions()[f"goal_{goal}"]
     bearing, distance = _truth(pose, lx, ly)
     assert f"goal_{goal}" in seen and not any(name.startswith("beacon") for name in seen)
@@ -92,4 +92,4 @@ def test_goals_are_identified_with_their_bearing(scene, goal):
 
 def test_nothing_is_seen_looking_at_bare_carpet(scene):
     frame, head, _ = _view(scene, 0.0, 0.0, 0.0, head=(-1.2, 0.0, 0.0))
-    assert vision.observe(frame, head) == []
+    assert vision.observe(frame, head, vision.CameraModel(scene[0])) == []
