@@ -248,6 +248,11 @@ class World:
                     f"{where}: the actuator of joint {joint.name!r} is not a {kind} actuator "
                     f"(a <{'position' if kind == 'position' else 'motor'}> element)"
                 )
+            if kind == "motor" and not (m.actuator_ctrllimited[a] or m.actuator_forcelimited[a]):
+                raise ProfileError(
+                    f"{where}: the motor of joint {joint.name!r} has no torque limit: give it a ctrlrange "
+                    "or forcerange (check that its default class applies: actuators take no childclass)"
+                )
             ids.append(a)
             gears.append(m.actuator_gear[a, 0])
         return np.array(ids, dtype=int), np.array(gears)

@@ -81,3 +81,12 @@ def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(t
     )
     assert replay.returncode == 0, replay.stderr
     assert json.loads(replay.stdout)["true_speed_m_s"] > 0.1
+
+
+def test_a_motor_without_a_torque_limit_is_refused(tmp_path):
+    (tmp_path / "bigdog.xml").write_text(
+        (BIGDOG.parent / "bigdog.xml").read_text().replace(' class="bigdog"/>', "/>")
+    )
+    (tmp_path / "loose.toml").write_text(BIGDOG.read_text())
+    with pytest.raises(ProfileError, match="the motor of joint 'lf_abduction' has no torque limit"):
+        build_world(str(tmp_path / "loose.toml"), field=False)

@@ -74,17 +74,17 @@
     </body>
   </worldbody>
   <actuator>
-    <motor name="lf_abduction" joint="lf_abduction"/>
-    <motor name="lf_thigh" joint="lf_thigh"/>
-    <motor name="lf_knee" joint="lf_knee"/>
-    <motor name="rf_abduction" joint="rf_abduction"/>
-    <motor name="rf_thigh" joint="rf_thigh"/>
-    <motor name="rf_knee" joint="rf_knee"/>
-    <motor name="lh_abduction" joint="lh_abduction"/>
-    <motor name="lh_thigh" joint="lh_thigh"/>
-    <motor name="lh_knee" joint="lh_knee"/>
-    <motor name="rh_abduction" joint="rh_abduction"/>
-    <motor name="rh_thigh" joint="rh_thigh"/>
-    <motor name="rh_knee" joint="rh_knee"/>
+    <motor name="lf_abduction" joint="lf_abduction" class="bigdog"/>
+    <motor name="lf_thigh" joint="lf_thigh" class="bigdog"/>
+    <motor name="lf_knee" joint="lf_knee" class="bigdog"/>
+    <motor name="rf_abduction" joint="rf_abduction" class="bigdog"/>
+    <motor name="rf_thigh" joint="rf_thigh" class="bigdog"/>
+    <motor name="rf_knee" joint="rf_knee" class="bigdog"/>
+    <motor name="lh_abduction" joint="lh_abduction" class="bigdog"/>
+    <motor name="lh_thigh" joint="lh_thigh" class="bigdog"/>
+    <motor name="lh_knee" joint="lh_knee" class="bigdog"/>
+    <motor name="rh_abduction" joint="rh_abduction" class="bigdog"/>
+    <motor name="rh_thigh" joint="rh_thigh" class="bigdog"/>
+    <motor name="rh_knee" joint="rh_knee" class="bigdog"/>
   </actuator>
 </mujoco>
