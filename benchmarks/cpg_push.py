@@ -25,7 +25,7 @@ import numpy as np
 from protocol import gait_space
 from robot_agent.cpg import contact_phase as cp
 from robot_agent.trial import Trial, TrialConfig
-from sim_field.ers7 import LEGS
+from sim_field import LEGS
 
 TOLERANCE_RAD = math.pi / 4  # an eighth of a cycle: twice the contact timing jitter of an undisturbed walk
 REFERENCE_S = 2.0  # the phase relation before the push is the mean over this long
