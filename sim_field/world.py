@@ -9,25 +9,17 @@ from __future__ import annotations
 
 import itertools
 import math
-import warnings
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from sim_field import field as field_mjcf
+from sim_field.compose import compose
 from sim_field.errors import ProfileError, WorldError
 from sim_field.profile import LEGS, RobotProfile, load_profile
 
-# Contact: one softness for every contact, chosen once (time constant 10 ms, critically damped). It changes
-# the speed of a gait by several cm/s (FACTS.md), so it is fixed here, set on every geom of every robot, and
-# covered by the calibration test.
-CONTACT_SOLREF = (0.01, 1.0)
 ACCEL_NOISE_M_S2 = 0.05  # standard deviation of accelerometer noise, m/s^2
 GYRO_NOISE_RAD_S = 0.005  # standard deviation of gyro noise, rad/s
-TOUCH_SITE_SCALE = 1.25  # a foot geom's touch site is this much larger than the geom
-BUILD_HEIGHT_M = 0.15  # torso height at build time (World.place puts the robot where it belongs)
 
 
 @dataclass(frozen=True)
@@ -35,8 +27,8 @@ class Sensors:
     """One reading of what the robot itself senses: joints (rad), IMU (m/s^2, rad/s), paw switches."""
 
     time_s: float
-    leg_joints_rad: np.ndarray  # (4, 3): legs lf, rf, lh, rh; joints j1, j2, j3
-    head_joints_rad: np.ndarray  # (3,): neck tilt, head pan, head tilt
+    leg_joints_rad: np.ndarray  # (4, 3): legs lf, rf, lh, rh; each leg's joints in its profile's order
+    head_joints_rad: np.ndarray  # (3,): neck tilt, head pan, head tilt ((0,) for a robot without a head)
     accelerometer_m_s2: np.ndarray  # (3,) in the body frame, gravity included (reads +9.81 z standing)
     gyro_rad_s: np.ndarray  # (3,) in the body frame
     foot_contact: np.ndarray  # (4,) bool
@@ -51,132 +43,6 @@ class TruePose:
     z_m: float
     yaw_rad: float
     up_z: float  # z component of the torso's up axis: 1 upright, 0 on its side, -1 upside down
-
-
-def _field_mjcf(timestep: float, with_field: bool, ball: bool) -> str:
-    """The world without a robot: options, rendering settings, the field (or a bare carpet)."""
-    world = (
-        field_mjcf.field_body(ball=ball)
-        if with_field
-        else ('<geom name="carpet" type="plane" size="3 2 0.05" material="carpet" condim="3"/>')
-    )
-    return f"""
-<mujoco model="gaitevo">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="{timestep}" integrator="implicitfast"/>
-  <visual>
-    <quality shadowsize="0" offsamples="0"/>
-    <headlight ambient="0.55 0.55 0.55" diffuse="0.45 0.45 0.45" specular="0 0 0"/>
-    <global offwidth="640" offheight="480"/>
-    <map znear="0.01" zfar="40"/>
-  </visual>
-  <asset>{field_mjcf.field_assets()}</asset>
-  <default>
-    <geom solref="{CONTACT_SOLREF[0]} {CONTACT_SOLREF[1]}"/>
-  </default>
-  <worldbody>
-    {world}
-  </worldbody>
-</mujoco>"""
-
-
-def _names(elements) -> str:
-    named = sorted(e.name for e in elements if e.name and e.name != "world")
-    return ", ".join(named) if named else "none"
-
-
-def _check_names(spec: mujoco.MjSpec, profile: RobotProfile) -> None:
-    """ProfileError naming the first joint, site, geom, body or camera the profile names and the MJCF lacks,
-    with the names of that kind the MJCF has."""
-    wanted = [("body", "imu_body", profile.imu_body, spec.body, spec.bodies)]
-    for leg, spec_leg in profile.legs.items():
-        wanted += [("joint", f"legs.{leg}.joints", j, spec.joint, spec.joints) for j in spec_leg.joints]
-        if spec_leg.foot_geom is not None:
-            wanted.append(("geom", f"legs.{leg}.foot_geom", spec_leg.foot_geom, spec.geom, spec.geoms))
-        else:
-            wanted.append(("site", f"legs.{leg}.foot_site", spec_leg.foot_site, spec.site, spec.sites))
-    wanted += [("joint", "head_joints", j, spec.joint, spec.joints) for j in profile.head_joints]
-    wanted += [("joint", "limits_deg", j, spec.joint, spec.joints) for j in profile.limits_rad]
-    if profile.camera is not None:
-        wanted.append(("camera", "camera", profile.camera, spec.camera, spec.cameras))
-    for kind, key, name, find, every in wanted:
-        if find(name) is None:
-            raise ProfileError(
-                f"{profile.where()}: {key} names {kind} {name!r}, which {str(profile.mjcf)!r} does not have; "
-                f"its {'bodies' if kind == 'body' else kind + 's'}: {_names(every)}"
-            )
-
-
-def _robot_spec(profile: RobotProfile) -> mujoco.MjSpec:
-    """The robot's MJCF with a touch site per foot and an IMU site, checked against its profile."""
-    try:
-        spec = mujoco.MjSpec.from_file(str(profile.mjcf))
-    except ValueError as exc:
-        raise ProfileError(f"{profile.where()}: cannot read its MJCF {str(profile.mjcf)!r}: {exc}") from None
-    _check_names(spec, profile)
-    root = spec.body(profile.imu_body)
-    if root.parent.name != "world" or [j.type for j in root.joints] != [mujoco.mjtJoint.mjJNT_FREE]:
-        raise ProfileError(
-            f"{profile.where()}: imu_body {profile.imu_body!r} must be the robot's free-floating root body "
-            "(a child of the worldbody with a <freejoint/>)"
-        )
-    for geom in spec.geoms:
-        geom.solref = CONTACT_SOLREF
-    root.add_site(name="imu", size=[0.005] * 3, rgba=[0, 0, 0, 0])
-    for leg, spec_leg in profile.legs.items():
-        if spec_leg.foot_geom is not None:
-            geom = spec.geom(spec_leg.foot_geom)
-            if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
-                raise ProfileError(
-                    f"{profile.where()}: legs.{leg}.foot_geom {geom.name!r} is not a sphere; "
-                    "name a foot_site (with foot_radius_m) instead"
-                )
-            size = [TOUCH_SITE_SCALE * geom.size[0]] * 3
-            geom.parent.add_site(name=f"{leg}_touch", pos=geom.pos, size=size, rgba=[0, 0, 0, 0])
-    return spec
-
-
-def _compose(profile: RobotProfile, timestep: float, with_field: bool, ball: bool, pose) -> mujoco.MjModel:
-    """The field with the robot attached at pose (x m, y m, yaw rad), sensors added, compiled."""
-    world = mujoco.MjSpec.from_string(_field_mjcf(timestep, with_field, ball))
-    robot = _robot_spec(profile)
-    x, y, yaw = pose
-    frame = world.worldbody.add_frame(
-        pos=[x, y, BUILD_HEIGHT_M], quat=[math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
-    )
-    with _quiet_mujoco():  # an empty prefix keeps the profile's names (MuJoCo warns it cannot save them)
-        frame.attach_body(robot.body(profile.imu_body), "", "")
-        for name, kind in (("accelerometer", "accelerometer"), ("gyro", "gyro")):
-            world.add_sensor(
-                name=name,
-                type=getattr(mujoco.mjtSensor, f"mjSENS_{kind.upper()}"),
-                objtype=mujoco.mjtObj.mjOBJ_SITE,
-                objname="imu",
-            )
-        for leg, spec_leg in profile.legs.items():
-            site = f"{leg}_touch" if spec_leg.foot_geom is not None else spec_leg.foot_site
-            world.add_sensor(
-                name=f"{leg}_touch",
-                type=mujoco.mjtSensor.mjSENS_TOUCH,
-                objtype=mujoco.mjtObj.mjOBJ_SITE,
-                objname=site,
-            )
-        try:
-            return world.compile()
-        except ValueError as exc:
-            raise ProfileError(f"{profile.where()}: the robot does not compile on the field: {exc}") from None
-
-
-@contextmanager
-def _quiet_mujoco():
-    """Silence MuJoCo's warnings (C and Python) for the duration."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        mujoco.set_mju_user_warning(lambda _message: None)
-        try:
-            yield
-        finally:
-            mujoco.set_mju_user_warning(None)
 
 
 @dataclass(frozen=True)
@@ -435,4 +301,4 @@ def build_world(
     if not 0.0005 <= timestep <= 0.005:
         raise WorldError(f"timestep must be in [0.0005, 0.005] s, got {timestep}")
     profile = load_profile(robot)
-    return World(_compose(profile, timestep, field, ball, robot_pose), seed, profile)
+    return World(compose(profile, timestep, field, ball, robot_pose), seed, profile)
