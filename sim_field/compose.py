@@ -118,10 +118,10 @@ def compose(profile: RobotProfile, timestep: float, with_field: bool, ball: bool
     )
     with _quiet_mujoco():  # an empty prefix keeps the profile's names (MuJoCo warns it cannot save them)
         frame.attach_body(robot.body(profile.imu_body), "", "")
-        for name, kind in (("accelerometer", "accelerometer"), ("gyro", "gyro")):
+        for name in ("accelerometer", "gyro"):
             world.add_sensor(
                 name=name,
-                type=getattr(mujoco.mjtSensor, f"mjSENS_{kind.upper()}"),
+                type=getattr(mujoco.mjtSensor, f"mjSENS_{name.upper()}"),
                 objtype=mujoco.mjtObj.mjOBJ_SITE,
                 objname="imu",
             )
@@ -142,10 +142,11 @@ def compose(profile: RobotProfile, timestep: float, with_field: bool, ball: bool
 @contextmanager
 def _quiet_mujoco():
     """Silence MuJoCo's warnings (C and Python) for the duration."""
+    previous = mujoco.get_mju_user_warning()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         mujoco.set_mju_user_warning(lambda _message: None)
         try:
             yield
         finally:
-            mujoco.set_mju_user_warning(None)
+            mujoco.set_mju_user_warning(previous)

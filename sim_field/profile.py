@@ -68,7 +68,7 @@ class RobotProfile:
     kd: float = 0.0
     limits_rad: dict[str, tuple[float, float]] = field(default_factory=dict)  # servo limits by joint
     gait_scale: float | None = None  # length scale relative to the ERS-7 (None: from the leg length)
-    gait_bounds: dict[str, dict[str, tuple[float, ...]]] = field(default_factory=dict)  # kind -> name ->
+    gait_bounds: dict[str, dict[str, tuple[float, ...]]] = field(default_factory=dict)  # kind: name: bounds
 
     def where(self) -> str:
         """How errors name the profile."""

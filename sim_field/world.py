@@ -79,13 +79,15 @@ class World:
         self._head_qpos = np.array([j.qposadr[0] for j in head_joints], dtype=int)
         self._leg_act, self._leg_gear = self._actuators(leg_joints, profile.actuator)
         self._head_act, _ = self._actuators(head_joints, "position")
-        self.leg_low, self.leg_high = self._limits(leg_joints)
+        self.leg_low, self.leg_high = (a.reshape(4, 3) for a in self._limits(leg_joints))
         self.head_low, self.head_high = self._limits(head_joints)
         self._accel = self._sensor_slice("accelerometer")
         self._gyro = self._sensor_slice("gyro")
         self._touch = np.array([self._sensor_slice(f"{leg}_touch").start for leg in LEGS])
         self.root_body = model.body(profile.imu_body).id
         self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
+        for leg in LEGS:
+            self._check_chain(leg, [model.joint(j).id for j in profile.legs[leg].joints])
         self.camera = profile.camera
         self._scratch: mujoco.MjData | None = None  # for camera_in_body
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
@@ -124,21 +126,17 @@ class World:
         return np.array(ids, dtype=int), np.array(gears)
 
     def _limits(self, joints) -> tuple[np.ndarray, np.ndarray]:
-        """Servo limits (rad) of the joints: the profile's, else the model's joint range."""
-        low, high = [], []
+        """Servo limits (rad) of the joints, (n,) each: the profile's, else the model's joint range."""
+        limits = []
         for joint in joints:
-            limits = self.profile.limits_rad.get(joint.name)
-            if limits is None:
-                if not self.model.jnt_limited[joint.id]:
-                    raise ProfileError(
-                        f"{self.profile.where()}: joint {joint.name!r} has no range in the model; "
-                        "give it one there or in [limits_deg]"
-                    )
-                limits = tuple(self.model.jnt_range[joint.id])
-            low.append(limits[0])
-            high.append(limits[1])
-        shape = (4, 3) if len(joints) == 12 else (len(joints),)
-        return np.array(low).reshape(shape), np.array(high).reshape(shape)
+            given = self.profile.limits_rad.get(joint.name)
+            if given is None and not self.model.jnt_limited[joint.id]:
+                raise ProfileError(
+                    f"{self.profile.where()}: joint {joint.name!r} has no range in the model; "
+                    "give it one there or in [limits_deg]"
+                )
+            limits.append(given or tuple(self.model.jnt_range[joint.id]))
+        return np.array([lim[0] for lim in limits]), np.array([lim[1] for lim in limits])
 
     def _sensor_slice(self, name: str) -> slice:
         s = self.model.sensor(name)
@@ -159,7 +157,6 @@ class World:
         for i, leg in enumerate(LEGS):
             spec_leg = self.profile.legs[leg]
             joints = [m.joint(j).id for j in spec_leg.joints]
-            self._check_chain(leg, joints)
             if spec_leg.foot_geom is not None:
                 foot = d.geom(spec_leg.foot_geom).xpos.copy()
                 radius = float(m.geom(spec_leg.foot_geom).size[0])

@@ -90,4 +90,4 @@ def test_malformed_profiles_are_refused(tmp_path, old, new, message):
 def test_profiles_naming_what_the_model_lacks_are_refused(tmp_path, old, new, message):
     path = _write(tmp_path, _ers7_variant(old, new))
     with pytest.raises(ProfileError, match=f"robot profile '{path}'.*{message}"):
-        build_world(path, field=False).leg_frames()
+        build_world(path, field=False)
