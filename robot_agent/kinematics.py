@@ -10,11 +10,13 @@ reference angle rotates everything below it about its axis, so (the product-of-e
 whatever the order and directions of the axes. Column i of the Jacobian is w_i' x (p - r_i'), with the
 axis and anchor carried along by the rotations of the joints above it. ``inverse`` runs damped Newton
 steps from a seed (the standing pose's solution, so every target lands on the standing pose's branch: the
-knee bends the same way), clipping to the joint limits after every step; a target beyond reach ends at the
-nearest reachable point (as a real walk engine clamps it), and ``inverse`` reports how far that is.
+knee bends the same way) within the joint limits (a joint whose step would cross its limit is held there
+and the others take the step again); a target beyond reach ends at the nearest reachable point (as a real
+walk engine clamps it), and ``inverse`` reports how far that is.
 
-Cost: about 20 numpy operations on (n, 3) arrays per iteration and usually under 10 iterations, so a whole
-trial's targets (4 legs x 1900 control steps) take a few tens of milliseconds, once, at start().
+Cost: about 20 numpy operations on (n, 3) arrays per iteration, and about 5 iterations to 1e-10 m for
+targets along a gait; the locus engine solves about 400 targets per leg per trial (one period's table and
+the ramp-in), some 20 ms, once, at start().
 """
 
 from __future__ import annotations
