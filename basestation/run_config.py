@@ -1,11 +1,14 @@
 """A run's config.json: strategy, budget, gait kind and trial settings, validated when the run is created.
 
-Keys (older runs lack the later ones; ``budget``, ``trial_settings`` and ``hopeless_cut`` read them with the
-values those runs had): ``strategy``, ``strategy_options`` (every option, defaults filled in), ``reevaluate``
-(k survivors re-measured per generation, 0: off), ``seed``, ``generations`` and ``evaluations`` (the budget:
-either or both; null for no limit), ``gait_kind``, ``trial`` (TrialSettings fields but the seed, the robot
+Keys (older runs lack the later ones; ``budget``, ``trial_settings``, ``hopeless_cut`` and ``run_space`` read
+them with the values those runs had): ``strategy``, ``strategy_options`` (every option, defaults filled in),
+``reevaluate`` (k survivors re-measured per generation, 0: off), ``seed``, ``generations`` and
+``evaluations`` (the budget: either or both; null for no limit), ``gait_kind``, ``gait_space`` (the robot's
+space of that kind, as GaitSpace.to_dict), ``robots_dir`` (the directory of the robot's profile, for local
+agents; null for a robot they find by name), ``trial`` (TrialSettings fields but the seed, the robot's name
 among them) and ``hopeless_cut`` (pass the strategy's must_beat() to agents), plus the session's network
-settings. The robot (protocol.ROBOTS) gives the default gait kind, course and time limit.
+settings. A robot of protocol.ROBOTS gives the default gait kind, course and time limit; a profile's are the
+ERS-7's.
 """
 
 from __future__ import annotations
@@ -14,10 +17,11 @@ from collections.abc import Mapping
 from datetime import UTC, datetime
 from typing import Any
 
+from basestation.robots import RobotChoice, choose_robot
 from basestation.strategies import make_strategy
-from protocol import TrialSettings, gait_space, robot
+from protocol import GaitSpace, TrialSettings, gait_space
 
-DEFAULT_TRIAL = {"robot": "ers7", "course_m": 1.0, "time_limit_s": 12.0, "ramp_s": 1.0}  # the ERS-7's
+DEFAULT_TRIAL = {"robot": "ers7", "course_m": 1.0, "time_limit_s": 12.0, "ramp_s": 1.0}  # the ERS-7's (true)
 CAMERA_HZ = {"true": 0.0, "vision": 30.0}  # the head camera runs only when the fitness needs it
 
 
@@ -30,28 +34,26 @@ def new_config(
     generations: int | None = 24,
     evaluations: int | None = None,
     reevaluate: int = 0,
-    robot_name: str = "ers7",
     gait_kind: str | None = None,
     fitness: str = "true",
     course_m: float | None = None,
     time_limit_s: float | None = None,
     hopeless_cut: bool = True,
+    robot: RobotChoice | str = DEFAULT_TRIAL["robot"],
     **extra: Any,
 ) -> dict[str, Any]:
-    """config.json of a new run: the strategy's full options, the budget, the trial settings and extra.
-    The gait kind, course and time limit default to the robot's (protocol.ROBOTS).
+    """config.json of a new run: the strategy's full options, the budget, the robot and its gait space, the
+    trial settings and extra. ``robot`` is a name or profile path (basestation.robots) or its choice; the
+    gait kind, course and time limit default to the robot's (protocol.ROBOTS; the ERS-7's for a profile).
 
-    ValueError (ProtocolError included) for an unknown robot, strategy, gait kind or fitness, a gait kind
+    ValueError (ProtocolError included) for an unknown strategy, gait kind, robot or fitness, a gait kind
     or fitness the robot cannot walk or measure, a bad option, a budget without any limit, or trial settings
     out of their bounds.
     """
-    chosen_robot = robot(robot_name)
-    space = gait_space(gait_kind or chosen_robot.default_gait)
-    if space.kind not in chosen_robot.gait_kinds:
-        raise ValueError(
-            f"robot {chosen_robot.name!r} walks gait kinds {', '.join(chosen_robot.gait_kinds)}, "
-            f"got {space.kind!r}"
-        )
+    if gait_kind is not None:
+        gait_space(gait_kind)  # names the known kinds if this one is unknown
+    robot = robot if isinstance(robot, RobotChoice) else choose_robot(robot, gait_kind)
+    space, info = robot.space, robot.info
     chosen = make_strategy(strategy, space, seed, reevaluate=reevaluate, **options)
     for name, value in (("generations", generations), ("evaluations", evaluations)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
@@ -60,16 +62,18 @@ def new_config(
         raise ValueError("a run needs a budget: a number of generations, of evaluations, or both")
     if fitness not in CAMERA_HZ:
         raise ValueError(f"fitness must be one of {', '.join(CAMERA_HZ)}, got {fitness!r}")
-    if fitness not in chosen_robot.fitnesses:
-        raise ValueError(
-            f"robot {chosen_robot.name!r} measures fitness {', '.join(chosen_robot.fitnesses)}, "
-            f"got {fitness!r}"
-        )
+    if info is not None and fitness not in info.fitnesses:
+        raise ValueError(f"robot {info.name!r} measures fitness {', '.join(info.fitnesses)}, got {fitness!r}")
+    course, time_limit = (
+        (info.course_for(fitness), info.time_limit_s)
+        if info is not None
+        else (DEFAULT_TRIAL["course_m"], DEFAULT_TRIAL["time_limit_s"])
+    )
     trial = {
         **DEFAULT_TRIAL,
-        "robot": chosen_robot.name,
-        "course_m": chosen_robot.course_for(fitness) if course_m is None else course_m,
-        "time_limit_s": chosen_robot.time_limit_s if time_limit_s is None else time_limit_s,
+        "robot": robot.name,
+        "course_m": course if course_m is None else course_m,
+        "time_limit_s": time_limit if time_limit_s is None else time_limit_s,
         "camera_hz": CAMERA_HZ[fitness],
         "fitness": fitness,
         "must_beat_m_s": None,
@@ -84,6 +88,8 @@ def new_config(
         "generations": generations,
         "evaluations": evaluations,
         "gait_kind": space.kind,
+        "gait_space": space.to_dict(),
+        "robots_dir": robot.profile_dir,
         "trial": trial,
         "hopeless_cut": bool(hopeless_cut),
         "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -99,6 +105,13 @@ def budget(config: Mapping[str, Any]) -> tuple[int | None, int | None]:
 def hopeless_cut(config: Mapping[str, Any]) -> bool:
     """Whether the run passes must_beat to agents (runs made before the option had no cut)."""
     return bool(config.get("hopeless_cut", False))
+
+
+def run_space(config: Mapping[str, Any]) -> GaitSpace:
+    """The gait space a run searches (runs made before robot profiles searched protocol's)."""
+    if config.get("gait_space") is not None:
+        return GaitSpace.from_dict(config["gait_space"])
+    return gait_space(config["gait_kind"])
 
 
 def trial_settings(config: Mapping[str, Any], seed: int, must_beat_m_s: float | None) -> TrialSettings:

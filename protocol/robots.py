@@ -2,8 +2,9 @@
 
 A robot names its gait kinds (the first is the default one to evolve), the fitnesses it can measure and its
 trial's default course and time limit. The agent side builds the robot's world and trial from the name
-(sim_field.ROBOTS, robot_agent.agent); the base station only reads this table, so it can validate
-``--robot`` and pick defaults without knowing how a robot is simulated.
+(robot_agent.robots: the built-in biped, or a robot profile such as the ERS-7's); the base station reads
+this table for these robots' defaults without knowing how a robot is simulated (any other robot is a
+profile whose gait space it asks ``robot-agent gait-space`` for, basestation.robots).
 """
 
 from __future__ import annotations

@@ -13,8 +13,8 @@ trial and refuses ("unsafe_gait") a candidate any of whose targets would leave t
 engines keep their targets within the limits themselves; this is the net under them, as a real robot's
 servos would break before a simulated one complains.
 
-Robots: the candidate's ``trial.robot`` picks the robot's kit (robot_agent.robots: the quadruped "ers7" or
-the "biped"), whose trial runner is made on first use and kept.
+Robots: the candidate's ``trial.robot`` picks the robot's kit (robot_agent.robots: the built-in "biped", or
+a robot profile such as "ers7"), whose trial runner is made on first use and kept.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import socket
 import threading
 import time
 from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
 
 import numpy as np
 import zenoh
@@ -48,17 +49,15 @@ from protocol import (
     check_id,
     decode,
     encode,
-    gait_space,
     result_key,
     run_id_from_key,
     work_key,
 )
 from protocol.transport import ZenohSettings
-from robot_agent.robots import KITS, Kit
+from robot_agent.robots import GAIT_KINDS, Kit, kit
 from robot_agent.trial import Trial
+from sim_field import WorldError
 
-GAIT_KINDS = tuple(dict.fromkeys(k for kit in KITS.values() for k in kit.engines))  # every robot's engines
-ROBOTS = tuple(KITS)  # the robots this agent walks
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
@@ -97,36 +96,30 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
     return config
 
 
-def _leg_limits(model) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) joint limits (legs, joints), rad, of a robot's MJCF module."""
-    limits = model.joint_limits_rad()
-    low = np.array([[limits[f"{leg}_{j}"][0] for j in model.LEG_JOINTS] for leg in model.LEGS])
-    high = np.array([[limits[f"{leg}_{j}"][1] for j in model.LEG_JOINTS] for leg in model.LEGS])
-    return low, high
-
-
-def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings) -> str | None:
+def unsafe_targets(
+    kind: str, params: dict[str, float], settings: TrialSettings, robot: Kit | None = None
+) -> str | None:
     """Why the walk engine's joint targets for this trial would leave the robot's joint limits, or None.
+    ``robot`` is the robot's kit (robot_agent.robots), default the one ``settings.robot`` names.
 
     The engine plans every control step of the trial (the time limit, with the trial's ramp-in) and is asked
     for each step's targets with the sensors of a robot standing still; the standing pose is checked too.
     """
-    robot: Kit = KITS[settings.robot]
-    model = robot.model
-    low, high = _leg_limits(model)
+    robot = robot or kit(settings.robot)
+    low, high = robot.low, robot.high
     engine = robot.engine(kind, params)
     standing = np.asarray(engine.standing_joints(), dtype=float)
-    period = model.CONTROL_PERIOD_S
+    period = robot.control_period_s
     times = np.arange(1, round(settings.time_limit_s / period) + 1) * period
     ramp = np.clip(times / settings.ramp_s, 0.0, 1.0) if settings.ramp_s > 0 else np.ones_like(times)
     engine.start(times, ramp)
     sensors = sim_field.Sensors(
         time_s=0.0,
         leg_joints_rad=standing,
-        head_joints_rad=np.zeros(len(model.HEAD_JOINTS)),
+        head_joints_rad=np.zeros(robot.head_joints),
         accelerometer_m_s2=np.array([0.0, 0.0, 9.81]),
         gyro_rad_s=np.zeros(3),
-        foot_contact=np.ones(len(model.FEET), dtype=bool),
+        foot_contact=np.ones(robot.feet, dtype=bool),
     )
     # copies: an engine may hand out one buffer it refills every step
     planned = [standing] + [np.array(engine.targets(k, sensors), dtype=float) for k in range(times.size)]
@@ -139,7 +132,7 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
     if not bad.any():
         return None
     step, leg, joint = (int(i) for i in np.argwhere(bad)[0])
-    name = f"{model.LEGS[leg]}_{model.LEG_JOINTS[joint]}"
+    name = robot.joint_names[leg][joint]
     when = "standing" if step == 0 else f"at t = {times[step - 1]:.3f} s"
     return (
         f"joint target {name} = {targets[step, leg, joint]:.4f} rad {when} is outside its limits "
@@ -149,8 +142,9 @@ def unsafe_targets(kind: str, params: dict[str, float], settings: TrialSettings)
 
 class Agent:
     """Serves trials on an open session until ``stop`` is set; ``pace`` > 0 stretches each trial to at
-    least duration_s / pace seconds of wall time. ``trial`` is the quadruped's runner (made on first use
-    if not given, as every other robot's is)."""
+    least duration_s / pace seconds of wall time. It walks the biped and every robot whose profile it can
+    resolve (sim_field.profile: built-in, $GAITEVO_ROBOTS, then ``robots_dirs``), one trial runner (world)
+    per robot, made on first use (``trial``: one made already)."""
 
     def __init__(
         self,
@@ -160,14 +154,16 @@ class Agent:
         *,
         trial: Trial | None = None,
         pace: float = 0.0,
+        robots_dirs: tuple[Path, ...] = (),
     ) -> None:
         self.session, self.agent_id = session, check_id("agent id", agent_id)
-        self.stop, self.pace = stop, pace
-        self.trials: dict[str, object] = {} if trial is None else {"ers7": trial}
+        self.stop, self.pace, self.robots_dirs = stop, pace, robots_dirs
+        self.trials: dict[str, object] = {} if trial is None else {trial.world.name: trial}
+        self.robots = sim_field.known_robots(robots_dirs)
         self.announce = Announce(
             agent_id=agent_id,
             gait_kinds=GAIT_KINDS,
-            robots=ROBOTS,
+            robots=self.robots,
             host=socket.gethostname()[:128],
             pid=os.getpid(),
             software_version=_software_version(),
@@ -271,22 +267,25 @@ class Agent:
         cid, settings = candidate.candidate_id, candidate.trial
         if candidate.run_id != run_id:
             return self._error(run_id, cid, "bad_message", f"candidate is for run {candidate.run_id!r}")
-        if settings.robot not in ROBOTS:
-            return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(ROBOTS)}")
-        robot = KITS[settings.robot]
-        if candidate.gait_kind not in robot.engines:
+        if settings.robot not in self.robots:
+            return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(self.robots)}")
+        try:
+            robot = kit(settings.robot, self.robots_dirs)
+        except WorldError as exc:
+            return self._error(run_id, cid, "unknown_robot", str(exc))
+        if candidate.gait_kind not in robot.spaces:
             return self._error(
                 run_id,
                 cid,
                 "unknown_gait_kind",
-                f"this agent runs {', '.join(robot.engines)} on robot {robot.name!r}",
+                f"this agent runs {', '.join(robot.spaces)} on robot {robot.name!r}",
             )
         try:
-            params = gait_space(candidate.gait_kind).validate(candidate.params)
+            params = robot.spaces[candidate.gait_kind].validate(candidate.params)
         except ProtocolError as exc:
             return self._error(run_id, cid, "bad_gait", str(exc))
         try:
-            unsafe = unsafe_targets(candidate.gait_kind, params, settings)
+            unsafe = unsafe_targets(candidate.gait_kind, params, settings, robot)
         except Exception as exc:  # an engine that cannot even plan the walk fails the trial, not the agent
             log.exception("planning %s failed", cid)
             return self._error(run_id, cid, "trial_failed", f"planning the walk: {type(exc).__name__}: {exc}")
@@ -404,7 +403,14 @@ def watch_parent(parent_pid: int, stop: threading.Event) -> None:
     threading.Thread(target=loop, name="watch-parent", daemon=True).start()
 
 
-def run_agent(settings: ZenohSettings, agent_id: str, stop: threading.Event, *, pace: float = 0.0) -> None:
+def run_agent(
+    settings: ZenohSettings,
+    agent_id: str,
+    stop: threading.Event,
+    *,
+    pace: float = 0.0,
+    robots_dirs: tuple[Path, ...] = (),
+) -> None:
     """Open the session (in a thread: with connect retry, open blocks until the base station is up, and
     only a thread keeps SIGTERM answerable), serve until stop, close everything."""
     config = zenoh_config(settings)
@@ -430,7 +436,7 @@ def run_agent(settings: ZenohSettings, agent_id: str, stop: threading.Event, *, 
     try:
         with session.liveliness().declare_token(agent_token_key(agent_id)):
             log.info("agent %s connected", agent_id)
-            Agent(session, agent_id, stop, trial=trial, pace=pace).serve()
+            Agent(session, agent_id, stop, trial=trial, pace=pace, robots_dirs=robots_dirs).serve()
     finally:
         session.close()
         log.info("agent %s stopped", agent_id)

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import typer
 from rich.console import Console
 
-from protocol import LOCUS, ROBOTS, ProtocolError, gait_space, robot
+from protocol import LOCUS, GaitSpace, ProtocolError, gait_space
 from robot_agent.trial import TrialConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -20,9 +21,19 @@ def main() -> None:
     """Simulated robot agents for gaitevo."""
 
 
-def load_gait_file(path: Path, kind: str = LOCUS.kind) -> tuple[str, dict[str, float]]:
+ROBOT_HELP = (
+    "Robot: biped (built in), or a profile name (built-in profiles such as ers7, $GAITEVO_ROBOTS, "
+    "--robots-dir) or a profile path."
+)
+ROBOTS_DIR_HELP = "Directory of robot profiles to look names up in (repeatable), after $GAITEVO_ROBOTS."
+
+
+def load_gait_file(
+    path: Path, kind: str = LOCUS.kind, spaces: Callable[[str], GaitSpace] = gait_space
+) -> tuple[str, dict[str, float]]:
     """(gait kind, parameters) from a gait JSON file: either {"params": {...}} with an optional "gait_kind"
-    (as in best_gait.json; default ``kind``) or a flat mapping of ``kind``'s parameters.
+    (as in best_gait.json; default ``kind``) or a flat mapping of ``kind``'s parameters, validated against
+    ``spaces(kind)`` (default protocol's, the ERS-7's; a robot's own: Robot.gait_space).
 
     Raises ProtocolError naming what is wrong (missing file, bad JSON, unknown kind, bad parameter).
     """
@@ -43,16 +54,22 @@ def load_gait_file(path: Path, kind: str = LOCUS.kind) -> tuple[str, dict[str, f
         if not isinstance(kind, str):
             raise ProtocolError(f"gait file {str(path)!r} has a gait_kind that is not a name: {kind!r}")
         data = data["params"]
-    return kind, gait_space(kind).validate(data)
+    return kind, spaces(kind).validate(data)
 
 
-def _gait(path: Path | None, kind: str | None, default: str = LOCUS.kind) -> tuple[str, dict[str, float]]:
+def _gait(
+    path: Path | None,
+    kind: str | None,
+    spaces: Callable[[str], GaitSpace] = gait_space,
+    default: str = LOCUS.kind,
+) -> tuple[str, dict[str, float]]:
     """The trial's gait: the file's (of kind ``kind`` if given, which must agree with the file's
-    gait_kind), else the defaults of ``kind`` (``default`` if not given). ProtocolError if they disagree."""
+    gait_kind), else the defaults of ``kind`` (``default`` if not given) in the robot's ``spaces``.
+    ProtocolError if they disagree."""
     if path is None:
-        space = gait_space(kind or default)
+        space = spaces(kind or default)
         return space.kind, space.defaults
-    file_kind, params = load_gait_file(path, kind or default)
+    file_kind, params = load_gait_file(path, kind or default, spaces)
     if kind is not None and file_kind != kind:
         raise ProtocolError(f"gait file {str(path)!r} has gait_kind {file_kind!r}, but --kind is {kind!r}")
     return file_kind, params
@@ -60,13 +77,14 @@ def _gait(path: Path | None, kind: str | None, default: str = LOCUS.kind) -> tup
 
 @app.command()
 def trial(
-    robot_name: str = typer.Option("ers7", "--robot", help=f"Robot to walk: {', '.join(ROBOTS)}."),
     gait: Path | None = typer.Option(None, help="Gait JSON file (flat parameters or best_gait.json)."),
     kind: str | None = typer.Option(
         None,
-        help="Gait kind: locus or cpg for ers7, biped for the biped (default: the gait file's gait_kind, "
-        "else the robot's first kind).",
+        help="Gait kind: locus or cpg for a quadruped, biped for the biped (default: the gait file's "
+        "gait_kind, else the robot's first kind).",
     ),
+    robot: str = typer.Option("ers7", help=ROBOT_HELP),
+    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
     seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
     video: Path | None = typer.Option(None, help="Write a video of the walk (.mp4 or .gif)."),
@@ -79,24 +97,24 @@ def trial(
         None, help="Where the robot's positions come from: vision or true (default: vision if it can)."
     ),
     course_m: float | None = typer.Option(
-        None, help=f"Length of the measured course, m (default {TrialConfig.course_m} for ers7)."
+        None, help=f"Length of the measured course, m (default {TrialConfig.course_m} for a quadruped)."
     ),
     time_limit_s: float | None = typer.Option(
         None,
-        help=f"Longest walk before the trial is cut, s (default {TrialConfig.time_limit_s} for ers7); the "
-        "biped's fixed walk, ramp included (default 31).",
+        help=f"Longest walk before the trial is cut, s (default {TrialConfig.time_limit_s} for a "
+        "quadruped); the biped's fixed walk, ramp included (default 31).",
     ),
 ) -> None:
-    """Run one speed trial of a gait (a kind's hand-tuned default without --gait) and print the result."""
+    """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result."""
     from robot_agent.robots import kit
 
     try:
-        chosen, info = kit(robot_name), robot(robot_name)
-        kind, params = _gait(gait, kind, info.default_gait)
-        chosen.engine(kind, params)  # a kind this robot walks
-        measure = measure or ("vision" if "vision" in info.fitnesses else "true")
-        if measure not in info.fitnesses or (camera_video and "vision" not in info.fitnesses):
-            raise ValueError(f"robot {robot_name!r} has no camera: it measures {', '.join(info.fitnesses)}")
+        chosen = kit(robot, robots_dir or ())
+        kind, params = _gait(gait, kind, chosen.gait_space, chosen.default_kind)
+        measure = measure or ("vision" if chosen.camera else "true")
+        if measure not in chosen.fitnesses or (camera_video and not chosen.camera):
+            measures = ", ".join(chosen.fitnesses)
+            raise ValueError(f"robot {chosen.name!r} has no camera: it measures {measures}")
         limits = {"course_m": course_m, "time_limit_s": time_limit_s}
         config = chosen.config(
             measure=measure,
@@ -106,12 +124,12 @@ def trial(
         for option, path in (("--video", video), ("--camera-video", camera_video)):
             if path is not None and path.suffix.lower() not in (".mp4", ".gif"):
                 raise ValueError(f"{option} must end in .mp4 or .gif, got {path.name!r}")
-    except (ProtocolError, ValueError) as exc:
-        err.print(f"[red]error:[/red] {exc}")
+        runner = chosen.trial(config)
+    except (ProtocolError, ValueError) as exc:  # WorldError included
+        err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(2) from None
     from robot_agent.video import CameraVideo, VideoRecorder
 
-    runner = chosen.trial(config)
     hooks = []
     if video is not None:
         hooks.append(VideoRecorder(runner.world))
@@ -157,6 +175,7 @@ def run(
     pace: float = typer.Option(
         0.0, min=0.0, help="Walk at most this many times faster than real time (0: as fast as possible)."
     ),
+    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
     parent_pid: int | None = typer.Option(None, hidden=True, help="Exit when this parent process dies."),
 ) -> None:
     """Serve a base station's trials over Zenoh until stopped (SIGTERM or Ctrl-C exits cleanly)."""
@@ -181,10 +200,32 @@ def run(
     if parent_pid is not None:
         watch_parent(parent_pid, stop)
     try:
-        run_agent(settings, agent_id, stop, pace=pace)
+        run_agent(settings, agent_id, stop, pace=pace, robots_dirs=tuple(robots_dir or ()))
     except AgentError as exc:
         err.print(f"[red]error:[/red] {exc}", soft_wrap=True, highlight=False)
         raise typer.Exit(1) from None
+
+
+@app.command("gait-space")
+def gait_space_command(
+    robot: str = typer.Option("ers7", help=ROBOT_HELP),
+    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
+    gait: str | None = typer.Option(None, help="Gait kind (default: the robot's first kind)."),
+) -> None:
+    """Print a robot's gait space as JSON: {"robot": name, "profile": path (null for the built-in biped),
+    "gait_space": {...}} (what `basestation evolve --robot` searches; a profile's bounds are scaled to the
+    robot, see docs/robot_profiles.md)."""
+    from robot_agent.robots import kit
+    from sim_field import WorldError
+
+    try:
+        chosen = kit(robot, robots_dir or ())
+        space = chosen.gait_space(gait or chosen.default_kind)
+    except (ProtocolError, WorldError) as exc:
+        err.print(f"[red]error:[/red] {exc}", highlight=False)
+        raise typer.Exit(2) from None
+    profile = None if chosen.profile is None else str(chosen.profile)
+    print(json.dumps({"robot": chosen.name, "profile": profile, "gait_space": space.to_dict()}))
 
 
 @app.command("cpg-figures")

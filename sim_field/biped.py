@@ -45,6 +45,7 @@ LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_
 JOINT_AXES = dict(zip(LEG_JOINTS, "zxyyyx", strict=True))  # the body axis each joint turns about
 HEAD_JOINTS: tuple[str, ...] = ()  # no head, no camera
 FEET = LEGS  # touch sensors "<foot>_touch"
+ROOT_BODY = "torso"  # the free body, which carries the IMU
 
 HIP_WIDTH = 0.10  # m, between the two hip joints
 THIGH = 0.12  # m, hip pitch axis to knee
@@ -162,7 +163,7 @@ def robot_body(pos: tuple[float, float, float], yaw: float) -> str:
     tx, ty, tz = (s / 2 for s in TORSO_SIZE)
     legs = "".join(_leg_body(leg) for leg in LEGS)
     return f"""
-<body name="torso" pos="{pos[0]} {pos[1]} {pos[2]}" euler="0 0 {yaw}" childclass="robot">
+<body name="{ROOT_BODY}" pos="{pos[0]} {pos[1]} {pos[2]}" euler="0 0 {yaw}" childclass="robot">
   <freejoint name="root"/>
   <geom name="torso" type="box" size="{tx} {ty} {tz}" pos="0 0 {TORSO_CENTRE_Z}" mass="{TORSO_MASS}"
         rgba="0.2 0.35 0.7 1"/>

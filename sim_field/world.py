@@ -3,46 +3,50 @@
 ``build_world(...)`` is the one entry point. The World it returns is the physical side only: it takes joint
 targets and gives back what the robot's sensors read (plus the ground truth, named as such). It knows nothing
 of gaits, networks or evolution.
+
+A robot is either built in (BUILTIN: a sim_field module that writes its MJCF, the biped) or a profile
+(sim_field.profile: the ERS-7, any user's quadruped). Both give a World; a profile's is a ProfileWorld,
+which also knows the profile and the legs' kinematics.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from types import ModuleType
 
 import mujoco
 import numpy as np
 
-from sim_field import biped, ers7
-from sim_field import field as field_mjcf
+from sim_field import biped
+from sim_field.compose import compose, compose_module
+from sim_field.errors import ProfileError, WorldError
+from sim_field.profile import LEGS, RobotProfile, load_profile, robot_names
 
-MODELS = {"ers7": ers7, "biped": biped}  # robot name -> its MJCF module (see ers7.py and biped.py)
-ROBOTS = tuple(MODELS)
-
-# Contact: one softness for every contact, chosen once (time constant 10 ms, critically damped). It changes
-# the speed of a gait by several cm/s (FACTS.md), so it is fixed here and covered by the calibration test.
-CONTACT_SOLREF = (0.01, 1.0)
+BUILTIN = {"biped": biped}  # robots built from a sim_field module, looked up before the profiles
 ACCEL_NOISE_M_S2 = 0.05  # standard deviation of accelerometer noise, m/s^2
 GYRO_NOISE_RAD_S = 0.005  # standard deviation of gyro noise, rad/s
 
 
-class WorldError(ValueError):
-    """A world that cannot be built as asked (unknown robot, bad timestep...)."""
+def known_robots(search: Sequence[str] = ()) -> tuple[str, ...]:
+    """Every robot name build_world resolves: the built-in robots, then the profiles on the search path
+    (at most 32 in all, what an Announce carries)."""
+    return (*BUILTIN, *(name for name in robot_names(search) if name not in BUILTIN))[:32]
 
 
 @dataclass(frozen=True)
 class Sensors:
     """One reading of what the robot itself senses: joints (rad), IMU (m/s^2, rad/s), foot switches.
-    Shapes are the robot's: (4, 3) legs, (3,) head, (4,) feet for the ERS-7; (2, 6), (0,), (2,) for the
-    biped (its module's LEGS x LEG_JOINTS, HEAD_JOINTS, FEET)."""
+    Shapes are the robot's: (4, 3) legs, (3,) head, (4,) feet for a profile's quadruped; (2, 6), (0,), (2,)
+    for the biped (sim_field.biped's LEGS x LEG_JOINTS, HEAD_JOINTS, FEET)."""
 
     time_s: float
-    leg_joints_rad: np.ndarray  # ERS-7 (4, 3): legs lf, rf, lh, rh; joints j1, j2, j3
-    head_joints_rad: np.ndarray  # ERS-7 (3,): neck tilt, head pan, head tilt
+    leg_joints_rad: np.ndarray  # (legs, joints): a quadruped's legs lf, rf, lh, rh, joints in profile order
+    head_joints_rad: np.ndarray  # (3,): neck tilt, head pan, head tilt ((0,) for a robot without a head)
     accelerometer_m_s2: np.ndarray  # (3,) in the body frame, gravity included (reads +9.81 z standing)
     gyro_rad_s: np.ndarray  # (3,) in the body frame
-    foot_contact: np.ndarray  # ERS-7 (4,) bool
+    foot_contact: np.ndarray  # (feet,) bool
 
 
 @dataclass(frozen=True)
@@ -56,62 +60,74 @@ class TruePose:
     up_z: float  # z component of the torso's up axis: 1 upright, 0 on its side, -1 upside down
 
 
-def _mjcf(
-    robot: ModuleType,
-    robot_pos: tuple[float, float, float],
-    robot_yaw: float,
-    timestep: float,
-    with_field: bool,
-    ball: bool,
-) -> str:
-    world = (
-        field_mjcf.field_body(ball=ball)
-        if with_field
-        else ('<geom name="carpet" type="plane" size="3 2 0.05" material="carpet" condim="3"/>')
-    )
-    return f"""
-<mujoco model="gaitevo">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="{timestep}" integrator="implicitfast"/>
-  <visual>
-    <quality shadowsize="0" offsamples="0"/>
-    <headlight ambient="0.55 0.55 0.55" diffuse="0.45 0.45 0.45" specular="0 0 0"/>
-    <global offwidth="640" offheight="480"/>
-    <map znear="0.01" zfar="40"/>
-  </visual>
-  <asset>{field_mjcf.field_assets()}</asset>
-  <default>
-    <geom solref="{CONTACT_SOLREF[0]} {CONTACT_SOLREF[1]}"/>
-    {robot.robot_defaults()}
-  </default>
-  <worldbody>
-    {world}
-    {robot.robot_body(robot_pos, robot_yaw)}
-  </worldbody>
-  <actuator>{robot.robot_actuators()}</actuator>
-  <sensor>{robot.robot_sensors()}</sensor>
-</mujoco>"""
+@dataclass(frozen=True)
+class LegFrames:
+    """One leg's kinematics at the model's reference pose (qpos0), in the root body's frame (m, rad): the
+    three hinge axes (3, 3) through their anchors (3, 3), the foot point, and the reference joint angles.
+    With these, FK is a product of rotations about the axes (robot_agent.kinematics)."""
+
+    anchors: np.ndarray
+    axes: np.ndarray
+    foot: np.ndarray
+    reference_rad: np.ndarray
+    foot_radius_m: float
+
+
+def _actuator(model: mujoco.MjModel, joint: int) -> int | None:
+    """The id of the first actuator that drives a joint, or None."""
+    for a in range(model.nu):
+        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[a, 0] == joint:
+            return a
+    return None
 
 
 class World:
-    """A MuJoCo model and state of the field with one robot, with named access to its parts."""
+    """A MuJoCo model and state of the field with one robot, with named access to its parts.
 
-    def __init__(self, model: mujoco.MjModel, seed: int, robot: str = "ers7") -> None:
+    Leg arrays are (legs, joints), the robot's own shape (``leg_shape``): (4, 3) for a profile's
+    quadruped, (2, 6) for the biped. ``camera`` is the head camera's name (None without one).
+    """
+
+    camera: str | None = None
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        seed: int,
+        name: str,
+        leg_joints: Sequence[Sequence[str]],
+        head_joints: Sequence[str],
+        feet: Sequence[str],
+        root_body: str,
+        motor: bool = False,
+        limits_rad: Mapping[str, tuple[float, float]] | None = None,
+    ) -> None:
+        """``leg_joints`` names each leg's joints (actuated hinges), ``feet`` the touch sensors
+        ``<foot>_touch``; ``motor``: the legs are on torque motors; ``limits_rad`` overrides joint ranges."""
         self.model = model
         self.data = mujoco.MjData(model)
         self.rng = np.random.default_rng(seed)
-        self.robot = robot
-        body = MODELS[robot]
-        leg_joint_names = [f"{leg}_{j}" for leg in body.LEGS for j in body.LEG_JOINTS]
-        self._leg_shape = (len(body.LEGS), len(body.LEG_JOINTS))
-        self._leg_qpos = np.array([model.joint(n).qposadr[0] for n in leg_joint_names])
-        self._head_qpos = np.array([model.joint(n).qposadr[0] for n in body.HEAD_JOINTS], dtype=int)
-        self._leg_act = np.array([model.actuator(n).id for n in leg_joint_names])
-        self._head_act = np.array([model.actuator(n).id for n in body.HEAD_JOINTS], dtype=int)
+        self.name = name
+        self.motor = motor
+        legs = [model.joint(j) for leg in leg_joints for j in leg]
+        head = [model.joint(j) for j in head_joints]
+        self.leg_shape = (len(leg_joints), len(legs) // len(leg_joints))
+        self._leg_qpos = np.array([j.qposadr[0] for j in legs])
+        self._leg_dof = np.array([j.dofadr[0] for j in legs])
+        self._head_qpos = np.array([j.qposadr[0] for j in head], dtype=int)
+        self._leg_act = np.array([_actuator(model, j.id) for j in legs], dtype=int)
+        self._leg_gear = model.actuator_gear[self._leg_act, 0].copy()
+        self._head_act = np.array([_actuator(model, j.id) for j in head], dtype=int)
+        limits = {j.name: tuple(model.jnt_range[j.id]) for j in legs + head} | dict(limits_rad or {})
+        self.leg_low, self.leg_high = (
+            np.array([limits[j.name][k] for j in legs]).reshape(self.leg_shape) for k in (0, 1)
+        )
+        self.head_low, self.head_high = (np.array([limits[j.name][k] for j in head]) for k in (0, 1))
         self._accel = self._sensor_slice("accelerometer")
         self._gyro = self._sensor_slice("gyro")
-        self._touch = np.array([self._sensor_slice(f"{foot}_touch").start for foot in body.FEET])
-        self._root_qpos = model.joint("root").qposadr[0]
+        self._touch = np.array([self._sensor_slice(f"{foot}_touch").start for foot in feet])
+        self.root_body = model.body(root_body).id
+        self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
     def _sensor_slice(self, name: str) -> slice:
@@ -123,12 +139,23 @@ class World:
         return float(self.data.time)
 
     def set_joint_targets(
-        self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray | None = None
+        self, leg_targets_rad: np.ndarray | None, head_targets_rad: np.ndarray | None = None
     ) -> None:
-        """Command the servos: leg targets (legs, joints) in LEGS x LEG_JOINTS order, optional head ones."""
-        self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(-1)
-        if head_targets_rad is not None:
+        """Command position servos: leg targets (legs, joints) (None for legs on torque motors), head
+        targets (3,)."""
+        if leg_targets_rad is not None:
+            self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(-1)
+        if head_targets_rad is not None and self._head_act.size:
             self.data.ctrl[self._head_act] = head_targets_rad
+
+    def set_leg_torques(self, torques_nm: np.ndarray) -> None:
+        """Command torque motors: joint torques (legs, joints), N m (the actuators' control ranges clip)."""
+        self.data.ctrl[self._leg_act] = np.asarray(torques_nm).reshape(-1) / self._leg_gear
+
+    def leg_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Leg joint angles (legs, joints), rad, and speeds, rad/s, now (what a motor's encoder reads)."""
+        shape = self.leg_shape
+        return self.data.qpos[self._leg_qpos].reshape(shape), self.data.qvel[self._leg_dof].reshape(shape)
 
     def place(
         self,
@@ -139,7 +166,8 @@ class World:
         z_m: float,
         yaw_rad: float,
     ) -> None:
-        """Put the robot at rest in a pose (joints and torso) with its servos holding it there."""
+        """Put the robot at rest in a pose (joints and torso); position servos are set to hold it there,
+        torque motors are left at zero (their PD loop is the agent's)."""
         mujoco.mj_resetData(self.model, self.data)
         q = self.data.qpos
         q[self._leg_qpos] = np.asarray(leg_joints_rad).reshape(-1)
@@ -147,7 +175,7 @@ class World:
         r = self._root_qpos
         q[r : r + 3] = (x_m, y_m, z_m)
         q[r + 3 : r + 7] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
-        self.set_joint_targets(leg_joints_rad, head_joints_rad)
+        self.set_joint_targets(None if self.motor else leg_joints_rad, head_joints_rad)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, n: int = 1) -> None:
@@ -167,7 +195,7 @@ class World:
         sd = self.data.sensordata
         return Sensors(
             time_s=self.time_s,
-            leg_joints_rad=self.data.qpos[self._leg_qpos].reshape(self._leg_shape),
+            leg_joints_rad=self.data.qpos[self._leg_qpos].reshape(self.leg_shape),
             head_joints_rad=self.data.qpos[self._head_qpos].copy(),
             accelerometer_m_s2=sd[self._accel] + self.rng.normal(0.0, ACCEL_NOISE_M_S2, 3),
             gyro_rad_s=sd[self._gyro] + self.rng.normal(0.0, GYRO_NOISE_RAD_S, 3),
@@ -184,27 +212,146 @@ class World:
         return TruePose(float(x), float(y), float(z), yaw, float(up_z))
 
 
+class ProfileWorld(World):
+    """The world of a robot profile (a quadruped), checked against its model when built; it also gives
+    the legs' kinematics and the camera's pose for the robot's own models (robot_agent)."""
+
+    def __init__(self, model: mujoco.MjModel, seed: int, profile: RobotProfile) -> None:
+        self.profile = profile
+        self.camera = profile.camera
+        leg_joints = [profile.legs[leg].joints for leg in LEGS]
+        for joint in [model.joint(j) for leg in leg_joints for j in leg]:
+            _check_joint(model, profile, joint, profile.actuator)
+        for joint in [model.joint(j) for j in profile.head_joints]:
+            _check_joint(model, profile, joint, "position")
+        for leg in LEGS:
+            _check_chain(model, profile, leg)
+        super().__init__(
+            model,
+            seed,
+            profile.name,
+            leg_joints,
+            profile.head_joints,
+            LEGS,
+            profile.imu_body,
+            motor=profile.actuator == "motor",
+            limits_rad=profile.limits_rad,
+        )
+        self._scratch: mujoco.MjData | None = None  # for camera_in_body
+
+    def leg_frames(self) -> list[LegFrames]:
+        """Each leg's kinematics at the reference pose (a scratch MjData: the world's state is untouched)."""
+        m, d = self.model, mujoco.MjData(self.model)
+        d.qpos[:] = m.qpos0
+        r = self._root_qpos
+        d.qpos[r : r + 7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        mujoco.mj_kinematics(m, d)
+        leg_qpos = self._leg_qpos.reshape(self.leg_shape)
+        out = []
+        for i, leg in enumerate(LEGS):
+            spec_leg = self.profile.legs[leg]
+            joints = [m.joint(j).id for j in spec_leg.joints]
+            if spec_leg.foot_geom is not None:
+                foot = d.geom(spec_leg.foot_geom).xpos.copy()
+                radius = float(m.geom(spec_leg.foot_geom).size[0])
+            else:
+                foot = d.site(spec_leg.foot_site).xpos.copy()
+                radius = 0.0
+            out.append(
+                LegFrames(
+                    anchors=d.xanchor[joints].copy(),
+                    axes=d.xaxis[joints].copy(),
+                    foot=foot,
+                    reference_rad=m.qpos0[leg_qpos[i]].copy(),
+                    foot_radius_m=radius if spec_leg.foot_radius_m is None else spec_leg.foot_radius_m,
+                )
+            )
+        return out
+
+    def camera_in_body(self, head_joints_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The camera's position (3,), m, and axes (3, 3) (columns: x right, y up, z backwards) in the root
+        body's frame with the head joints at these angles: the robot's own model of where it looks from
+        (a scratch MjData; the world's state is untouched)."""
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(self.model)
+            r = self._root_qpos
+            self._scratch.qpos[r : r + 7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        d = self._scratch
+        d.qpos[self._head_qpos] = head_joints_rad
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+        mujoco.mj_camlight(self.model, d)  # cameras are placed after the bodies
+        cam = self.model.camera(self.camera).id
+        return d.cam_xpos[cam].copy(), d.cam_xmat[cam].reshape(3, 3).copy()
+
+
+def _check_joint(model: mujoco.MjModel, profile: RobotProfile, joint, kind: str) -> None:
+    """ProfileError unless the joint is a hinge with a range (here or in the profile) and a ``kind``
+    actuator ("position" servo or torque "motor" with a torque limit)."""
+    where = profile.where()
+    if joint.type[0] != mujoco.mjtJoint.mjJNT_HINGE:
+        raise ProfileError(f"{where}: joint {joint.name!r} is not a hinge")
+    if joint.name not in profile.limits_rad and not model.jnt_limited[joint.id]:
+        raise ProfileError(
+            f"{where}: joint {joint.name!r} has no range in the model; give it one there or in [limits_deg]"
+        )
+    a = _actuator(model, joint.id)
+    if a is None:
+        raise ProfileError(f"{where}: joint {joint.name!r} has no actuator in {str(profile.mjcf)!r}")
+    bias = model.actuator_biastype[a]
+    is_position = bias == mujoco.mjtBias.mjBIAS_AFFINE and model.actuator_biasprm[a, 1] < 0
+    is_motor = bias == mujoco.mjtBias.mjBIAS_NONE and model.actuator_gainprm[a, 0] == 1
+    if not (is_position if kind == "position" else is_motor):
+        raise ProfileError(
+            f"{where}: the actuator of joint {joint.name!r} is not a {kind} actuator "
+            f"(a <{'position' if kind == 'position' else 'motor'}> element)"
+        )
+    if kind == "motor" and not (model.actuator_ctrllimited[a] or model.actuator_forcelimited[a]):
+        raise ProfileError(
+            f"{where}: the motor of joint {joint.name!r} has no torque limit: give it a ctrlrange "
+            "or forcerange (check that its default class applies: actuators take no childclass)"
+        )
+
+
+def _check_chain(m: mujoco.MjModel, profile: RobotProfile, leg: str) -> None:
+    """ProfileError unless each joint of the leg is on the path from the previous one to the foot."""
+    spec_leg = profile.legs[leg]
+    foot = spec_leg.foot_geom or spec_leg.foot_site
+    foot_body = m.geom(foot).bodyid[0] if spec_leg.foot_geom else m.site(foot).bodyid[0]
+    chain = [m.jnt_bodyid[m.joint(j).id] for j in spec_leg.joints] + [foot_body]
+    for parent, child in itertools.pairwise(chain):
+        body = child
+        while body not in (parent, 0):
+            body = m.body_parentid[body]
+        if body != parent:
+            raise ProfileError(
+                f"{profile.where()}: legs.{leg}: joints {', '.join(spec_leg.joints)} and foot {foot!r} must "
+                f"follow each other from the body outwards, but {m.body(child).name!r} is not below "
+                f"{m.body(parent).name!r}"
+            )
+
+
 def build_world(
-    robot: str = "ers7",
+    robot: str | RobotProfile = "ers7",
     field: bool = True,
     timestep: float = 0.004,
     seed: int = 0,
     ball: bool = False,
     robot_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> World:
-    """Build a world: the RoboCup field (or a bare carpet when ``field`` is False) and one robot of ROBOTS
-    (``"ers7"``, the quadruped, or ``"biped"``).
+    """Build a world: the RoboCup field (or a bare carpet when ``field`` is False) and one robot.
 
-    ``timestep`` is the physics step in s (the servo model is stable up to 0.005 s); ``seed`` seeds the
-    sensor noise; ``robot_pose`` is (x m, y m, yaw rad) of the torso at build time.
+    ``robot`` is a built-in robot's name (BUILTIN: ``"biped"``), else a profile name or path
+    (sim_field.profile) or a loaded profile, which gives a ProfileWorld; ``timestep`` is the physics step
+    in s (the servo models are stable up to 0.005 s); ``seed`` seeds the sensor noise; ``robot_pose`` is
+    (x m, y m, yaw rad) of the torso at build time.
     """
-    if robot not in ROBOTS:
-        raise WorldError(f"unknown robot {robot!r}; known: {', '.join(ROBOTS)}")
     if not 0.0005 <= timestep <= 0.005:
         raise WorldError(f"timestep must be in [0.0005, 0.005] s, got {timestep}")
-    x, y, yaw = robot_pose
-    body = MODELS[robot]
-    model = mujoco.MjModel.from_xml_string(
-        _mjcf(body, (x, y, body.BUILD_HEIGHT_M), yaw, timestep, field, ball)
-    )
-    return World(model, seed, robot)
+    if isinstance(robot, str) and robot in BUILTIN:
+        module = BUILTIN[robot]
+        model = compose_module(module, timestep, field, ball, robot_pose)
+        leg_joints = [[f"{leg}_{j}" for j in module.LEG_JOINTS] for leg in module.LEGS]
+        return World(model, seed, robot, leg_joints, module.HEAD_JOINTS, module.FEET, module.ROOT_BODY)
+    profile = load_profile(robot, builtin=tuple(BUILTIN))
+    return ProfileWorld(compose(profile, timestep, field, ball, robot_pose), seed, profile)

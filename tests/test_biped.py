@@ -13,7 +13,7 @@ from robot_agent.biped.figures import WALKING, write_figures
 from robot_agent.biped.gait import FREQUENCY_HZ, HIP_X_M, BipedGait
 from robot_agent.biped.trial import BipedTrial, biped_config
 from robot_agent.cpg.coordination import phase_difference
-from robot_agent.robots import KITS, kit
+from robot_agent.robots import kit
 from sim_field import WorldError, biped, build_world
 
 
@@ -23,10 +23,12 @@ def trial():
 
 
 def test_every_robot_has_a_model_a_kit_and_a_protocol_entry():
-    assert tuple(ROBOTS) == sim_field.ROBOTS == tuple(KITS) == ("ers7", "biped")
-    with pytest.raises(WorldError, match="unknown robot 'hexapod'; known: ers7, biped"):
+    assert sim_field.known_robots()[:2] == ("biped", "ers7")  # built in first, then the profiles
+    assert set(ROBOTS) <= set(sim_field.known_robots())  # protocol's table: the biped and the ERS-7
+    assert kit("biped").name == "biped" and kit("ers7").default_kind == "locus"
+    with pytest.raises(WorldError, match=r"unknown robot 'hexapod': .*\(known: biped, ers7"):
         build_world(robot="hexapod")
-    with pytest.raises(ProtocolError, match="unknown robot 'hexapod'; known: ers7, biped"):
+    with pytest.raises(WorldError, match=r"unknown robot 'hexapod': .*\(known: biped, ers7"):
         kit("hexapod")
     with pytest.raises(ProtocolError, match=r"roll_hip_y must be in \[-5.0, 5.0\] 1/rad, got 9.0"):
         BipedGait({**BIPED.defaults, "roll_hip_y": 9.0})

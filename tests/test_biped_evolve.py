@@ -17,7 +17,7 @@ runner = CliRunner()
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--robot", "hexapod"], "unknown robot 'hexapod'; known: ers7, biped"),
+        (["--robot", "hexapod"], "unknown robot 'hexapod': no hexapod.toml in"),
         (["--robot", "biped", "--gait", "cpg"], "robot 'biped' walks gait kinds biped, got 'cpg'"),
         (["--robot", "biped", "--fitness", "vision"], "robot 'biped' measures fitness true, got 'vision'"),
         (["--gait", "biped"], "robot 'ers7' walks gait kinds locus, cpg, got 'biped'"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import threading
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -28,9 +29,11 @@ from protocol import (
 from protocol.transport import agent_settings, basestation_settings
 from robot_agent import engines
 from robot_agent.agent import Agent, unsafe_targets, zenoh_config
-from robot_agent.locus_gait import LEG_JOINT_HIGH, LEG_JOINT_LOW, LocusGait
+from robot_agent.locus_gait import LocusGait
+from robot_agent.robot import load_robot
 
 TRIAL = TrialSettings(camera_hz=0.0, fitness="true", seed=3)
+LEG_JOINT_LOW, LEG_JOINT_HIGH = load_robot().low, load_robot().high
 
 
 class Overreaching(LocusGait):
@@ -86,6 +89,7 @@ class NoWalking:
     """Stands in for the trial: a refused candidate must never reach it."""
 
     config = None
+    world = SimpleNamespace(name="ers7")  # the agent keeps its runners by their world's robot
 
     def __init__(self):
         self.runs = 0
