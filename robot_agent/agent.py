@@ -159,6 +159,7 @@ class Agent:
         self.session, self.agent_id = session, check_id("agent id", agent_id)
         self.stop, self.pace, self.robots_dirs = stop, pace, robots_dirs
         self.trials: dict[str, object] = {} if trial is None else {trial.world.name: trial}
+        self.kits: dict[str, Kit] = {}  # by robot name, resolved once
         self.robots = sim_field.known_robots(robots_dirs)
         self.announce = Announce(
             agent_id=agent_id,
@@ -270,9 +271,10 @@ class Agent:
         if settings.robot not in self.robots:
             return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(self.robots)}")
         try:
-            robot = kit(settings.robot, self.robots_dirs)
+            robot = self.kits.get(settings.robot) or kit(settings.robot, self.robots_dirs)
         except WorldError as exc:
             return self._error(run_id, cid, "unknown_robot", str(exc))
+        self.kits[settings.robot] = robot
         if candidate.gait_kind not in robot.spaces:
             return self._error(
                 run_id,

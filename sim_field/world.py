@@ -115,9 +115,13 @@ class World:
         self._leg_qpos = np.array([j.qposadr[0] for j in legs])
         self._leg_dof = np.array([j.dofadr[0] for j in legs])
         self._head_qpos = np.array([j.qposadr[0] for j in head], dtype=int)
-        self._leg_act = np.array([_actuator(model, j.id) for j in legs], dtype=int)
+        acts = {j.name: _actuator(model, j.id) for j in legs + head}
+        if None in acts.values():
+            missing = ", ".join(n for n, a in acts.items() if a is None)
+            raise WorldError(f"robot {name!r}: joints without an actuator: {missing}")
+        self._leg_act = np.array([acts[j.name] for j in legs], dtype=int)
         self._leg_gear = model.actuator_gear[self._leg_act, 0].copy()
-        self._head_act = np.array([_actuator(model, j.id) for j in head], dtype=int)
+        self._head_act = np.array([acts[j.name] for j in head], dtype=int)
         limits = {j.name: tuple(model.jnt_range[j.id]) for j in legs + head} | dict(limits_rad or {})
         self.leg_low, self.leg_high = (
             np.array([limits[j.name][k] for j in legs]).reshape(self.leg_shape) for k in (0, 1)
