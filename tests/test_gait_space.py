@@ -10,13 +10,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from protocol import CPG, GAIT_SPACES, LOCUS, GaitSpace, Parameter, ProtocolError, gait_space
+from protocol import BIPED, CPG, GAIT_SPACES, LOCUS, GaitSpace, Parameter, ProtocolError, gait_space
 
 in_bounds = st.tuples(*(st.floats(p.low, p.high) for p in LOCUS.parameters))
 
 
 def test_locus_space() -> None:
-    assert gait_space("locus") is LOCUS and GAIT_SPACES == {"locus": LOCUS, "cpg": CPG}
+    assert gait_space("locus") is LOCUS and GAIT_SPACES == {"locus": LOCUS, "cpg": CPG, "biped": BIPED}
     assert len(LOCUS) == 12 == len(set(LOCUS.names))
     assert LOCUS.validate(LOCUS.defaults) == LOCUS.defaults
     assert np.all(LOCUS.lows < LOCUS.highs)
@@ -24,7 +24,7 @@ def test_locus_space() -> None:
 
 
 def test_unknown_kind_and_parameter() -> None:
-    with pytest.raises(ProtocolError, match="unknown gait kind 'trot'; known: locus, cpg"):
+    with pytest.raises(ProtocolError, match="unknown gait kind 'trot'; known: locus, cpg, biped"):
         gait_space("trot")
     with pytest.raises(ProtocolError, match="unknown locus gait parameter 'speed'; known: period_s, "):
         LOCUS.parameter("speed")
