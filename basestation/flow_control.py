@@ -94,12 +94,18 @@ class _Entry:
 
 @dataclass
 class _Commit:
-    """One accepted outcome waiting for its group write; error is set if the write failed."""
+    """One accepted outcome waiting for its group write; error is set if the write failed.
+
+    Its submission's thread sleeps on ``woken`` (a condition of the dispatcher's lock) until the commit is
+    written or it is told (``writes``) to write the next batch itself.
+    """
 
     entry: _Entry
     outcome: Result | ErrorReport
     record: dict[str, Any]
+    woken: threading.Condition
     done: bool = False
+    writes: bool = False
     error: Exception | None = None
 
 
@@ -345,7 +351,8 @@ class Dispatcher:
                 attempt = outcome.attempt
             else:
                 attempt = _last_attempt(entry, outcome.agent_id)
-            commit = _Commit(entry, outcome, outcome_record(entry.item, outcome, attempt))
+            record = outcome_record(entry.item, outcome, attempt)
+            commit = _Commit(entry, outcome, record, threading.Condition(self._lock))
             self._committing.add(cid)
             self._batch.append(commit)
             self._commit(commit)
@@ -354,26 +361,36 @@ class Dispatcher:
         return Ack(candidate_id=cid, status="accepted", reason="")
 
     def _commit(self, commit: _Commit) -> None:
-        """Return (lock held) once the commit's group write has returned: write the waiting batch if no
-        write is under way, else wait for the one that is (and write the next batch if it is still ours)."""
-        while not commit.done:
-            if self._writing:
-                self._durable.wait()
-                continue
-            self._writing = True
-            batch, self._batch = self._batch, []
-            self._lock.release()
-            try:
-                self._write([c.record for c in batch])
-                error = None
-            except (OSError, ValueError) as exc:
-                error = exc
-            finally:
-                self._lock.acquire()
-                self._writing = False
-            for c in batch:
-                self._finish_commit(c, error)
-            self._durable.notify_all()
+        """Return (lock held) once the commit's group write has returned.
+
+        One thread writes at a time: the one whose submission finds no write under way, or the one the last
+        writer hands the next batch to. Every other submission's thread sleeps until its own commit is
+        written, so each is woken once (not on every write).
+        """
+        if self._writing:
+            while not (commit.done or commit.writes):
+                commit.woken.wait()
+            if commit.done:
+                return
+        self._writing = True
+        batch, self._batch = self._batch, []
+        self._lock.release()
+        try:
+            self._write([c.record for c in batch])
+            error = None
+        except (OSError, ValueError) as exc:
+            error = exc
+        finally:
+            self._lock.acquire()
+        for c in batch:
+            self._finish_commit(c, error)
+            c.woken.notify()
+        if self._batch:  # arrived while writing: their first one writes them next
+            self._batch[0].writes = True
+            self._batch[0].woken.notify()
+        else:
+            self._writing = False
+        self._durable.notify_all()  # a second submission of a candidate just written may be judged now
 
     def _write(self, records: list[dict[str, Any]]) -> None:
         if self._record_many is not None:
