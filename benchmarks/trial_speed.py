@@ -7,6 +7,10 @@ one robot agent costs on one core. The real-time factor is simulated walking tim
 whole trial (placement, settling, gait computation and stepping included). "camera 30 Hz" renders the
 noisy head-camera frames only (the cost of seeing); "vision 30 Hz" also runs the robot's vision and
 self-localisation on every frame and measures the speed with them (measure="vision"), as in an evolution.
+
+Besides the wall-clock factor, the factor per CPU second of the process (all its threads) is printed: on a
+machine that is busy with other work the wall-clock figure drops, while the CPU figure stays close to what
+a core of its own would give (a little pessimistic: caches are shared).
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import time
 
 os.environ.setdefault("LP_NUM_THREADS", "1")  # one llvmpipe render thread: set before any GL context
 
@@ -43,8 +48,9 @@ class _CameraOnly:
         self.step += 1
 
 
-def real_time_factor(camera_hz: float, vision: bool, repeats: int, walk_s: float) -> tuple[float, float]:
-    """Median and worst real-time factor over ``repeats`` trials of the default gait walking ``walk_s``."""
+def real_time_factor(camera_hz: float, vision: bool, repeats: int, walk_s: float) -> dict[str, float]:
+    """Median and worst real-time factor (wall clock) and the median per CPU second, over ``repeats``
+    trials of the default gait walking ``walk_s``."""
     config = TrialConfig(
         course_m=10.0,
         course_half_width_m=5.0,
@@ -55,11 +61,15 @@ def real_time_factor(camera_hz: float, vision: bool, repeats: int, walk_s: float
     trial = Trial(config)
     hook = _CameraOnly(trial, camera_hz) if camera_hz > 0 and not vision else None
     trial.run(LOCUS.defaults, seed=0, on_control_step=hook)  # warm up (renderer context, caches)
-    factors = []
+    factors, per_cpu = [], []
     for seed in range(repeats):
+        cpu_s = time.process_time()
         result = trial.run(LOCUS.defaults, seed=seed, on_control_step=hook)
-        factors.append((result.duration_s + config.settle_s) / result.wall_s)
-    return statistics.median(factors), min(factors)
+        cpu_s = time.process_time() - cpu_s
+        simulated_s = result.duration_s + config.settle_s
+        factors.append(simulated_s / result.wall_s)
+        per_cpu.append(simulated_s / cpu_s)
+    return {"median": statistics.median(factors), "worst": min(factors), "cpu": statistics.median(per_cpu)}
 
 
 def main() -> None:
@@ -70,11 +80,14 @@ def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     print(f"trial real-time factor on one core ({args.repeats} trials of {args.walk_s:.0f} s, default gait)")
-    print(f"{'mode':>15} {'median':>8} {'worst':>8} {'target':>8}")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"{'mode':>15} {'median':>8} {'worst':>8} {'per CPU s':>10} {'target':>8}")
     for label, hz, vision, target in MODES:
-        median, worst = real_time_factor(hz, vision, args.repeats, args.walk_s)
-        verdict = "ok" if median >= target else "MISSED"
-        print(f"{label:>15} {median:7.1f}x {worst:7.1f}x {target:7.0f}x  {verdict}")
+        f = real_time_factor(hz, vision, args.repeats, args.walk_s)
+        verdict = "ok" if f["median"] >= target else "MISSED"
+        print(
+            f"{label:>15} {f['median']:7.1f}x {f['worst']:7.1f}x {f['cpu']:9.1f}x {target:7.0f}x  {verdict}"
+        )
 
 
 if __name__ == "__main__":

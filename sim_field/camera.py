@@ -2,6 +2,9 @@
 
 With shadows, reflections and skybox off and the model's ``<quality shadowsize="0" offsamples="0"/>``, a
 208 x 160 head-camera frame costs about 1.5 ms on Mesa's CPU renderer instead of about 55 ms (FACTS.md).
+The head camera also draws cylinders and spheres with fewer facets (HEAD_CAMERA_SLICES_STACKS): half of
+what remained was MuJoCo's default tessellation (28 x 16), and at 208 x 160 a 16-sided beacon is round
+to the pixel: 1.4 -> 0.8 ms a frame (benchmarks/trial_speed.py).
 """
 
 from __future__ import annotations
@@ -25,17 +28,29 @@ class RenderError(RuntimeError):
     """Offscreen rendering is not available (no EGL/OSMesa context)."""
 
 
-class _Renderer:
-    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update."""
+HEAD_CAMERA_SLICES_STACKS = (16, 4)  # facets of cylinders, spheres and capsules in the head camera
 
-    def __init__(self, world: World, width: int, height: int) -> None:
+
+class _Renderer:
+    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update; ``slices_stacks``, if
+    given, is the tessellation its context builds primitives with (the model's own is kept for others)."""
+
+    def __init__(
+        self, world: World, width: int, height: int, slices_stacks: tuple[int, int] | None = None
+    ) -> None:
         self.world = world
+        quality = world.model.vis.quality
+        kept = quality.numslices, quality.numstacks
+        if slices_stacks is not None:
+            quality.numslices, quality.numstacks = slices_stacks  # read when the context is made
         try:
             self._renderer = mujoco.Renderer(world.model, height=height, width=width)
         except Exception as exc:  # mujoco raises bare Exception/RuntimeError types from the GL layer
             raise RenderError(
                 f"offscreen rendering failed ({exc}); set MUJOCO_GL=egl (or osmesa) and install Mesa"
             ) from exc
+        finally:
+            quality.numslices, quality.numstacks = kept
         self._option = mujoco.MjvOption()
 
     def _render(self, camera: int | str | mujoco.MjvCamera) -> np.ndarray:
@@ -70,7 +85,7 @@ class HeadCamera(_Renderer):
     def __init__(
         self, world: World, noise_sd: float = 5.0, gain_sd: float = 0.03, noise_seed: int = 0
     ) -> None:
-        super().__init__(world, ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)
+        super().__init__(world, ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT, HEAD_CAMERA_SLICES_STACKS)
         shape = (self.NOISE_BANK, ers7.CAMERA_HEIGHT, ers7.CAMERA_WIDTH, 3)
         bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
         self._noise = None if bank is None else np.round(bank).astype(np.int16)

@@ -92,8 +92,8 @@ def _line(name: str, x0: float, y0: float, x1: float, y1: float) -> str:
     )
 
 
-def line_segments() -> list[tuple[str, float, float, float, float]]:
-    """Every painted line as (name, x0, y0, x1, y1) in field coordinates, m: the rules' layout."""
+def straight_lines() -> list[tuple[str, float, float, float, float]]:
+    """Every straight painted line as (name, x0, y0, x1, y1) in field coordinates, m: the rules' layout."""
     segs = [
         ("line_side_left", -HALF_X, HALF_Y, HALF_X, HALF_Y),
         ("line_side_right", -HALF_X, -HALF_Y, HALF_X, -HALF_Y),
@@ -109,14 +109,33 @@ def line_segments() -> list[tuple[str, float, float, float, float]]:
             (f"line_box_{goal}_left", front, w, sign * HALF_X, w),
             (f"line_box_{goal}_right", front, -w, sign * HALF_X, -w),
         ]
-    n = 24
-    for i in range(n):
-        a0, a1 = 2 * math.pi * i / n, 2 * math.pi * (i + 1) / n
-        r = CENTRE_CIRCLE_RADIUS
+    return segs
+
+
+def line_segments(circle_chords: int = 24) -> list[tuple[str, float, float, float, float]]:
+    """Every painted line as (name, x0, y0, x1, y1), m, the centre circle as ``circle_chords`` chords: for
+    drawing maps (the rendered field paints the circle as a ring, see _centre_circle)."""
+    segs = straight_lines()
+    r = CENTRE_CIRCLE_RADIUS
+    for i in range(circle_chords):
+        a0, a1 = 2 * math.pi * i / circle_chords, 2 * math.pi * (i + 1) / circle_chords
         segs.append(
             (f"line_circle_{i}", r * math.cos(a0), r * math.sin(a0), r * math.cos(a1), r * math.sin(a1))
         )
     return segs
+
+
+def _centre_circle() -> list[str]:
+    """The centre circle as a white disc under a carpet-coloured one: a 2.5 cm ring in two geoms (24 chord
+    boxes cost a third of a head-camera frame on the CPU). Both lie below the straight lines' top (1 mm), so
+    the halfway line runs across."""
+    r, w = CENTRE_CIRCLE_RADIUS, LINE_WIDTH / 2
+    return [
+        f'<geom name="line_circle" type="cylinder" size="{r + w} 0.0002" pos="0 0 0.0002" material="line" '
+        'contype="0" conaffinity="0"/>',
+        f'<geom name="circle_inside" type="cylinder" size="{r - w} 0.0002" pos="0 0 0.0005" '
+        'material="carpet" contype="0" conaffinity="0"/>',
+    ]
 
 
 def _goal(colour: str, sign: float) -> list[str]:
@@ -173,7 +192,7 @@ def field_body(ball: bool = False, ball_pos: tuple[float, float] = (0.0, 0.0)) -
         '<geom name="surround" type="plane" size="8 7 1" pos="0 0 -0.002" material="surround" '
         'contype="0" conaffinity="0"/>',
     ]
-    geoms += [_line(*seg) for seg in line_segments()]
+    geoms += [_line(*seg) for seg in straight_lines()] + _centre_circle()
     geoms += _goal("yellow", 1.0) + _goal("skyblue", -1.0)
     for b in BEACONS:
         geoms += _beacon(b)

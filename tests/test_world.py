@@ -70,8 +70,9 @@ def test_goals_beacons_and_lines_are_where_the_rules_put_them(world):
     assert abs(d.geom("line_goal_yellow").xpos[0]) == pytest.approx(2.70)
     assert world.model.geom("line_halfway").size[1] * 2 == pytest.approx(0.025)
     assert d.geom("line_box_yellow_front").xpos[0] == pytest.approx(2.70 - 0.65)
-    circle = [np.hypot(*d.geom(f"line_circle_{i}").xpos[:2]) for i in range(24)]
-    np.testing.assert_allclose(circle, 0.18 * math.cos(math.pi / 24), atol=1e-5)  # chord midpoints
+    ring, inside = world.model.geom("line_circle").size[0], world.model.geom("circle_inside").size[0]
+    assert ((ring + inside) / 2, ring - inside) == (pytest.approx(0.18), pytest.approx(0.025))  # 36 cm circle
+    assert d.geom("circle_inside").xpos[2] + world.model.geom("circle_inside").size[2] < 0.001  # under lines
     assert world.model.geom("carpet").size[:2] * 2 == pytest.approx([6.0, 4.0])
 
 
