@@ -24,7 +24,7 @@ def test_locus_space() -> None:
 
 
 def test_unknown_kind_and_parameter() -> None:
-    with pytest.raises(ProtocolError, match="unknown gait kind 'trot'; known: locus, cpg"):
+    with pytest.raises(ProtocolError, match="unknown gait kind 'trot'; known: locus, cpg, biped"):
         gait_space("trot")
     with pytest.raises(ProtocolError, match="unknown locus gait parameter 'speed'; known: period_s, "):
         LOCUS.parameter("speed")
