@@ -30,7 +30,7 @@ from robot_agent.drive import Drive
 from robot_agent.engines import make_engine
 from robot_agent.perception import FallDetector, Perception
 from robot_agent.robot import Robot
-from sim_field import RobotProfile, World, build_world
+from sim_field import RobotProfile, Sensors, World, build_world
 from sim_field.camera import HeadCamera
 from sim_field.ers7 import CONTROL_PERIOD_S
 
@@ -74,6 +74,35 @@ class TrialConfig:
             raise ValueError(f"measure must be one of {', '.join(MEASURES)}, got {self.measure!r}")
         if self.measure == "vision" and self.camera_hz <= 0:
             raise ValueError("measure='vision' needs the camera: camera_hz must be > 0")
+
+
+def placement(cfg: TrialConfig, rng: np.random.Generator, scale: float = 1.0) -> tuple[float, float, float]:
+    """Where the robot is put: the start pose plus the seeded placement error (x m, y m, yaw rad), the
+    position error scaled with the robot's size."""
+    x = cfg.start[0] + rng.normal(0.0, cfg.placement_noise_m * scale)
+    y = cfg.start[1] + rng.normal(0.0, cfg.placement_noise_m * scale)
+    return x, y, cfg.start[2] + rng.normal(0.0, cfg.placement_noise_rad)
+
+
+def walk_schedule(cfg: TrialConfig, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every control step's walk time (s, from dt to the time limit) and ramp-in amplitude (0..1)."""
+    t_walk = np.arange(1, round(cfg.time_limit_s / dt) + 1) * dt
+    amplitude = np.clip(t_walk / cfg.ramp_s, 0.0, 1.0) if cfg.ramp_s > 0 else np.ones_like(t_walk)
+    return t_walk, amplitude
+
+
+def stop_reason(
+    world: World, falls: FallDetector, sensors: Sensors, step: int, dt: float
+) -> tuple[str, str] | None:
+    """Why a walk must end after control step ``step`` whatever it measures: ("diverged", why) if the
+    simulation is no longer sound (checked every DIVERGENCE_CHECK_EVERY steps), ("fall", "") if the robot's
+    accelerometer says it fell; else None."""
+    reason = world.diverged() if step % DIVERGENCE_CHECK_EVERY == 0 else None
+    if reason:
+        return "diverged", reason
+    if falls.update(sensors.accelerometer_m_s2, dt):
+        return "fall", ""
+    return None
 
 
 @dataclass(frozen=True)
@@ -158,16 +187,13 @@ class Trial:
         world, scale = self.world, self.robot.scale
         rng = np.random.default_rng(seed)
         world.rng = np.random.default_rng(rng.integers(2**63))
-        x0 = cfg.start[0] + rng.normal(0.0, cfg.placement_noise_m * scale)
-        y0 = cfg.start[1] + rng.normal(0.0, cfg.placement_noise_m * scale)
-        yaw0 = cfg.start[2] + rng.normal(0.0, cfg.placement_noise_rad)
+        x0, y0, yaw0 = placement(cfg, rng, scale)
         standing, head = engine.standing_joints(), np.zeros(self.robot.head_low.size)
         world.place(standing, head, x0, y0, engine.stance_height_m() + PLACE_GAP_M * scale, yaw0)
 
         dt = self.control_period_s
-        walk_steps = round(cfg.time_limit_s / dt)
-        t_walk = np.arange(1, walk_steps + 1) * dt
-        amplitude = np.clip(t_walk / cfg.ramp_s, 0.0, 1.0) if cfg.ramp_s > 0 else np.ones_like(t_walk)
+        t_walk, amplitude = walk_schedule(cfg, dt)
+        walk_steps = t_walk.size
         engine.start(t_walk, amplitude)
         odometry_m = amplitude * engine.nominal_speed_m_s() * dt  # what the walk engine believes it walks
         for _ in range(round(cfg.settle_s / dt)):
@@ -197,12 +223,9 @@ class Trial:
                 head = perception.step(odometry_m[k], dt, t, sensors)
             if on_control_step is not None:
                 on_control_step(world, t)
-            reason = world.diverged() if k % DIVERGENCE_CHECK_EVERY == 0 else None
-            if reason:
-                cut, detail = "diverged", reason
-                break
-            if falls.update(sensors.accelerometer_m_s2, dt):
-                cut, fell = "fall", True
+            stop = stop_reason(world, falls, sensors, k, dt)
+            if stop:
+                (cut, detail), fell = stop, stop[0] == "fall"
                 break
             if course is None:
                 if t >= cfg.ramp_s - 1e-9:

@@ -28,7 +28,7 @@ import numpy as np
 
 from robot_agent.biped.gait import BipedGait
 from robot_agent.perception import FallDetector
-from robot_agent.trial import DIVERGENCE_CHECK_EVERY, TrialConfig, TrialResult
+from robot_agent.trial import TrialConfig, TrialResult, placement, stop_reason, walk_schedule
 from sim_field import World, build_world
 from sim_field.biped import CONTROL_PERIOD_S
 
@@ -82,16 +82,13 @@ class BipedTrial:
         world = self.world
         rng = np.random.default_rng(seed)
         world.rng = np.random.default_rng(rng.integers(2**63))
-        x0 = cfg.start[0] + rng.normal(0.0, cfg.placement_noise_m)
-        y0 = cfg.start[1] + rng.normal(0.0, cfg.placement_noise_m)
-        yaw0 = cfg.start[2] + rng.normal(0.0, cfg.placement_noise_rad)
+        x0, y0, yaw0 = placement(cfg, rng)
         z0 = engine.stance_height_m() + SETTLE_HEIGHT_M
         world.place(engine.standing_joints(), np.zeros(0), x0, y0, z0, yaw0)
 
         dt = self.control_period_s
-        walk_steps = round(cfg.time_limit_s / dt)
-        t_walk = np.arange(1, walk_steps + 1) * dt
-        amplitude = np.clip(t_walk / cfg.ramp_s, 0.0, 1.0) if cfg.ramp_s > 0 else np.ones_like(t_walk)
+        t_walk, amplitude = walk_schedule(cfg, dt)
+        walk_steps = t_walk.size
         engine.start(t_walk, amplitude)
         for _ in range(round(cfg.settle_s / dt)):
             world.step(self.substeps)
@@ -110,12 +107,9 @@ class BipedTrial:
             sensors = world.sensors()
             if on_control_step is not None:
                 on_control_step(world, t)
-            reason = world.diverged() if k % DIVERGENCE_CHECK_EVERY == 0 else None
-            if reason:
-                cut, detail = "diverged", reason
-                break
-            if falls.update(sensors.accelerometer_m_s2, dt):
-                cut, fell = "fall", True
+            stop = stop_reason(world, falls, sensors, k, dt)
+            if stop:
+                (cut, detail), fell = stop, stop[0] == "fall"
                 break
             pose = world.true_pose()
             position = np.array([pose.x_m, pose.y_m])
