@@ -13,7 +13,8 @@ The engine is open loop: joint targets are a function of time alone, so ``start`
 targets at once and ``targets`` only looks them up (robot_agent.engines describes the interface every walk
 engine offers the trial). At full amplitude the path repeats every period, so its IK is solved once, on
 TABLE_STEPS phases of a period, and the control steps interpolate that table; the ramp-in's steps are
-solved one by one.
+solved one by one. Both are remembered for the last few gaits: an agent plans each candidate twice (its
+safety check, then the trial), and the IK is most of a short trial's cost.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ from sim_field import LEGS, Sensors
 
 PHASE_OFFSET = np.array([{"lf": 0.0, "rh": 0.0, "rf": 0.5, "lh": 0.5}[leg] for leg in LEGS])  # trot
 TABLE_STEPS = 256  # phases of one period at which the IK of the full-amplitude path is solved
+SOLVES_KEPT = 8  # recent IK solutions kept: an agent's safety check and its trial plan the same gait
+_solved: dict[tuple, np.ndarray] = {}  # (what, ..., robot profile, params) -> joint angles
 
 
 def _smooth_ramp(v: np.ndarray) -> np.ndarray:
@@ -91,16 +94,40 @@ class LocusGait:
         out = np.empty((t.size, 4, 3))
         full = a >= 1.0
         if not full.all():
-            out[~full] = self.robot.inverse(self.feet(t[~full], a[~full]))
+            ramp = ("ramp", t[~full].tobytes(), a[~full].tobytes())
+            out[~full] = self._solved(ramp, lambda: self.robot.inverse(self.feet(t[~full], a[~full])))
         if full.any():
             period = self.params["period_s"]
-            table = self.robot.inverse(self.feet(np.arange(TABLE_STEPS) * (period / TABLE_STEPS), 1.0))
-            table = np.concatenate([table, table[:1]])  # the path closes on itself
+            table = self._period_table()
             u = (t[full] / period % 1.0) * TABLE_STEPS
             i = np.minimum(u.astype(int), TABLE_STEPS - 1)
             w = (u - i)[:, None, None]
             out[full] = table[i] * (1.0 - w) + table[i + 1] * w
         return out
+
+    def _period_table(self) -> np.ndarray:
+        """Joint angles (TABLE_STEPS + 1, 4, 3) along one period at full amplitude, the first phase again at
+        the end (the path closes on itself)."""
+        period = self.params["period_s"]
+
+        def solve() -> np.ndarray:
+            table = self.robot.inverse(self.feet(np.arange(TABLE_STEPS) * (period / TABLE_STEPS), 1.0))
+            return np.concatenate([table, table[:1]])
+
+        return self._solved(("period",), solve)
+
+    def _solved(self, what: tuple, solve) -> np.ndarray:
+        """``solve()`` for this robot and these parameters, kept (read-only) for the last SOLVES_KEPT."""
+        # the profile's file names the robot: every Robot made from it has the same legs
+        key = (*what, str(self.robot.profile.path), tuple(sorted(self.params.items())))
+        angles = _solved.get(key)
+        if angles is None:
+            angles = solve()
+            angles.setflags(write=False)
+            if len(_solved) >= SOLVES_KEPT:
+                del _solved[next(iter(_solved))]  # the oldest
+            _solved[key] = angles
+        return angles
 
     def nominal_speed_m_s(self) -> float:
         """The forward speed the gait would walk if no foot slipped: stride over stance time (odometry)."""
