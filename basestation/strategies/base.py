@@ -43,9 +43,9 @@ class Strategy(ABC):
         return {p.name: p.default for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY}
 
     @property
-    @abstractmethod
     def options(self) -> dict[str, Any]:
-        """The validated options of this instance, JSON-serialisable."""
+        """The validated options of this instance, JSON-serialisable (a subclass keeps them in _options)."""
+        return dict(self._options)
 
     @property
     @abstractmethod

@@ -94,10 +94,6 @@ class CMAES(Strategy):
         self._best = BestSoFar()
 
     @property
-    def options(self) -> dict[str, Any]:
-        return dict(self._options)
-
-    @property
     def generation(self) -> int:
         return len(self._told)
 

@@ -78,10 +78,6 @@ class KohlStone(Strategy):
         self._signs = self._draw()
 
     @property
-    def options(self) -> dict[str, Any]:
-        return dict(self._options)
-
-    @property
     def generation(self) -> int:
         return self._generation
 

@@ -189,10 +189,6 @@ class PaperGA(Strategy):
             self._members.append(_member(child, 0, "mutant"))
 
     @property
-    def options(self) -> dict[str, Any]:
-        return dict(self._options)
-
-    @property
     def generation(self) -> int:
         return self._generation
 

@@ -57,10 +57,6 @@ class RandomSearch(Strategy):
         self._pending = self._draw()
 
     @property
-    def options(self) -> dict[str, Any]:
-        return dict(self._options)
-
-    @property
     def generation(self) -> int:
         return self._generation
 
