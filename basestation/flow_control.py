@@ -28,8 +28,8 @@
   every submission in it (error replies, so the agents submit again).
   Two submissions of one candidate never race: the second waits for the first's write, then is judged.
   Work requests never wait for a disk.
-- A WorkRequest's bytes are decoded and validated once per distinct payload (an agent sends the same bytes
-  every time), so idle agents polling cost little.
+- A WorkRequest's bytes are decoded and validated once per distinct payload (an agent with no outcome in
+  flight sends the same bytes every time), so idle agents polling cost little.
 
 Callbacks must return quickly, so the dispatcher never touches the network or the log itself: events to
 publish and lines to log are queued and drained by the main loop (``drain``).

@@ -91,6 +91,13 @@ def walk_schedule(cfg: TrialConfig, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return t_walk, amplitude
 
 
+def along_across(position, mark, heading: np.ndarray) -> tuple[float, float]:
+    """(along, across) from ``mark`` to ``position`` (x, y), m, for a course along the unit ``heading``
+    (across: positive to the left)."""
+    d = np.asarray(position) - mark
+    return float(d @ heading), float(d[1] * heading[0] - d[0] * heading[1])
+
+
 def stop_reason(
     world: World, falls: FallDetector, sensors: Sensors, step: int, dt: float
 ) -> tuple[str, str] | None:
@@ -133,8 +140,7 @@ class _Course:
 
     def progress(self, position, mark) -> tuple[float, float]:
         """(along, across) the course from ``mark``, m."""
-        d = np.asarray(position) - mark
-        return float(d @ self.heading), float(d[1] * self.heading[0] - d[0] * self.heading[1])
+        return along_across(position, mark, self.heading)
 
 
 class Trial:

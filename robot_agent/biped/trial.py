@@ -28,7 +28,14 @@ import numpy as np
 
 from robot_agent.biped.gait import BipedGait
 from robot_agent.perception import FallDetector
-from robot_agent.trial import TrialConfig, TrialResult, placement, stop_reason, walk_schedule
+from robot_agent.trial import (
+    TrialConfig,
+    TrialResult,
+    along_across,
+    placement,
+    stop_reason,
+    walk_schedule,
+)
 from sim_field import World, build_world
 from sim_field.biped import CONTROL_PERIOD_S
 
@@ -117,8 +124,7 @@ class BipedTrial:
                 if t >= cfg.ramp_s - 1e-9:
                     mark = position
                 continue
-            d = position - mark
-            along, across = float(d @ heading), float(d[1] * heading[0] - d[0] * heading[1])
+            along, across = along_across(position, mark, heading)
             if abs(across) > cfg.course_half_width_m:
                 cut = "course"
                 break
