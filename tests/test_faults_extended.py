@@ -64,7 +64,7 @@ def walking(procs, agent_id: str) -> bool:
 
 
 def test_agents_killed_at_random_every_few_seconds_lose_nothing(tmp_path, procs):
-    generations, population = 3, 6
+    generations, population = 4, 6  # 15 candidates: long enough for three kills 3 s apart
     run_dir = tmp_path / "run"
     station = evolve(procs, run_dir, generations, population, seed=11, lease_s=30)
     rng = random.Random(11)
