@@ -4,10 +4,13 @@
 ``ZenohLink`` puts it on the network. Policies:
 
 - Agents pull. A WorkRequest gets the first queued candidate the agent can run (gait kind and robot from its
-  Announce; not one it refused before) under a lease of ``lease_s`` seconds, else Idle. Idle agents are told
-  to ask again after ``retry_after_s``, or IDLE_S_PER_AGENT per live agent if that is longer (at most
-  IDLE_MAX_S): a few agents pick up the next generation within milliseconds, and fifty polling agents
-  still cost the base station no more than about a thousand requests a second.
+  Announce; not one it refused before) under a lease of ``lease_s`` seconds, else Idle. A request from a
+  live agent (its liveliness token seen) may wait for work (``handle_work(payload, wait_s)``, a long poll):
+  it is answered the moment a candidate it can run is queued (a new generation, a lease given back), the
+  run finishes or the agent's token goes, else with Idle after wait_s. So agents start a new generation
+  as soon as it is added, not a polling interval later. Idle agents are told to ask again after
+  ``retry_after_s``, or IDLE_S_PER_AGENT per live agent if that is longer (at most IDLE_MAX_S), so fifty
+  agents that do not wait cost the base station no more than about a thousand requests a second.
 - A lease ends when its result arrives, when it expires (a hung agent keeps its liveliness token), when the
   agent's token disappears, or when the agent asks for work again while holding it without naming it in
   the request's ``holding`` (it gave up; named ones are outcomes still being submitted). The
@@ -48,6 +51,7 @@ from typing import Any
 
 from protocol import (
     Ack,
+    Announce,
     Candidate,
     ErrorReport,
     Idle,
@@ -173,6 +177,8 @@ class Dispatcher:
         self._lock = threading.Lock()
         self._all_recorded = threading.Condition(self._lock)  # notified when no candidate is open
         self._durable = threading.Condition(self._lock)  # notified when a group write has returned
+        self._wake = threading.Condition(self._lock)  # notified when waiting work requests should look again
+        self._waiting_stopped = False
         self._open = 0
         self._batch: list[_Commit] = []
         self._writing = False
@@ -199,6 +205,7 @@ class Dispatcher:
                     self._open += 1
             if self._open == 0:
                 self._all_recorded.notify_all()
+            self._wake.notify_all()
 
     def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
         """The records of those of the given candidates that have one."""
@@ -223,16 +230,25 @@ class Dispatcher:
                 self._log(f"agent {agent_id} is alive")
 
     def agent_down(self, agent_id: str) -> None:
-        """The agent's liveliness token disappeared: its leases go back to the queue at once."""
+        """The agent's liveliness token disappeared: its leases go back to the queue at once (and a work
+        request of its that waits is answered)."""
         with self._lock:
             self._alive.discard(agent_id)
+            self._wake.notify_all()
             lost = self._release(lambda e: e.holder == agent_id)
             self._log(f"agent {agent_id} is gone" + (f"; re-queued {', '.join(lost)}" if lost else ""))
 
     def finish(self) -> None:
-        """The run is over: every later work request gets Idle(done=True)."""
+        """The run is over: every later (and every waiting) work request gets Idle(done=True)."""
         with self._lock:
             self._finished = True
+            self._wake.notify_all()
+
+    def stop_waiting(self) -> None:
+        """Answer every waiting work request now, and let no later one wait (the link is closing)."""
+        with self._lock:
+            self._waiting_stopped = True
+            self._wake.notify_all()
 
     def note(self, line: str) -> None:
         """Queue a line for the run's events.log (safe from any thread)."""
@@ -260,8 +276,40 @@ class Dispatcher:
 
     # ----- the network's side: each returns the reply, never raises anything but Rejected
 
-    def handle_work(self, payload: bytes) -> Candidate | Idle:
-        """The reply to a work get(): a Candidate under a new lease, or Idle; Rejected if undecodable."""
+    def handle_work(self, payload: bytes, wait_s: float = 0.0) -> Candidate | Idle:
+        """The reply to a work get(): a Candidate under a new lease, or Idle; Rejected if undecodable.
+
+        With nothing queued that the agent can run, a live agent's request waits up to wait_s seconds
+        (real time) for such a candidate, the run's end or the agent's token to go, before Idle.
+        """
+        request = self._request(payload)
+        agent, announce = request.agent_id, request.announce
+        give_up_by = time.monotonic() + wait_s
+        with self._lock:
+            held = request.holding  # leases whose outcomes the agent is still submitting
+            given_up = (
+                self._release(lambda e: e.holder == agent and e.item.candidate_id not in held)
+                if self._leases_of.get(agent)
+                else []
+            )
+            if given_up:
+                self._log(f"agent {agent} asked for work while holding {', '.join(given_up)}; re-queued")
+            while True:
+                if self._finished:
+                    return Idle(retry_after_s=max(self.retry_after_s, FINISHED_RETRY_S), done=True)
+                now = self._clock()
+                self._expire(now)
+                cid = self._first_runnable(agent, announce)
+                if cid is not None:
+                    return self._lease(cid, agent, now)
+                left_s = give_up_by - time.monotonic()
+                if left_s <= 0 or self._waiting_stopped or agent not in self._alive:
+                    wait = max(self.retry_after_s, min(IDLE_MAX_S, IDLE_S_PER_AGENT * len(self._alive)))
+                    return Idle(retry_after_s=wait, done=False)
+                self._wake.wait(left_s)
+
+    def _request(self, payload: bytes) -> WorkRequest:
+        """The decoded WorkRequest of a payload (remembered), or Rejected."""
         request = self._requests.get(payload)
         if request is None:
             try:
@@ -274,53 +322,46 @@ class Dispatcher:
             if len(self._requests) >= _REQUEST_CACHE:
                 self._requests.clear()
             self._requests[payload] = request
-        agent, announce = request.agent_id, request.announce
-        with self._lock:
-            if self._finished:
-                return Idle(retry_after_s=max(self.retry_after_s, FINISHED_RETRY_S), done=True)
-            now = self._clock()
-            self._expire(now)
-            held = request.holding  # leases whose outcomes the agent is still submitting
-            given_up = (
-                self._release(lambda e: e.holder == agent and e.item.candidate_id not in held)
-                if self._leases_of.get(agent)
-                else []
-            )
-            if given_up:
-                self._log(f"agent {agent} asked for work while holding {', '.join(given_up)}; re-queued")
-            for cid in self._queue:
-                entry = self._entries[cid]
-                item = entry.item
-                if (
-                    item.gait_kind in announce.gait_kinds
-                    and item.trial.robot in announce.robots
-                    and agent not in entry.refused_by
-                ):
-                    break
-            else:
-                wait_s = max(self.retry_after_s, min(IDLE_MAX_S, IDLE_S_PER_AGENT * len(self._alive)))
-                return Idle(retry_after_s=wait_s, done=False)
-            self._queue.remove(cid)
-            entry.dispatches.append(agent)
-            entry.holder, entry.deadline = agent, now + self.lease_s
-            self._leases_of[agent] = self._leases_of.get(agent, 0) + 1
-            self._earliest_deadline = min(self._earliest_deadline, entry.deadline)
-            self._leased.add(cid)
-            attempt = len(entry.dispatches)
-            if attempt > 1:
-                self.redispatched += 1
-            candidate = Candidate(
-                run_id=self.run_id,
-                generation=item.generation,
-                candidate_id=cid,
-                gait_kind=item.gait_kind,
-                params=item.params,
-                trial=item.trial,
-                attempt=attempt,
-                lease_s=self.lease_s,
-            )
-            self._events.append(("candidate", candidate))
-            return candidate
+        return request
+
+    def _first_runnable(self, agent: str, announce: Announce) -> str | None:
+        """The first queued candidate the agent can run (lock held), or None."""
+        for cid in self._queue:
+            entry = self._entries[cid]
+            item = entry.item
+            if (
+                item.gait_kind in announce.gait_kinds
+                and item.trial.robot in announce.robots
+                and agent not in entry.refused_by
+            ):
+                return cid
+        return None
+
+    def _lease(self, cid: str, agent: str, now: float) -> Candidate:
+        """Take a queued candidate out of the queue and lease it to the agent (lock held)."""
+        entry = self._entries[cid]
+        item = entry.item
+        self._queue.remove(cid)
+        entry.dispatches.append(agent)
+        entry.holder, entry.deadline = agent, now + self.lease_s
+        self._leases_of[agent] = self._leases_of.get(agent, 0) + 1
+        self._earliest_deadline = min(self._earliest_deadline, entry.deadline)
+        self._leased.add(cid)
+        attempt = len(entry.dispatches)
+        if attempt > 1:
+            self.redispatched += 1
+        candidate = Candidate(
+            run_id=self.run_id,
+            generation=item.generation,
+            candidate_id=cid,
+            gait_kind=item.gait_kind,
+            params=item.params,
+            trial=item.trial,
+            attempt=attempt,
+            lease_s=self.lease_s,
+        )
+        self._events.append(("candidate", candidate))
+        return candidate
 
     def handle_submission(self, payload: bytes) -> Ack:
         """The Ack for a submitted Result or ErrorReport, once an accepted one is recorded durably.
@@ -471,6 +512,8 @@ class Dispatcher:
             self._drop_holder(entry)
             self._leased.discard(cid)
             self._queue.appendleft(cid)
+        if ids:
+            self._wake.notify_all()
         return ids
 
     def _drop_holder(self, entry: _Entry) -> None:

@@ -1,8 +1,10 @@
 """The dispatcher on the network: the run's two queryables, the agents' liveliness and the event publishers.
 
 The only module of the base station that imports zenoh. Work callbacks decode, ask the Dispatcher and reply
-at once (queries are always dropped, via ``with query``); events are published from the main loop with
-congestion control "block", so no callback ever waits on the network.
+at once when there is work (queries are always dropped, via ``with query``); a request with nothing to hand
+out yet is parked on one of PARK_THREADS threads, where it waits up to PARK_S for work (Dispatcher's long
+poll), well inside the agents' get() timeout. Events are published from the main loop with congestion
+control "block", so no callback ever waits on the network.
 
 Submissions are answered from a pool of SUBMIT_THREADS threads instead: Zenoh runs the callbacks of one
 link one after the other, so a callback that waited for the disk would hold up every agent behind that
@@ -12,6 +14,7 @@ link, and the dispatcher's group commit needs several submissions in flight to w
 from __future__ import annotations
 
 import json
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import zenoh
@@ -19,6 +22,8 @@ import zenoh
 from basestation.flow_control import Dispatcher, Rejected
 from protocol import (
     ANY_AGENT_TOKEN,
+    Candidate,
+    Idle,
     ProtocolError,
     agent_id_from_token_key,
     encode,
@@ -29,6 +34,8 @@ from protocol import (
 from protocol.transport import ZenohSettings
 
 SUBMIT_THREADS = 64  # submissions being judged or written at once
+PARK_THREADS = 64  # work requests waiting for work at once (more queue for a thread)
+PARK_S = 1.0  # how long a work request waits for work, s (robot agents' get() timeout: 5 s)
 
 
 class LinkError(RuntimeError):
@@ -63,6 +70,7 @@ class StationLink:
         except zenoh.ZError as exc:
             raise LinkError(f"cannot open the Zenoh session: {exc}") from None
         self._submissions = ThreadPoolExecutor(SUBMIT_THREADS, thread_name_prefix="submit")
+        self._parked = ThreadPoolExecutor(PARK_THREADS, thread_name_prefix="park")
         try:
             self._declared = [
                 self.session.declare_queryable(self._work_key, self._on_work),
@@ -75,18 +83,34 @@ class StationLink:
             }
         except zenoh.ZError as exc:
             self._submissions.shutdown()
+            self._parked.shutdown()
             self.session.close()
             raise LinkError(f"cannot declare the base station's keys: {exc}") from None
 
     def _on_work(self, query: zenoh.Query) -> None:
+        reply = self._work_reply(query, 0.0)
+        if isinstance(reply, Idle) and not reply.done:  # no work yet: wait for some on a thread
+            self._parked.submit(self._answer_parked, query, time.monotonic())
+            return
         with query:
-            try:
-                reply = self.dispatcher.handle_work(_payload(query))
+            if reply is not None:
                 query.reply(self._work_key, encode(reply))
-            except Rejected as exc:
-                query.reply_err(str(exc).encode())
-            except Exception as exc:  # a callback must never raise into Zenoh: log and carry on
-                self.dispatcher.note(f"work query failed: {type(exc).__name__}: {exc}")
+
+    def _answer_parked(self, query: zenoh.Query, since: float) -> None:
+        with query:
+            reply = self._work_reply(query, PARK_S - (time.monotonic() - since))
+            if reply is not None:
+                query.reply(self._work_key, encode(reply))
+
+    def _work_reply(self, query: zenoh.Query, wait_s: float) -> Candidate | Idle | None:
+        """The dispatcher's reply to a work query, or None once an error reply is sent or a failure logged."""
+        try:
+            return self.dispatcher.handle_work(_payload(query), wait_s)
+        except Rejected as exc:
+            query.reply_err(str(exc).encode())
+        except Exception as exc:  # a callback must never raise into Zenoh: log and carry on
+            self.dispatcher.note(f"work query failed: {type(exc).__name__}: {exc}")
+        return None
 
     def _on_result(self, query: zenoh.Query) -> None:
         self._submissions.submit(self._answer_result, query)
@@ -119,7 +143,9 @@ class StationLink:
         """Undeclare everything and close the session (an open session with callbacks hangs the exit)."""
         for publisher in self._publishers.values():
             publisher.undeclare()
+        self.dispatcher.stop_waiting()
         for entity in self._declared:
             entity.undeclare()
+        self._parked.shutdown(wait=True)  # answer the parked work requests (Idle, or done)
         self._submissions.shutdown(wait=True)  # answer the submissions already taken
         self.session.close()

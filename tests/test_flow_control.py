@@ -1,6 +1,8 @@
 """Flow control without a network: leases, re-dispatch, duplicate and late outcomes, rejections, fitness."""
 
 import math
+import threading
+import time
 
 import msgpack
 import pytest
@@ -286,3 +288,82 @@ def test_idle_agents_wait_longer_the_more_agents_there_are():
     for k in range(1000):
         dispatcher.agent_up(f"b{k}")
     assert dispatcher.handle_work(request("a")).retry_after_s == 0.25
+
+
+def wait_for_work(dispatcher: Dispatcher, agent: str, wait_s: float):
+    """Start a work request that may wait; returns (thread, replies, seconds it took)."""
+    replies: list = []
+    took: list[float] = []
+
+    def ask() -> None:
+        start = time.monotonic()
+        replies.append(dispatcher.handle_work(request(agent), wait_s))
+        took.append(time.monotonic() - start)
+
+    thread = threading.Thread(target=ask)
+    thread.start()
+    return thread, replies, took
+
+
+def test_a_waiting_work_request_gets_a_candidate_the_moment_one_is_queued(setup):
+    dispatcher, _, _ = setup
+    dispatcher.agent_up("a")
+    thread, replies, took = wait_for_work(dispatcher, "a", 10.0)
+    time.sleep(0.2)
+    assert thread.is_alive() and not replies  # nothing queued: it waits
+    dispatcher.add([pending(0)])
+    thread.join(5.0)
+    assert isinstance(replies[0], Candidate) and replies[0].candidate_id == "g000-c00"
+    assert 0.2 <= took[0] < 2.0
+    assert dispatcher.stats().leased == 1
+
+
+def test_a_lease_given_back_wakes_a_waiting_agent(setup):
+    dispatcher, _, _ = setup
+    dispatcher.add([pending(0)])
+    for agent in ("a", "b"):
+        dispatcher.agent_up(agent)
+    held = dispatcher.handle_work(request("a"))
+    thread, replies, _ = wait_for_work(dispatcher, "b", 10.0)
+    time.sleep(0.1)
+    dispatcher.agent_down("a")  # its lease goes back to the queue: b takes it
+    thread.join(5.0)
+    assert (replies[0].candidate_id, replies[0].attempt) == (held.candidate_id, 2)
+
+
+def test_a_waiting_work_request_ends_with_idle_done_or_its_agent(setup):
+    dispatcher, _, _ = setup
+    dispatcher.agent_up("a")
+    thread, replies, took = wait_for_work(dispatcher, "a", 0.3)  # times out
+    thread.join(5.0)
+    assert isinstance(replies[0], Idle) and not replies[0].done and 0.3 <= took[0] < 2.0
+
+    thread, replies, took = wait_for_work(dispatcher, "a", 10.0)
+    time.sleep(0.1)
+    dispatcher.agent_down("a")  # its token went: nobody is waiting for the answer
+    thread.join(5.0)
+    assert isinstance(replies[0], Idle) and took[0] < 2.0
+
+    thread, replies, took = wait_for_work(dispatcher, "b", 10.0)  # no token seen: answered at once
+    thread.join(5.0)
+    assert isinstance(replies[0], Idle) and took[0] < 0.1
+
+    dispatcher.agent_up("a")
+    thread, replies, took = wait_for_work(dispatcher, "a", 10.0)
+    time.sleep(0.1)
+    dispatcher.finish()
+    thread.join(5.0)
+    assert replies[0].done and took[0] < 2.0
+
+
+def test_stop_waiting_answers_waiting_requests_and_lets_none_wait(setup):
+    dispatcher, _, _ = setup
+    dispatcher.agent_up("a")
+    thread, replies, took = wait_for_work(dispatcher, "a", 10.0)
+    time.sleep(0.1)
+    dispatcher.stop_waiting()
+    thread.join(5.0)
+    assert isinstance(replies[0], Idle) and not replies[0].done and took[0] < 2.0
+    start = time.monotonic()
+    assert isinstance(dispatcher.handle_work(request("a"), 10.0), Idle)
+    assert time.monotonic() - start < 0.1
