@@ -14,15 +14,17 @@ knee bends the same way) within the joint limits (a joint whose step would cross
 and the others take the step again); a target beyond reach ends at the nearest reachable point (as a real
 walk engine clamps it), and ``inverse`` reports how far that is.
 
-Cost: about 20 numpy operations on (n, 3) arrays per iteration, and about 5 iterations to 1e-10 m for
-targets along a gait; the locus engine solves about 400 targets per leg per trial (one period's table and
-the ramp-in), some 20 ms, once, at start().
+Cost: the chain is three rotation matrices (n, 3, 3) and their products, plus one batch of cross
+products, per iteration; about 6-8 iterations to 1e-10 m for targets along a gait (15 for random gaits,
+many of whose targets are out of reach). The locus engine solves about 400 targets per leg per gait (one
+period's table, the ramp-in, the stance): some 15 ms on the ERS-7 for gaits near the default.
 """
 
 from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -37,15 +39,11 @@ DAMPING = 1e-4  # damping of the least-squares steps, as a fraction of the leg's
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross products of (n, 3) arrays (np.cross costs several times more on small arrays)."""
-    return np.stack(
-        [
-            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
-        ],
-        axis=1,
-    )
+    """Cross products over the last axis of (..., 3) arrays (np.cross costs several times more on small
+    arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _step(jac: np.ndarray, err: np.ndarray, damping: np.ndarray) -> np.ndarray:
@@ -54,10 +52,17 @@ def _step(jac: np.ndarray, err: np.ndarray, damping: np.ndarray) -> np.ndarray:
     return np.linalg.solve(jt @ jac + damping, jt @ err[:, :, None])[:, :, 0]
 
 
-def _rotate(axis: np.ndarray, cos: np.ndarray, sin: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rodrigues: vectors v (n, 3) rotated about unit axes (n, 3) by angles given as cos, sin (n, 1)."""
-    along = (axis * v).sum(axis=1, keepdims=True) * axis
-    return v * cos + _cross(axis, v) * sin + along * (1.0 - cos)
+def _rodrigues(axis: np.ndarray) -> np.ndarray:
+    """The three matrices (3, 3, 3) of Rodrigues' formula for a unit axis (3,): R(angle) = cos * [0] +
+    sin * [1] + [2], that is I - w w^T, the cross-product matrix [w]x and w w^T."""
+    x, y, z = axis
+    outer = np.outer(axis, axis)
+    return np.stack([np.eye(3) - outer, np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]]), outer])
+
+
+def _rotations(rodrigues: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) about an axis (its _rodrigues matrices) by angles as cos, sin (n,)."""
+    return cos[:, None, None] * rodrigues[0] + sin[:, None, None] * rodrigues[1] + rodrigues[2]
 
 
 @dataclass(frozen=True)
@@ -69,6 +74,10 @@ class Leg:
     frames: LegFrames
     low: np.ndarray  # (3,) joint limits, rad
     high: np.ndarray
+
+    @cached_property
+    def _rodrigues(self) -> tuple[np.ndarray, ...]:
+        return tuple(_rodrigues(w) for w in self.frames.axes)
 
     @property
     def root(self) -> np.ndarray:
@@ -93,23 +102,22 @@ class Leg:
     def _chain(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Foot positions (n, 3) relative to the root and the Jacobians (n, 3, 3) at joint angles (n, 3)."""
         f = self.frames
-        n = q.shape[0]
         d = q - f.reference_rad
         c, s = np.cos(d), np.sin(d)
-        c1, c2, c3, s1, s2, s3 = c[:, :1], c[:, 1:2], c[:, 2:], s[:, :1], s[:, 1:2], s[:, 2:]
         r1, r2, r3 = f.anchors
-        w1, w2, w3 = (np.broadcast_to(w, (n, 3)) for w in f.axes)
-        # the foot, rotated from the innermost joint outwards, relative to r1
-        p = _rotate(w3, c3, s3, np.broadcast_to(f.foot - r3, (n, 3))) + (r3 - r2)
-        p = _rotate(w2, c2, s2, p) + (r2 - r1)
-        p = _rotate(w1, c1, s1, p)
-        # axes and anchors (relative to r1) as the joints above them have turned them
-        a2 = _rotate(w1, c1, s1, w2)
-        b2 = _rotate(w1, c1, s1, np.broadcast_to(r2 - r1, (n, 3)))
-        a3 = _rotate(w1, c1, s1, _rotate(w2, c2, s2, w3))
-        b3 = _rotate(w1, c1, s1, _rotate(w2, c2, s2, np.broadcast_to(r3 - r2, (n, 3))) + (r2 - r1))
-        jac = np.stack([_cross(w1, p), _cross(a2, p - b2), _cross(a3, p - b3)], axis=-1)
-        return p, jac
+        w1, w2, w3 = f.axes
+        m1, m2, m3 = self._rodrigues
+        rot1 = _rotations(m1, c[:, 0], s[:, 0])
+        rot12 = rot1 @ _rotations(m2, c[:, 1], s[:, 1])  # joints 1 and 2 together
+        rot123 = rot12 @ _rotations(m3, c[:, 2], s[:, 2])
+        # the foot, and the anchors of joints 2 and 3 as the joints above them have moved them, from r1
+        b2 = rot1 @ (r2 - r1)
+        b3 = rot12 @ (r3 - r2) + b2
+        p = rot123 @ (f.foot - r3) + b3
+        # column i of the Jacobian: the turned axis of joint i crossed with the foot from its anchor
+        axes = np.stack([np.broadcast_to(w1, p.shape), rot1 @ w2, rot12 @ w3], axis=1)  # (n, joint, xyz)
+        arms = np.stack([p, p - b2, p - b3], axis=1)
+        return p, np.swapaxes(_cross(axes, arms), 1, 2)
 
     def forward(self, joints_rad: np.ndarray) -> np.ndarray:
         """Foot positions (..., 3) relative to the leg root for joint angles (..., 3)."""
