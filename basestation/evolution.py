@@ -173,13 +173,14 @@ class Evolution:
     def _items(self, vectors: list) -> list[Pending]:
         gen, seed = self.progress.generation, int(self.config["seed"])
         must_beat = oc.must_beat_m_s(self.strategy.must_beat()) if hopeless_cut(self.config) else None
+        trial = trial_settings(self.config, 0, must_beat)  # validated once; each candidate has its seed
         return [
             Pending(
                 candidate_id=oc.candidate_id(gen, k),
                 generation=gen,
                 gait_kind=self.space.kind,
                 params=self.space.from_vector(vector),
-                trial=trial_settings(self.config, oc.trial_seed(seed, gen, k), must_beat),
+                trial=trial.replace(seed=oc.trial_seed(seed, gen, k)),
             )
             for k, vector in enumerate(vectors)
         ]
@@ -263,8 +264,9 @@ class Evolution:
         batch = [outcomes[i.candidate_id] for i in items]
         return oc.generation_row(self.progress.generation, self._survivors() + batch, len(items))
 
-    def _params_key(self, params: Mapping[str, float]) -> tuple[float, ...]:
-        return tuple(self.space.to_vector(params).tolist())
+    def _params_key(self, params: Mapping[str, float]) -> tuple[float | None, ...]:
+        """A record's parameters in space order, the key a member's vector.tolist() finds it by."""
+        return tuple(params.get(name) for name in self.space.names)
 
     def _survivors(self) -> list[dict[str, Any]]:
         """First records of the members already evaluated (the GA's survivors), for the generation's row."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -39,7 +40,7 @@ class GaitSpace:
     kind: str
     parameters: tuple[Parameter, ...]
 
-    @property
+    @cached_property
     def names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.parameters)
 
@@ -101,13 +102,23 @@ class GaitSpace:
         return np.array(list(self.validate(params).values()))
 
     def from_vector(self, vector: np.ndarray) -> dict[str, float]:
-        """A vector in space order as a validated parameter mapping (values must already be in bounds)."""
+        """A vector in space order as a parameter mapping; ProtocolError (validate's) unless every value is
+        finite and within its bounds."""
         vector = np.asarray(vector, dtype=float)
         if vector.shape != (len(self),):
             raise ProtocolError(
                 f"{self.kind} gait vector must have {len(self)} entries, got shape {vector.shape}"
             )
-        return self.validate(dict(zip(self.names, vector.tolist(), strict=True)))
+        params = dict(zip(self.names, vector.tolist(), strict=True))
+        lows, highs = self._bounds
+        if not bool(np.all((vector >= lows) & (vector <= highs))):  # NaN fails too
+            self.validate(params)  # raises, naming the first bad parameter
+        return params
+
+    @cached_property
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lows, highs) as arrays, computed once (a base station converts thousands of vectors)."""
+        return self.lows, self.highs
 
     def clip(self, vector: np.ndarray) -> np.ndarray:
         """The vector with every entry clipped into its bounds."""

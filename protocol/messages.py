@@ -247,6 +247,24 @@ class _Record:
             object.__setattr__(record, name, value)  # already validated: skip __post_init__'s second pass
         return record
 
+    def replace(self, **changes: Any) -> Any:
+        """A copy with some fields changed: only those are validated (and the constraints between fields),
+        the others already are. ProtocolError for a bad value or an unknown field."""
+        cls = type(self)
+        checks = dict(_checks(cls))
+        values = {name: getattr(self, name) for name in checks}
+        for name, value in changes.items():
+            if name not in checks:
+                raise ProtocolError(
+                    f"{cls.__name__} has no field {name!r}; its fields are {', '.join(checks)}"
+                )
+            values[name] = checks[name](f"{cls.__name__}.{name}", value)
+        cls._check_together(values, cls.__name__)
+        record = object.__new__(cls)
+        for name, value in values.items():
+            object.__setattr__(record, name, value)
+        return record
+
     def to_map(self) -> dict[str, Any]:
         """The fields as a plain map (nested records as maps, tuples as lists): what goes on the wire."""
         return {name: _plain(getattr(self, name)) for name, _ in _checks(type(self))}

@@ -100,6 +100,10 @@ def test_from_vector_refuses_wrong_shape_and_out_of_bounds() -> None:
         LOCUS.from_vector(np.zeros(11))
     with pytest.raises(ProtocolError, match=f"period_s must be in {bounds('period_s')}, got -0.75"):
         LOCUS.from_vector(LOCUS.lows - 1)
+    vector = LOCUS.to_vector(LOCUS.defaults)
+    vector[3] = math.nan
+    with pytest.raises(ProtocolError, match=f"rear_lift_m must be in {bounds('rear_lift_m')}, got nan"):
+        LOCUS.from_vector(vector)
 
 
 @given(st.lists(st.floats(-1e3, 1e3), min_size=12, max_size=12))

@@ -270,6 +270,18 @@ def test_rejects_bad_fields(message: object, changes: dict, match: str) -> None:
     rejects(with_field(message, **changes), match)
     with pytest.raises(ProtocolError, match=match):
         dataclasses.replace(message, **changes)
+    with pytest.raises(ProtocolError, match=match):
+        message.replace(**changes)
+
+
+def test_replace_validates_only_the_changed_fields_and_their_constraints() -> None:
+    trial = TrialSettings(seed=3, fitness="true", camera_hz=0)
+    assert trial.replace(seed=4, must_beat_m_s=0.25) == dataclasses.replace(trial, seed=4, must_beat_m_s=0.25)
+    assert trial.replace(course_m=2) == TrialSettings(seed=3, fitness="true", camera_hz=0, course_m=2.0)
+    with pytest.raises(ProtocolError, match="TrialSettings has no field 'speed'; its fields are robot, "):
+        trial.replace(speed=1.0)
+    with pytest.raises(ProtocolError, match=r"camera_hz must be > 0 Hz when fitness is 'vision'"):
+        trial.replace(fitness="vision")
 
 
 def test_rejects_bad_nested_fields_with_their_path() -> None:
