@@ -1,61 +1,75 @@
-"""The paper GA's open choices, measured: best speed after 24 generations over many seeds, in one process.
+"""The paper GA's open choices, measured: the true speed of each run's best gait over many seeds.
 
-Usage: python benchmarks/ga_choices.py [--seeds 20] [--generations 24] [OPTIONS_JSON ...]
+Usage: python benchmarks/ga_choices.py [--seeds 1 ... 20] [--budget 125] [--course 1.0] [--workers 2]
+       [--no-hopeless-cut] [OPTIONS_JSON ...]
 
 Each OPTIONS_JSON (default: the GA's defaults and the "lightly mutated copy" reading) is a set of PaperGA
-options. For each, the script evolves the locus gait from the default gait with ground-truth trials run in
-this process (no Zenoh: this measures the algorithm, not the distribution), and prints the best speed per
-seed, how many seeds reached 0.43 m/s, and the median best-so-far curve.
+options. For each, every seed replays `basestation evolve --evaluations BUDGET` with ground-truth trials in
+this process (learning_curves.evolve: the same strategy, trial seeds, fitness bands and must_beat; no Zenoh,
+so this measures the algorithm). 125 evaluations are the paper's 24 generations (10 + 23 x 5). Prints the
+true speed of each run's best walk (what `basestation evolve` reports as its best), how many seeds reached
+0.43 m/s, and the median best-so-far at a few budgets.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from itertools import repeat
 
 import numpy as np
+from learning_curves import TARGET_M_S, evolve
 
-from basestation.strategies import make_strategy
-from protocol import LOCUS
-from robot_agent.trial import Trial, TrialConfig
-
-TARGET_M_S = 0.43
+from basestation import outcomes as oc
+from basestation.run_config import DEFAULT_TRIAL
 
 
-def evolve(trial: Trial, options: dict, seed: int, generations: int) -> list[float]:
-    """Best fitness after each generation of one run (falls rank 10 m/s below any walk)."""
-    strategy = make_strategy("ga", LOCUS, seed, **options)
-    curve, evaluation = [], 0
-    for _ in range(generations):
-        vectors = strategy.ask()
-        fitnesses = []
-        for vector in vectors:
-            result = trial.run(LOCUS.from_vector(vector), seed=seed * 100_000 + evaluation)
-            evaluation += 1
-            fitnesses.append(result.speed_m_s - (10.0 if result.fell else 0.0))
-        strategy.tell(vectors, fitnesses)
-        curve.append(strategy.best()[1])
-    return curve
+def best_so_far(records: list[dict]) -> np.ndarray:
+    """True speed of the best walk (by fitness, as the run reports it) among the first e evaluations."""
+    out = np.zeros(len(records))
+    for e in range(len(records)):
+        best = oc.best_walk(records[: e + 1])
+        out[e] = best["true_speed_m_s"] if best else np.nan
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--generations", type=int, default=24)
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 21)))
+    parser.add_argument("--budget", type=int, default=125)
+    parser.add_argument("--course", type=float, default=DEFAULT_TRIAL["course_m"], help="m")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--no-hopeless-cut", dest="cut", action="store_false")
     parser.add_argument("options", nargs="*", default=["{}", '{"mutant_gene_prob": 0.05}'])
     args = parser.parse_args()
-    trial = Trial(TrialConfig(measure="true", camera_hz=0))
-    for text in args.options:
-        options = json.loads(text)
-        curves = np.array([evolve(trial, options, s, args.generations) for s in range(1, args.seeds + 1)])
-        best = curves[:, -1]
-        reached = int(np.sum(best >= TARGET_M_S))
-        print(f"options {json.dumps(options)}")
-        print(f"  best per seed (m/s): {' '.join(f'{b:.3f}' for b in best)}")
-        print(f"  reached {TARGET_M_S} m/s: {reached} of {args.seeds}; median best {np.median(best):.3f} m/s")
-        marks = [*range(3, args.generations, 4), args.generations - 1]
-        curve = " ".join(f"g{g + 1}:{np.median(curves[:, g]):.3f}" for g in marks)
-        print(f"  median best-so-far: {curve}")
+    print(f"GA, {args.budget} evaluations, course {args.course} m, seeds {args.seeds[0]}..{args.seeds[-1]}")
+    with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for text in args.options:
+            options = json.loads(text)
+            n = len(args.seeds)
+            runs = pool.map(
+                evolve,
+                repeat("ga", n),
+                repeat(options, n),
+                args.seeds,
+                repeat(args.budget, n),
+                repeat(0, n),
+                repeat(args.cut, n),
+                repeat(args.course, n),
+            )
+            curves = np.array([best_so_far(records) for records in runs])
+            best = curves[:, -1]
+            print(f"options {json.dumps(options)}")
+            print(f"  best true speed per seed (m/s): {' '.join(f'{b:.3f}' for b in best)}")
+            reached = int(np.sum(best >= TARGET_M_S))
+            print(f"  reached {TARGET_M_S} m/s: {reached} of {n}; median best {np.median(best):.3f} m/s")
+            marks = sorted({*range(25, args.budget, 25), args.budget})
+            print(
+                "  median best-so-far: "
+                + " ".join(f"e{m}:{np.nanmedian(curves[:, m - 1]):.3f}" for m in marks)
+            )
 
 
 if __name__ == "__main__":

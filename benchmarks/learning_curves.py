@@ -34,15 +34,23 @@ from robot_agent.trial import Trial, TrialConfig
 
 TARGET_M_S = 0.43
 MARKS = (100, 200, 300)
-_trial: Trial | None = None  # one per worker process
+_trials: dict[float, Trial] = {}  # per course, one set per worker process
 
 
-def evolve(name: str, options: dict, seed: int, budget: int, reevaluate: int, cut: bool) -> list[dict]:
+def evolve(
+    name: str,
+    options: dict,
+    seed: int,
+    budget: int,
+    reevaluate: int,
+    cut: bool,
+    course_m: float = DEFAULT_TRIAL["course_m"],
+) -> list[dict]:
     """The records (speed, true speed, fell, cut reason, duration) of one run, in evaluation order."""
-    global _trial
-    if _trial is None:
-        config = {k: DEFAULT_TRIAL[k] for k in ("course_m", "time_limit_s", "ramp_s")}
-        _trial = Trial(TrialConfig(**config, camera_hz=0.0, measure="true"))
+    if course_m not in _trials:
+        config = {k: DEFAULT_TRIAL[k] for k in ("time_limit_s", "ramp_s")}
+        _trials[course_m] = Trial(TrialConfig(**config, course_m=course_m, camera_hz=0.0, measure="true"))
+    trial = _trials[course_m]
     strategy = make_strategy(name, LOCUS, seed, reevaluate=reevaluate, **options)
     records: list[dict] = []
     generation = 0
@@ -51,7 +59,7 @@ def evolve(name: str, options: dict, seed: int, budget: int, reevaluate: int, cu
         must_beat = oc.must_beat_m_s(strategy.must_beat()) if cut else None
         batch = vectors[: budget - len(records)]
         for k, vector in enumerate(batch):
-            result = _trial.run(
+            result = trial.run(
                 LOCUS.from_vector(vector), seed=oc.trial_seed(seed, generation, k), must_beat_m_s=must_beat
             )
             record = {"outcome": "result", **result.to_dict()}
