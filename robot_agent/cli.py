@@ -152,7 +152,7 @@ def trial(
         print(json.dumps(result.to_dict()))
         return
     console = Console()
-    status = "fell" if result.fell else (result.cut_reason or "completed the course")
+    status = "fell" if result.fell else (result.cut_reason or chosen.completed)
     console.print(
         f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] "
         f"(true {result.true_speed_m_s * 100:.1f} cm/s), "

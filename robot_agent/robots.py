@@ -46,6 +46,7 @@ class Kit:
     trial: Callable[[TrialConfig], object]  # config -> a runner with .config, .world, .run(params, ...)
     config: Callable[..., TrialConfig]  # keyword settings -> the runner's TrialConfig
     profile: Path | None = None  # the profile file (None for a built-in robot)
+    completed: str = "completed the course"  # what a trial that was not cut did, in words
 
     @property
     def default_kind(self) -> str:
@@ -88,6 +89,7 @@ def _biped_kit() -> Kit:
         camera=False,
         trial=BipedTrial,
         config=biped_config,
+        completed="walked the whole time",
     )
 
 

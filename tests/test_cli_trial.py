@@ -78,3 +78,16 @@ def test_a_missing_or_malformed_gait_file_exits_2(tmp_path):
     bad.write_text("{period_s: 0.4")
     proc = _run("--gait", str(bad))
     assert proc.returncode == 2 and "not valid JSON" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--course-m", "0.2", "--seed", "1"], "completed the course"),
+        (["--robot", "biped", "--time-limit-s", "2.5", "--seed", "1"], "walked the whole time"),
+    ],
+)
+def test_the_summary_line_says_how_a_walk_that_was_not_cut_ended(args, says):
+    proc = _run(*args)
+    assert proc.returncode == 0, proc.stderr
+    assert says in proc.stdout and "fell" not in proc.stdout, proc.stdout
