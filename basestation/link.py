@@ -90,8 +90,11 @@ class StationLink:
     def _on_work(self, query: zenoh.Query) -> None:
         reply = self._work_reply(query, 0.0)
         if isinstance(reply, Idle) and not reply.done:  # no work yet: wait for some on a thread
-            self._parked.submit(self._answer_parked, query, time.monotonic())
-            return
+            try:
+                self._parked.submit(self._answer_parked, query, time.monotonic())
+                return
+            except RuntimeError:  # the link is closing: its pool takes nothing more, so answer Idle now
+                pass
         with query:
             if reply is not None:
                 query.reply(self._work_key, encode(reply))
@@ -113,7 +116,11 @@ class StationLink:
         return None
 
     def _on_result(self, query: zenoh.Query) -> None:
-        self._submissions.submit(self._answer_result, query)
+        try:
+            self._submissions.submit(self._answer_result, query)
+        except RuntimeError:  # the link is closing: an error reply, so the agent submits again later
+            with query:
+                query.reply_err(b"the base station is shutting down")
 
     def _answer_result(self, query: zenoh.Query) -> None:
         with query:
