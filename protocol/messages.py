@@ -241,11 +241,7 @@ class _Record:
     @classmethod
     def from_map(cls, data: Mapping[Any, Any], where: str | None = None) -> Any:
         """The record whose fields are data's, validated once (ProtocolError naming ``where`` if not)."""
-        values = from_fields(cls, data, where or cls.__name__)
-        record = object.__new__(cls)
-        for name, value in values.items():
-            object.__setattr__(record, name, value)  # already validated: skip __post_init__'s second pass
-        return record
+        return cls._of_valid(from_fields(cls, data, where or cls.__name__))
 
     def replace(self, **changes: Any) -> Any:
         """A copy with some fields changed: only those are validated (and the constraints between fields),
@@ -260,6 +256,11 @@ class _Record:
                 )
             values[name] = checks[name](f"{cls.__name__}.{name}", value)
         cls._check_together(values, cls.__name__)
+        return cls._of_valid(values)
+
+    @classmethod
+    def _of_valid(cls, values: Mapping[str, Any]) -> Any:
+        """The record of already validated field values (skipping __post_init__'s second pass)."""
         record = object.__new__(cls)
         for name, value in values.items():
             object.__setattr__(record, name, value)
