@@ -28,9 +28,9 @@ from basestation.run_config import DEFAULT_TRIAL
 
 def best_so_far(records: list[dict]) -> np.ndarray:
     """True speed of the best walk (by fitness, as the run reports it) among the first e evaluations."""
-    out = np.zeros(len(records))
-    for e in range(len(records)):
-        best = oc.best_walk(records[: e + 1])
+    out, best = np.zeros(len(records)), None
+    for e, record in enumerate(records):
+        best = oc.best_walk([r for r in (best, record) if r is not None])  # the earlier one on ties
         out[e] = best["true_speed_m_s"] if best else np.nan
     return out
 
