@@ -20,8 +20,8 @@ robot every trial counts), and tell() gets exactly the fitness of what was walke
   is a clear error, not a silently different run;
 - defaults (population 6, sigma0 0.15) were chosen by measurement (``benchmarks/learning_curves.py`` on
   seeds 11-30, not the reported 1-5): median evaluations to 0.43 m/s 62 with sigma0 0.15 against 74 with
-  0.1 and 82 with population 8 (20 seeds each), 80 with sigma0 0.125 and 108 with 0.2 (seeds 21-30,
-  11-20); smaller steps than pycma's usual 0.2-0.3 of the range keep the trot from falling, and a small
+  0.1 and 82 with population 8 (20 seeds each), 80 with sigma0 0.125 (seeds 21-30) and 108 with 0.2
+  (seeds 11-20); smaller steps than pycma's usual 0.2-0.3 of the range keep the trot from falling, and a small
   population updates more often on a budget of a few hundred trials;
 - stop(): pycma's own termination criteria, or ``max_generations``;
 - pycma is imported when a CMAES is made: importing it pulls in scipy.stats and matplotlib (about a second),
