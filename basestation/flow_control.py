@@ -24,12 +24,14 @@
   else, and anything that does not decode, is rejected with its reason, counted and logged.
 - Error reports: ``unknown_gait_kind`` / ``unknown_robot`` depend on the agent, so the candidate is
   re-queued for other agents; any other code is recorded as the candidate's (worst-ranked) outcome.
-- An accepted outcome is recorded durably (the ``record`` callable, e.g. RunDir.append_result) before the
-  Ack is returned, by group commit: outcomes that arrive while a write is under way queue up, and the next
-  write takes them all, in one ``record_many(list)`` call (e.g. RunDir.append_results: one fsync) if given,
-  else one ``record`` call each; each is acknowledged once its write has returned, and a failed write fails
-  every submission in it (error replies, so the agents submit again).
-  Two submissions of one candidate never race: the second waits for the first's write, then is judged.
+- An accepted outcome is recorded durably (the ``record`` callable, e.g. RunDir.append_result) before it
+  is acknowledged, by group commit on one committer thread: outcomes that arrive while a write is under
+  way queue up, and the next write takes them all, in one ``record_many(list)`` call (e.g.
+  RunDir.append_results: one fsync) if given, else one ``record`` call each; the committer then answers
+  each (``submit``'s answer callable: the link replies and finalises the query), and a failed write fails
+  every submission in it (error replies, so the agents submit again). No thread waits for a submission's
+  write: the caller returns at once, so one link's callbacks are never held up by the disk.
+  Two submissions of one candidate never race: the second is judged once the first's write has returned.
   Work requests never wait for a disk.
 - A WorkRequest's bytes are decoded and validated once per distinct payload (an agent with no outcome in
   flight sends the same bytes every time), so idle agents polling cost little.
@@ -96,21 +98,17 @@ class _Entry:
     refused_by: set[str] = field(default_factory=set)
 
 
+Answer = Callable[[Ack | Rejected], None]  # given a submission's Ack, or Rejected for an error reply
+
+
 @dataclass
 class _Commit:
-    """One accepted outcome waiting for its group write; error is set if the write failed.
-
-    Its submission's thread sleeps on ``woken`` (a condition of the dispatcher's lock) until the commit is
-    written or it is told (``writes``) to write the next batch itself.
-    """
+    """One accepted outcome waiting for the committer's next group write, and who to tell."""
 
     entry: _Entry
     outcome: Result | ErrorReport
     record: dict[str, Any]
-    woken: threading.Condition
-    done: bool = False
-    writes: bool = False
-    error: Exception | None = None
+    answer: Answer
 
 
 @dataclass(frozen=True)
@@ -176,13 +174,14 @@ class Dispatcher:
         self._events: deque[tuple[str, Any]] = deque()
         self._lock = threading.Lock()
         self._all_recorded = threading.Condition(self._lock)  # notified when no candidate is open
-        self._durable = threading.Condition(self._lock)  # notified when a group write has returned
+        self._to_write = threading.Condition(self._lock)  # notified when the committer has work or must stop
         self._wake = threading.Condition(self._lock)  # notified when waiting work requests should look again
         self._waiting_stopped = False
         self._open = 0
-        self._batch: list[_Commit] = []
-        self._writing = False
-        self._committing: set[str] = set()
+        self._batch: list[_Commit] = []  # accepted outcomes for the next group write
+        self._committing: dict[str, list[tuple[Result | ErrorReport, Answer]]] = {}  # cid -> resubmissions
+        self._committer: threading.Thread | None = None
+        self._closed = False
         self._requests: dict[bytes, WorkRequest] = {}
         self._earliest_deadline = math.inf  # no lease ends before this (a lower bound)
         self._leases_of: dict[str, int] = {}  # agent -> leases it holds
@@ -363,75 +362,101 @@ class Dispatcher:
         self._events.append(("candidate", candidate))
         return candidate
 
-    def handle_submission(self, payload: bytes) -> Ack:
-        """The Ack for a submitted Result or ErrorReport, once an accepted one is recorded durably.
+    def submit(self, payload: bytes, answer: Answer) -> None:
+        """Judge a submitted Result or ErrorReport and answer it exactly once, with its Ack or Rejected.
 
-        Rejected (a Zenoh error reply, so the agent retries) only when recording itself failed.
+        An outcome not to be recorded (rejected, duplicate, late, re-queued) is answered at once from the
+        calling thread; an accepted one from the committer thread once its group write has returned, or
+        with Rejected (a Zenoh error reply, so the agent retries) if the write failed or the dispatcher is
+        closed. answer must not raise and should return quickly (it sends a reply).
         """
         try:
             outcome = decode(payload, (Result, ErrorReport))
         except ProtocolError as exc:
             with self._lock:
                 self._reject(f"submission: {exc}")
-            return Ack(candidate_id=None, status="rejected", reason=str(exc)[:1000])
+            answer(Ack(candidate_id=None, status="rejected", reason=str(exc)[:1000]))
+            return
         assert isinstance(outcome, Result | ErrorReport)
-        cid = outcome.candidate_id
         with self._lock:
-            while cid in self._committing:  # the same candidate's outcome is being written: judge after it
-                self._durable.wait()
-            verdict = self._judge(outcome)
-            if verdict is not None:
-                return verdict
-            entry = self._entries[cid]
-            if isinstance(outcome, ErrorReport) and outcome.code in REQUEUE_CODES:
-                entry.refused_by.add(outcome.agent_id)
-                self._release(lambda e: e is entry and e.holder == outcome.agent_id)
-                self._log(f"agent {outcome.agent_id} cannot run {cid} ({outcome.code}: {outcome.message})")
-                return Ack(candidate_id=cid, status="accepted", reason="re-queued for another agent")
-            if isinstance(outcome, Result):
-                attempt = outcome.attempt
-            else:
-                attempt = _last_attempt(entry, outcome.agent_id)
-            record = outcome_record(entry.item, outcome, attempt)
-            commit = _Commit(entry, outcome, record, threading.Condition(self._lock))
-            self._committing.add(cid)
-            self._batch.append(commit)
-            self._commit(commit)
-        if commit.error is not None:
-            raise Rejected(f"the base station could not record the outcome: {commit.error}")
-        return Ack(candidate_id=cid, status="accepted", reason="")
+            verdict = self._take(outcome, answer)
+        if verdict is not None:
+            answer(verdict)
 
-    def _commit(self, commit: _Commit) -> None:
-        """Return (lock held) once the commit's group write has returned.
+    def handle_submission(self, payload: bytes) -> Ack:
+        """submit(), waiting for the answer: the Ack, or raises Rejected."""
+        answered: list[Ack | Rejected] = []
+        done = threading.Event()
+        self.submit(payload, lambda reply: (answered.append(reply), done.set()))
+        done.wait()
+        if isinstance(answered[0], Rejected):
+            raise answered[0]
+        return answered[0]
 
-        One thread writes at a time: the one whose submission finds no write under way, or the one the last
-        writer hands the next batch to. Every other submission's thread sleeps until its own commit is
-        written, so each is woken once (not on every write).
-        """
-        if self._writing:
-            while not (commit.done or commit.writes):
-                commit.woken.wait()
-            if commit.done:
-                return
-        self._writing = True
-        batch, self._batch = self._batch, []
-        self._lock.release()
-        try:
-            self._write([c.record for c in batch])
-            error = None
-        except (OSError, ValueError) as exc:
-            error = exc
-        finally:
-            self._lock.acquire()
-        for c in batch:
-            self._finish_commit(c, error)
-            c.woken.notify()
-        if self._batch:  # arrived while writing: their first one writes them next
-            self._batch[0].writes = True
-            self._batch[0].woken.notify()
-        else:
-            self._writing = False
-        self._durable.notify_all()  # a second submission of a candidate just written may be judged now
+    def close(self) -> None:
+        """Write and answer the outcomes still waiting, then stop the committer; an outcome to record that
+        arrives later gets Rejected (the agent submits it again, to the next base-station session)."""
+        with self._lock:
+            self._closed = True
+            self._to_write.notify_all()
+            committer = self._committer
+        if committer is not None:
+            committer.join()
+
+    def _take(self, outcome: Result | ErrorReport, answer: Answer) -> Ack | Rejected | None:
+        """Judge an outcome (lock held): the answer to give now, or None once it waits for a write."""
+        cid = outcome.candidate_id
+        if cid in self._committing:  # the same candidate's outcome is being written: judge after it
+            self._committing[cid].append((outcome, answer))
+            return None
+        verdict = self._judge(outcome)
+        if verdict is not None:
+            return verdict
+        entry = self._entries[cid]
+        if isinstance(outcome, ErrorReport) and outcome.code in REQUEUE_CODES:
+            entry.refused_by.add(outcome.agent_id)
+            self._release(lambda e: e is entry and e.holder == outcome.agent_id)
+            self._log(f"agent {outcome.agent_id} cannot run {cid} ({outcome.code}: {outcome.message})")
+            return Ack(candidate_id=cid, status="accepted", reason="re-queued for another agent")
+        if self._closed:
+            return Rejected("the base station is shutting down")
+        attempt = outcome.attempt if isinstance(outcome, Result) else _last_attempt(entry, outcome.agent_id)
+        self._committing[cid] = []
+        self._batch.append(_Commit(entry, outcome, outcome_record(entry.item, outcome, attempt), answer))
+        if self._committer is None:
+            self._committer = threading.Thread(target=self._commit_forever, name="committer", daemon=True)
+            self._committer.start()
+        self._to_write.notify()
+        return None
+
+    def _commit_forever(self) -> None:
+        """The committer thread: writes each batch as one group, then answers it, until close()."""
+        with self._lock:
+            while True:
+                while not self._batch and not self._closed:
+                    self._to_write.wait()
+                if not self._batch:
+                    return
+                batch, self._batch = self._batch, []
+                self._lock.release()
+                try:
+                    self._write([c.record for c in batch])
+                    error = None
+                except Exception as exc:  # OSError, ValueError, or a bug: the batch fails, the thread lives
+                    error = exc
+                finally:
+                    self._lock.acquire()
+                answers = [pair for c in batch for pair in self._finish_commit(c, error)]
+                self._lock.release()
+                failures = []
+                for answer, reply in answers:
+                    try:
+                        answer(reply)
+                    except Exception as exc:  # the committer must outlive a bad answer callable
+                        failures.append(f"answering a submission failed: {type(exc).__name__}: {exc}")
+                self._lock.acquire()
+                for line in failures:
+                    self._log(line)
 
     def _write(self, records: list[dict[str, Any]]) -> None:
         if self._record_many is not None:
@@ -440,29 +465,37 @@ class Dispatcher:
             for record in records:
                 self._record(record)
 
-    def _finish_commit(self, commit: _Commit, error: Exception | None) -> None:
-        """After its write: the outcome is the candidate's (or, if the write failed, nothing changes)."""
+    def _finish_commit(self, commit: _Commit, error: Exception | None) -> list[tuple[Answer, Ack | Rejected]]:
+        """After its write (lock held): the outcome is the candidate's, unless the write failed; the answers
+        to give, the commit's own first, then those of resubmissions that waited for it (judged now)."""
         entry, outcome = commit.entry, commit.outcome
         cid = entry.item.candidate_id
-        commit.done, commit.error = True, error
-        self._committing.discard(cid)
+        waiting = self._committing.pop(cid)
         if error is not None:
             self._log(f"cannot record the outcome of {cid}: {error}")
-            return
-        entry.record = commit.record
-        if cid in self._leased:  # leased and queued exclude each other: no scan of the queue
-            self._leased.discard(cid)
-        elif cid in self._queue:  # its lease had ended and it was waiting for another agent
-            self._queue.remove(cid)
-        self._drop_holder(entry)
-        self.accepted += 1
-        self._open -= 1
-        if self._open == 0:
-            self._all_recorded.notify_all()
-        if isinstance(outcome, Result):
-            self._events.append(("result", outcome))
+            reply: Ack | Rejected = Rejected(f"the base station could not record the outcome: {error}")
         else:
-            self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
+            entry.record = commit.record
+            if cid in self._leased:  # leased and queued exclude each other: no scan of the queue
+                self._leased.discard(cid)
+            elif cid in self._queue:  # its lease had ended and it was waiting for another agent
+                self._queue.remove(cid)
+            self._drop_holder(entry)
+            self.accepted += 1
+            self._open -= 1
+            if self._open == 0:
+                self._all_recorded.notify_all()
+            if isinstance(outcome, Result):
+                self._events.append(("result", outcome))
+            else:
+                self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
+            reply = Ack(candidate_id=cid, status="accepted", reason="")
+        answers = [(commit.answer, reply)]
+        for again, answer in waiting:
+            verdict = self._take(again, answer)
+            if verdict is not None:
+                answers.append((answer, verdict))
+        return answers
 
     # ----- internals, called with self._lock held
 

@@ -6,9 +6,9 @@ out yet is parked on one of PARK_THREADS threads, where it waits up to PARK_S fo
 poll), well inside the agents' get() timeout. Events are published from the main loop with congestion
 control "block", so no callback ever waits on the network.
 
-Submissions are answered from a pool of SUBMIT_THREADS threads instead: Zenoh runs the callbacks of one
-link one after the other, so a callback that waited for the disk would hold up every agent behind that
-link, and the dispatcher's group commit needs several submissions in flight to write them together.
+Submissions are judged in their callback and, once accepted, answered later by the dispatcher's committer
+thread after their group write (the query is kept until then): Zenoh runs the callbacks of one link one
+after the other, so a callback that waited for the disk would hold up every agent behind that link.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import zenoh
 from basestation.flow_control import Dispatcher, Rejected
 from protocol import (
     ANY_AGENT_TOKEN,
+    Ack,
     Candidate,
     Idle,
     ProtocolError,
@@ -33,7 +34,6 @@ from protocol import (
 )
 from protocol.transport import ZenohSettings
 
-SUBMIT_THREADS = 64  # submissions being judged or written at once
 PARK_THREADS = 64  # work requests waiting for work at once (more queue for a thread)
 PARK_S = 1.0  # how long a work request waits for work, s (robot agents' get() timeout: 5 s)
 
@@ -69,7 +69,6 @@ class StationLink:
             self.session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
             raise LinkError(f"cannot open the Zenoh session: {exc}") from None
-        self._submissions = ThreadPoolExecutor(SUBMIT_THREADS, thread_name_prefix="submit")
         self._parked = ThreadPoolExecutor(PARK_THREADS, thread_name_prefix="park")
         try:
             self._declared = [
@@ -82,7 +81,6 @@ class StationLink:
                 for kind, key in self._event_keys.items()
             }
         except zenoh.ZError as exc:
-            self._submissions.shutdown()
             self._parked.shutdown()
             self.session.close()
             raise LinkError(f"cannot declare the base station's keys: {exc}") from None
@@ -117,19 +115,18 @@ class StationLink:
 
     def _on_result(self, query: zenoh.Query) -> None:
         try:
-            self._submissions.submit(self._answer_result, query)
-        except RuntimeError:  # the link is closing: an error reply, so the agent submits again later
-            with query:
-                query.reply_err(b"the base station is shutting down")
+            self.dispatcher.submit(_payload(query), lambda answer: self._answer_result(query, answer))
+        except Exception as exc:  # a callback must never raise into Zenoh: log, and the agent submits again
+            query.drop()
+            self.dispatcher.note(f"result query failed: {type(exc).__name__}: {exc}")
 
-    def _answer_result(self, query: zenoh.Query) -> None:
+    def _answer_result(self, query: zenoh.Query, answer: Ack | Rejected) -> None:
+        """Reply to a submission with its Ack, or an error reply for Rejected, and finalise the query."""
         with query:
-            try:
-                query.reply(self._result_key, encode(self.dispatcher.handle_submission(_payload(query))))
-            except Rejected as exc:
-                query.reply_err(str(exc).encode())
-            except Exception as exc:  # a callback must never raise into Zenoh: log and carry on
-                self.dispatcher.note(f"result query failed: {type(exc).__name__}: {exc}")
+            if isinstance(answer, Rejected):
+                query.reply_err(str(answer).encode())
+            else:
+                query.reply(self._result_key, encode(answer))
 
     def _on_token(self, sample: zenoh.Sample) -> None:
         try:
@@ -154,5 +151,5 @@ class StationLink:
         for entity in self._declared:
             entity.undeclare()
         self._parked.shutdown(wait=True)  # answer the parked work requests (Idle, or done)
-        self._submissions.shutdown(wait=True)  # answer the submissions already taken
+        self.dispatcher.close()  # write and answer the submissions already taken
         self.session.close()

@@ -129,3 +129,50 @@ def test_append_results_is_one_write_one_fsync_and_cut_back_on_failure(tmp_path,
     with pytest.raises(ValueError, match="must be a mapping"):
         run.append_results([{"candidate_id": "ok"}, [1]])
     assert len(run.results().records) == 4
+
+
+def test_submit_returns_at_once_and_the_committer_answers_after_the_write():
+    dispatcher, disk, candidates = lease_all(2)
+    answers: list[object] = []
+    answered = threading.Event()
+
+    def answer(reply):
+        answers.append((reply, disk.durable() if disk.writes else set()))
+        answered.set()
+
+    dispatcher.submit(result(candidates[0], "a0"), answer)  # returns while the write is blocked
+    assert disk.started.wait(5) and not answers
+    disk.gate.set()
+    assert answered.wait(5)
+    reply, durable = answers[0]
+    assert reply.status == "accepted" and candidates[0].candidate_id in durable
+    dispatcher.close()
+    closed: list[object] = []
+    dispatcher.submit(result(candidates[1], "a1"), closed.append)  # after close: not recorded
+    assert isinstance(closed[0], Rejected) and "shutting down" in str(closed[0])
+    assert dispatcher.outcomes([candidates[1].candidate_id]) == {}
+
+
+def test_the_committer_outlives_a_failing_answer_and_an_unexpected_write_error():
+    dispatcher, _, candidates = lease_all(3)
+    written = []
+
+    def disk(records):
+        if not written:
+            written.append(None)
+            raise TypeError("a bug in the writer")
+        written.extend(r["candidate_id"] for r in records)
+
+    dispatcher._record_many = disk
+    with pytest.raises(Rejected, match="a bug in the writer"):
+        dispatcher.handle_submission(result(candidates[0], "a0"))
+
+    def broken(reply):
+        raise RuntimeError("the reply could not be sent")
+
+    dispatcher.submit(result(candidates[1], "a1"), broken)
+    assert dispatcher.handle_submission(result(candidates[2], "a2")).status == "accepted"
+    assert candidates[1].candidate_id in written and candidates[2].candidate_id in written
+    dispatcher.close()  # the committer has logged what it saw once it has stopped
+    logged = [line for kind, line in dispatcher.drain() if kind == "log"]
+    assert any("the reply could not be sent" in line for line in logged)

@@ -6,7 +6,7 @@ import time
 
 import pytest
 import zenoh
-from test_flow_control import RUN, pending, request
+from test_flow_control import RUN, pending, request, result
 
 from basestation.flow_control import Dispatcher
 from basestation.link import PARK_S, StationLink
@@ -49,10 +49,13 @@ def test_a_parked_work_request_is_answered_when_work_is_added(link_and_client):
 
 def test_queries_arriving_while_the_link_closes_are_answered(link_and_client):
     dispatcher, link, client = link_and_client
-    dispatcher.agent_up("a")
-    link._parked.shutdown()  # as close() leaves it, with the queryables still declared
-    link._submissions.shutdown()
-    reply, took = ask(client, work_key(RUN), request("a"))
+    for agent in ("a", "b"):
+        dispatcher.agent_up(agent)
+    dispatcher.add([pending(0)])
+    leased = dispatcher.handle_work(request("a"))
+    link._parked.shutdown()  # as close() leaves them, with the queryables still declared
+    dispatcher.close()
+    reply, took = ask(client, work_key(RUN), request("b"))
     assert isinstance(decode(reply.ok.payload.to_bytes(), (Candidate, Idle)), Idle) and took < PARK_S
-    reply, _ = ask(client, result_key(RUN), b"")
+    reply, _ = ask(client, result_key(RUN), result(leased, "a"))
     assert reply.err is not None and b"shutting down" in reply.err.payload.to_bytes()
