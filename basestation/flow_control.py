@@ -34,7 +34,8 @@
   Two submissions of one candidate never race: the second is judged once the first's write has returned.
   Work requests never wait for a disk.
 - A WorkRequest's bytes are decoded and validated once per distinct payload (an agent with no outcome in
-  flight sends the same bytes every time), so idle agents polling cost little.
+  flight sends the same bytes every time), so idle agents polling cost little; one that names outcomes
+  in flight (``holding``) changes with every outcome, so it is decoded each time and not remembered.
 
 Callbacks must return quickly, so the dispatcher never touches the network or the log itself: events to
 publish and lines to log are queued and drained by the main loop (``drain``).
@@ -318,9 +319,10 @@ class Dispatcher:
                     self._reject(f"work request: {exc}")
                 raise Rejected(str(exc)) from None
             assert isinstance(request, WorkRequest)
-            if len(self._requests) >= _REQUEST_CACHE:
-                self._requests.clear()
-            self._requests[payload] = request
+            if not request.holding:  # one naming outcomes in flight is sent once: not worth keeping
+                if len(self._requests) >= _REQUEST_CACHE:
+                    self._requests.clear()
+                self._requests[payload] = request
         return request
 
     def _first_runnable(self, agent: str, announce: Announce) -> str | None:

@@ -367,3 +367,14 @@ def test_stop_waiting_answers_waiting_requests_and_lets_none_wait(setup):
     start = time.monotonic()
     assert isinstance(dispatcher.handle_work(request("a"), 10.0), Idle)
     assert time.monotonic() - start < 0.1
+
+
+def test_work_requests_are_decoded_once_unless_they_name_outcomes_in_flight():
+    dispatcher = Dispatcher(RUN, print)
+    dispatcher.add([pending(k) for k in range(3)])
+    plain = request("a")
+    first = dispatcher.handle_work(plain)
+    assert dispatcher._requests == {plain: decode(plain, WorkRequest)}  # the same bytes come again and again
+    holding = request("a", holding=(first.candidate_id,))
+    assert isinstance(dispatcher.handle_work(holding), Candidate)  # its lease on the first one stands
+    assert list(dispatcher._requests) == [plain] and dispatcher.stats().leased == 2
