@@ -93,13 +93,14 @@ class StationLink:
                 return
             except RuntimeError:  # the link is closing: its pool takes nothing more, so answer Idle now
                 pass
-        with query:
-            if reply is not None:
-                query.reply(self._work_key, encode(reply))
+        self._finish_work(query, reply)
 
     def _answer_parked(self, query: zenoh.Query, since: float) -> None:
+        self._finish_work(query, self._work_reply(query, PARK_S - (time.monotonic() - since)))
+
+    def _finish_work(self, query: zenoh.Query, reply: Candidate | Idle | None) -> None:
+        """Send the reply (None: an error reply went already, or nothing can be said) and finalise."""
         with query:
-            reply = self._work_reply(query, PARK_S - (time.monotonic() - since))
             if reply is not None:
                 query.reply(self._work_key, encode(reply))
 
