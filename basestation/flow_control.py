@@ -423,8 +423,9 @@ class Dispatcher:
         if self._closed:
             return Rejected("the base station is shutting down")
         attempt = outcome.attempt if isinstance(outcome, Result) else _last_attempt(entry, outcome.agent_id)
+        commit = _Commit(entry, outcome, outcome_record(entry.item, outcome, attempt), answer)
         self._committing[cid] = []
-        self._batch.append(_Commit(entry, outcome, outcome_record(entry.item, outcome, attempt), answer))
+        self._batch.append(commit)
         if self._committer is None:
             self._committer = threading.Thread(target=self._commit_forever, name="committer", daemon=True)
             self._committer.start()
