@@ -167,6 +167,9 @@ class Evolution:
                 self._pump(dispatcher, link, None)
             finally:
                 link.close()
+                for kind, line in dispatcher.drain():  # what the last writes logged (events: too late)
+                    if kind == "log":
+                        self.run_dir.log(line)
                 self.run_dir.log("session ended")
         return self._write_outputs()
 

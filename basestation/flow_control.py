@@ -424,11 +424,15 @@ class Dispatcher:
             return Rejected("the base station is shutting down")
         attempt = outcome.attempt if isinstance(outcome, Result) else _last_attempt(entry, outcome.agent_id)
         commit = _Commit(entry, outcome, outcome_record(entry.item, outcome, attempt), answer)
+        if self._committer is None:  # started on first use (it waits for this lock before it looks)
+            committer = threading.Thread(target=self._commit_forever, name="committer", daemon=True)
+            try:
+                committer.start()
+            except RuntimeError as exc:  # no thread to be had: nothing is queued, the agent submits again
+                return Rejected(f"the base station cannot start its committer thread: {exc}")
+            self._committer = committer
         self._committing[cid] = []
         self._batch.append(commit)
-        if self._committer is None:
-            self._committer = threading.Thread(target=self._commit_forever, name="committer", daemon=True)
-            self._committer.start()
         self._to_write.notify()
         return None
 

@@ -6,6 +6,7 @@ import threading
 import pytest
 from test_flow_control import RUN, pending, request, result
 
+from basestation import flow_control as fc
 from basestation import run_dir as rd
 from basestation.flow_control import Dispatcher, Rejected
 from basestation.run_dir import RunDir
@@ -176,3 +177,64 @@ def test_the_committer_outlives_a_failing_answer_and_an_unexpected_write_error()
     dispatcher.close()  # the committer has logged what it saw once it has stopped
     logged = [line for kind, line in dispatcher.drain() if kind == "log"]
     assert any("the reply could not be sent" in line for line in logged)
+
+
+class FailsOnce(SlowDisk):
+    """A SlowDisk whose first write (the blocked one) fails and whose later writes succeed."""
+
+    def __call__(self, records):
+        self.fail = not self.writes
+        super().__call__(records)
+
+
+def test_a_resubmission_waiting_behind_a_failed_write_is_written_next():
+    disk = FailsOnce()
+    dispatcher = Dispatcher(RUN, print, record_many=disk)
+    dispatcher.add([pending(0)])
+    payload = result(dispatcher.handle_work(request("a0")), "a0")
+    threads, outcomes = submit_all(dispatcher, [payload, payload])
+    threads[0].start()
+    assert disk.started.wait(5)
+    threads[1].start()
+    threads[1].join(0.3)
+    assert threads[1].is_alive()  # waits for the first write
+    disk.gate.set()
+    for t in threads:
+        t.join(5)
+    # the first write failed; the resubmission that waited for it was judged again and written
+    assert isinstance(outcomes[0], Rejected) and outcomes[1].status == "accepted"
+    assert disk.writes == [["g000-c00"], ["g000-c00"]] and dispatcher.stats().accepted == 1
+
+
+def test_close_writes_and_answers_what_is_queued_before_it_returns():
+    dispatcher, disk, candidates = lease_all(3)
+    answers: list[object] = []
+    dispatcher.submit(result(candidates[0], "a0"), answers.append)
+    assert disk.started.wait(5)  # the first is being written; the next two wait for the next write
+    for k, c in enumerate(candidates[1:], start=1):
+        dispatcher.submit(result(c, f"a{k}"), answers.append)
+    closing = threading.Thread(target=dispatcher.close)
+    closing.start()
+    closing.join(0.3)
+    assert closing.is_alive() and not answers
+    disk.gate.set()
+    closing.join(5)
+    assert not closing.is_alive() and [a.status for a in answers] == ["accepted"] * 3
+    assert [len(w) for w in disk.writes] == [1, 2]
+
+
+def test_no_thread_for_the_committer_rejects_the_submission_and_queues_nothing(monkeypatch):
+    dispatcher, _, candidates = lease_all(1)
+    written: list[dict] = []
+    dispatcher._record_many = written.extend
+
+    class NoThreads(threading.Thread):
+        def start(self):
+            raise RuntimeError("can't start new thread")
+
+    monkeypatch.setattr(fc.threading, "Thread", NoThreads)
+    with pytest.raises(Rejected, match="cannot start its committer thread"):
+        dispatcher.handle_submission(result(candidates[0], "a0"))
+    monkeypatch.undo()
+    assert dispatcher.handle_submission(result(candidates[0], "a0")).status == "accepted"  # not deferred
+    assert [r["candidate_id"] for r in written] == [candidates[0].candidate_id]
