@@ -15,8 +15,10 @@ For each population and agent count:
 
 Rates are (n - 1) / (time of the last result - time of the first), so start-up (agents building their
 worlds) is left out on both sides; "steady" is the rate between the 10th and 90th percentile of the result
-times. Also reported: the agents' idle time per evaluation over Zenoh (A * elapsed - sum of the trials'
-wall_s, over n: what an evaluation costs beyond walking it, the agent's safety check included, as the
+times. "ratio" is zenoh over pool by generation for the medians; "pair ratios" the lowest and highest of
+the ratios of each zenoh run to the pool run that followed it, to show how much the machine moved.
+Also reported: the agents' idle time per evaluation over Zenoh (A * elapsed - sum of the trials' wall_s,
+over n: what an evaluation costs beyond walking it, the agent's safety check included, as the
 agent's wall_s leaves it out) and the base station's CPU time per evaluation between the first and the
 last result. On a shared machine, compare runs made at the same load.
 """
@@ -160,16 +162,18 @@ def main() -> None:
                     zenohs.append(zenoh_run(agents, population, args, root))
                     config = json.loads((root / f"zenoh-a{agents}-p{population}" / "config.json").read_text())
                     pools.append(pool_runs(zenohs[-1].pop("records"), config["trial"], agents))
+                ratios = [z["rate"] / q["by_generation"]["rate"] for z, q in zip(zenohs, pools, strict=True)]
                 zenoh, pool = median_of(zenohs), median_of(pools)
-                rows.append({"population": population, "agents": agents, "zenoh": zenoh, "pool": pool})
+                row = {"population": population, "agents": agents, "zenoh": zenoh, "pool": pool}
+                rows.append({**row, "ratios": ratios})
     args.out.parent.mkdir(parents=True, exist_ok=True)
     report = {"strategy": args.strategy, "evaluations": args.evaluations, "repeat": args.repeat, "rows": rows}
     args.out.write_text(json.dumps(report, indent=1))
 
     print(f"{args.strategy}, {args.evaluations} evaluations, medians of {args.repeat} alternated runs")
     print(
-        f"{'pop':>4} {'agents':>6} {'zenoh':>15} {'pool by gen':>15} {'ratio':>13} {'pool no barrier':>16} "
-        f"{'idle ms/eval':>12} {'BS cpu ms/eval':>14}"
+        f"{'pop':>4} {'agents':>6} {'zenoh':>15} {'pool by gen':>15} {'ratio':>13} {'pair ratios':>12} "
+        f"{'pool no barrier':>16} {'idle ms/eval':>12} {'BS cpu ms/eval':>14}"
     )
     for r in rows:
         z, p, q = r["zenoh"], r["pool"]["by_generation"], r["pool"]["all_at_once"]
@@ -177,6 +181,7 @@ def main() -> None:
             f"{r['population']:>4} {r['agents']:>6} {z['rate']:>7.1f} | {z['steady']:<5.1f} "
             f"{p['rate']:>7.1f} | "
             f"{p['steady']:<5.1f} {z['rate'] / p['rate']:>5.3f} | {z['steady'] / p['steady']:<5.3f} "
+            f"{min(r['ratios']):>5.3f}-{max(r['ratios']):<5.3f} "
             f"{q['rate']:>7.1f} | {q['steady']:<6.1f} {z['idle_ms_per_evaluation']:>12.1f} "
             f"{z['basestation_cpu_ms_per_evaluation']:>14.2f}"
         )
