@@ -8,7 +8,9 @@ control "block", so no callback ever waits on the network.
 
 Submissions are judged in their callback and, once accepted, answered later by the dispatcher's committer
 thread after their group write (the query is kept until then): Zenoh runs the callbacks of one link one
-after the other, so a callback that waited for the disk would hold up every agent behind that link.
+after the other, so a callback that waited for the disk would hold up every agent behind that link. The
+committer answers every agent, so an Ack to an agent whose link is congested is dropped rather than
+waited for; that agent's get() times out and it submits again, and the second answer is "duplicate".
 """
 
 from __future__ import annotations
@@ -126,8 +128,8 @@ class StationLink:
         with query:
             if isinstance(answer, Rejected):
                 query.reply_err(str(answer).encode())
-            else:
-                query.reply(self._result_key, encode(answer))
+            else:  # dropped, not waited for, if the agent's link is congested: it submits again (duplicate)
+                query.reply(self._result_key, encode(answer), congestion_control=zenoh.CongestionControl.DROP)
 
     def _on_token(self, sample: zenoh.Sample) -> None:
         try:
