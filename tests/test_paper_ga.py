@@ -68,21 +68,23 @@ def test_mutation_follows_eq1(sv, a, gene_prob, seed):
 
 
 @settings(max_examples=60, deadline=None)
-@given(space_and_vectors(count=2), st.floats(0, 1), st.integers(0, 2**32))
-def test_crossover_follows_eq2(svs, delta_max, seed):
+@given(space_and_vectors(count=2), st.floats(0, 1), st.integers(0, 2**32), st.booleans())
+def test_crossover_follows_eq2(svs, delta_max, seed, per_gene):
     space, (f, m) = svs
     lows, highs = space.lows, space.highs
     rng = np.random.default_rng(seed)
     twin = copy.deepcopy(rng)
-    child = crossover(f, m, lows, highs, delta_max, rng)
-    w, delta = twin.random(), twin.uniform(0.0, delta_max)
+    child = crossover(f, m, lows, highs, delta_max, rng, per_gene)
+    size = len(f) if per_gene else None
+    w, delta = twin.random(size), twin.uniform(0.0, delta_max, size)
     np.testing.assert_array_equal(child, np.clip(f * w + m * (1 - w) + (f - m) * delta, lows, highs))
     assert np.all((lows <= child) & (child <= highs))
-    # Unclipped genes lie on the line through the parents at one t in [0, 1 + delta_max].
+    # Unclipped genes lie between m and f + (f - m) delta_max: at t in [0, 1 + delta_max] from m to f,
+    # one t for the whole child (on the line through the parents) unless per gene.
     free = (np.abs(f - m) > 1e-6 * (1 + np.abs(f))) & (lows < child) & (child < highs)
     ts = (child[free] - m[free]) / (f[free] - m[free])
     assert np.all((ts >= -1e-6) & (ts <= 1 + delta_max + 1e-6))
-    if ts.size:
+    if ts.size and not per_gene:
         assert np.ptp(ts) < 1e-5
 
 
@@ -133,24 +135,31 @@ def test_fig4_flow_survivors_kept_only_children_asked():
     assert all(r["worst"] <= r["mean"] <= r["best"] for r in ga.history)
 
 
-def on_segment(c: np.ndarray, f: np.ndarray, m: np.ndarray, delta_max: float) -> bool:
-    """Whether c = m + t (f - m) with one t in [0, 1 + delta_max], ignoring genes clipped to a bound."""
+def between(c: np.ndarray, f: np.ndarray, m: np.ndarray, delta_max: float, one_t: bool) -> bool:
+    """Whether each gene of c is m + t (f - m) with t in [0, 1 + delta_max] (one t for all if one_t),
+    ignoring genes clipped to a bound."""
     same = np.abs(f - m) <= 1e-12
     if not np.allclose(c[same], f[same], rtol=0, atol=1e-12):
         return False
     free = ~same & (LOCUS.lows < c) & (c < LOCUS.highs)
     ts = (c[free] - m[free]) / (f[free] - m[free])
-    return ts.size > 0 and np.ptp(ts) < 1e-9 and -1e-9 <= ts[0] <= 1 + delta_max + 1e-9
+    in_range = ts.size > 0 and bool(np.all((ts >= -1e-9) & (ts <= 1 + delta_max + 1e-9)))
+    return in_range and (not one_t or np.ptp(ts) < 1e-9)
 
 
-def test_crossover_children_lie_between_survivor_pairs():
-    ga = PaperGA(LOCUS, seed=11, r_c=1.0, r_mut=0.0, delta_max=0.3)
+@pytest.mark.parametrize("interpolation", ["gene", "child"])
+def test_crossover_children_lie_between_survivor_pairs(interpolation):
+    ga = PaperGA(LOCUS, seed=11, r_c=1.0, r_mut=0.0, delta_max=0.3, interpolation=interpolation)
     run(ga, 1)
     survivors = [m.vector for m in ga.population if m.evaluated]  # best first: survivors[i] fitter for i < j
     pairs = [(i, j) for i in range(5) for j in range(i + 1, 5)]
+    one_t = interpolation == "child"
     for member in ga.population[5:]:
         assert member.origin == "crossover"
-        assert any(on_segment(member.vector, survivors[i], survivors[j], 0.3) for i, j in pairs)
+        assert any(between(member.vector, survivors[i], survivors[j], 0.3, one_t) for i, j in pairs)
+    if not one_t:  # per gene, a child is (almost surely) off every line through two survivors
+        child = ga.population[5].vector
+        assert not any(between(child, survivors[i], survivors[j], 0.3, True) for i, j in pairs)
 
 
 def test_non_crossover_children_are_mutants_of_one_survivor():

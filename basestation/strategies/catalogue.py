@@ -27,6 +27,8 @@ OPTION_DOCS: dict[str, dict[str, str]] = {
         "r_c": "probability that a child is a crossover rather than a mutant (0.6)",
         "delta_max": "largest extrapolation step of the interpolation crossover, eq. 2",
         "selection": "parents drawn 'uniform'ly or weighted by 'rank'",
+        "interpolation": "eq. 2's w and delta drawn per 'gene' (children fill the box between the parents) "
+        "or per 'child' (children on the line through them)",
         "mutant_gene_prob": "probability of mutating each gene of a mutant (1: every gene)",
         "avoid_duplicates": "re-mutate a child equal to a current member (true/false)",
         **_COMMON,
