@@ -9,8 +9,10 @@ never overlap and each ranks strictly below the one before it:
   ranks below every completed walk: a hopeless cut (it could no longer beat ``must_beat_m_s``) below every
   survivor, a walk out of time or off the course (a gait that drifts sideways) below any gait that walked
   the course straight. Among cut walks the faster one ranks higher;
-- a failed walk (the robot fell, or the simulation diverged): fitness = speed_m_s - FAILED_OFFSET, in
-  [-60, -40]: below every cut walk, and among failures the one that got further ranks higher;
+- a failed walk (the robot fell, got lost, or the simulation diverged): fitness = speed_m_s -
+  FAILED_OFFSET, in [-60, -40]: below every cut walk, and among failures the one that got further ranks
+  higher. A lost robot (cut "lost": its own vision could no longer place it) measured nothing, so its speed
+  is 0: a gait that blinds the camera cannot pass for a fast one;
 - an error report (the candidate was refused or could not be run): fitness = ERROR_FITNESS, below every fall.
 
 Only a completed walk's fitness is a speed a candidate can be asked to beat (``must_beat``).
@@ -29,11 +31,13 @@ CUT_OFFSET = 25.0
 FAILED_OFFSET = 50.0
 ERROR_FITNESS = -100.0
 CUT_WALKS = ("hopeless", "time", "course")
+FAILED_CUTS = ("lost", "diverged")  # failed walks without a fall
 
 
 def is_walk(record: Mapping[str, Any]) -> bool:
-    """The record is a Result of a walk that did not fail (no fall, no diverged simulation)."""
-    return record.get("outcome") == "result" and not record["fell"] and record["cut_reason"] != "diverged"
+    """The record is a Result of a walk that did not fail (no fall, not lost, no diverged simulation)."""
+    failed = record.get("outcome") != "result" or record["fell"] or record["cut_reason"] in FAILED_CUTS
+    return not failed
 
 
 def fitness(record: Mapping[str, Any]) -> float:

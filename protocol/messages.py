@@ -20,13 +20,13 @@ import numpy as np
 from protocol.errors import ProtocolError
 from protocol.keys import ID_ALLOWED, check_id
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
 MAX_HOLDING = 8  # outcomes an agent may still be submitting when it asks for more work
 INT_MAX = 2**63 - 1
-CUT_REASONS = ("fall", "course", "time", "hopeless", "diverged")
+CUT_REASONS = ("fall", "course", "time", "hopeless", "lost", "diverged")
 ACK_STATUSES = ("accepted", "duplicate", "late", "rejected")
 FITNESS_KINDS = ("vision", "true")
 

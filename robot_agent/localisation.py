@@ -65,8 +65,10 @@ class PoseFilter:
 
     @property
     def position_sd_m(self) -> float:
-        """Standard deviation of the position estimate (root of the larger covariance eigenvalue), m."""
-        return float(math.sqrt(max(np.linalg.eigvalsh(self.cov[:2, :2]))))
+        """Standard deviation of the position estimate (root of the larger covariance eigenvalue), m; in
+        closed form, as a trial asks for it every control step."""
+        a, b, d = self.cov[0, 0], self.cov[0, 1], self.cov[1, 1]
+        return math.sqrt(max(0.0, 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)))
 
     def predict(self, forward_m: float, turn_rad: float, dt_s: float) -> None:
         """Move the estimate by the odometry's forward step (m, scaled by k) and the gyro's turn (rad) over

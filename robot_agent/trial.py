@@ -7,10 +7,14 @@ Shape of a trial (seed 000's fitness):
    heading; it stops when it believes it has crossed the finish line, and the speed is the course length
    over the time it took (crossing times interpolated between control steps);
 4. time-cutting: a fall (from the accelerometer), leaving the course (beyond ``course_half_width_m`` of the
-   course line), the time limit, a diverging simulation, or (given ``must_beat_m_s``) a hopeless walk end
-   the trial early, with that as the cut reason; the speed is then the progress along the course over the
-   time walked. A walk is hopeless once its time on the course exceeds ``course_m / must_beat_m_s``: from
-   then on it cannot beat that speed, so it cannot survive selection.
+   course line), the time limit, a diverging simulation, (given ``must_beat_m_s``) a hopeless walk, or (with
+   vision) a robot that is lost end the trial early, with that as the cut reason; the speed is then the
+   progress along the course over the time walked. A walk is hopeless once its time on the course exceeds
+   ``course_m / must_beat_m_s``: from then on it cannot beat that speed, so it cannot survive selection. A
+   robot is lost once its position estimate's standard deviation exceeds ``lost_sd_m``: it has seen too
+   little for too long (a gait that pitches the head up at the sky, say), and odometry alone would carry
+   the estimate across the finish at the gait's nominal speed whatever the feet do. A lost robot cannot
+   tell how far it walked, so its measured speed is 0 (the true one is recorded as always).
 
 "Believes" is the point: with ``measure="vision"`` the positions come from the robot's own vision and
 self-localisation (robot_agent.perception), as in the paper; with ``measure="true"`` from the ground truth.
@@ -57,6 +61,7 @@ class TrialConfig:
     camera_hz: float = 30.0  # head camera frame rate (0: no camera, only with measure="true")
     measure: str = "vision"  # where positions come from: the robot's vision or the ground truth
     course_half_width_m: float = 0.5
+    lost_sd_m: float = 0.25  # position standard deviation beyond which the robot is lost (vision only)
 
     def __post_init__(self) -> None:
         for name, low, high in (
@@ -66,6 +71,7 @@ class TrialConfig:
             ("time_limit_s", 0.1, 600.0),
             ("camera_hz", 0.0, 60.0),
             ("course_half_width_m", 0.05, 5.0),
+            ("lost_sd_m", 0.01, 10.0),
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and low <= value <= high):
@@ -119,7 +125,7 @@ class TrialResult:
     speed_m_s: float  # the speed the robot measured itself: the fitness
     true_speed_m_s: float  # the ground truth over the same interval, for validation
     fell: bool
-    cut_reason: str | None  # None for a completed course; "fall", "course", "time", "hopeless", "diverged"
+    cut_reason: str | None  # None: walked the course; or messages.CUT_REASONS' "fall", "lost", ...
     duration_s: float  # simulated walking time, ramp-in included
     wall_s: float  # wall-clock time the trial took
     detail: str = ""
@@ -220,6 +226,7 @@ class Trial:
         cut, fell, detail, finish = "time", False, "", None
         sensors = world.sensors()
         half_width_m = cfg.course_half_width_m * scale
+        lost_sd_m = cfg.lost_sd_m * scale if perception is not None and cfg.measure == "vision" else math.inf
         k = 0
         for k in range(walk_steps):
             self.drive.step(engine.targets(k, sensors), head)
@@ -232,6 +239,9 @@ class Trial:
             stop = stop_reason(world, falls, sensors, k, dt)
             if stop:
                 (cut, detail), fell = stop, stop[0] == "fall"
+                break
+            if lost_sd_m < math.inf and (sd_m := perception.filter.position_sd_m) > lost_sd_m:
+                cut, detail = "lost", f"position estimate's sd {sd_m:.2f} m"
                 break
             if course is None:
                 if t >= cfg.ramp_s - 1e-9:
@@ -260,6 +270,8 @@ class Trial:
         speed, true_speed = _speeds(course, finish, cfg.course_m)
         if cut == "diverged":
             speed = true_speed = 0.0
+        elif cut == "lost":
+            speed = 0.0
         return TrialResult(
             speed_m_s=float(speed),
             true_speed_m_s=float(true_speed),

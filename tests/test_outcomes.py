@@ -19,6 +19,7 @@ def test_completed_walks_rank_above_cut_walks_above_falls_above_errors():
         walk(-10.0, cut="time"),
         walk(10.0, True, "fall"),
         walk(1.0, cut="diverged"),
+        walk(0.0, cut="lost"),
         walk(-10.0, True, "fall"),
         {"outcome": "error"},
     ]

@@ -63,6 +63,38 @@ def test_a_diverging_simulation_ends_the_trial_with_the_reason(trial):
     assert result.speed_m_s == 0.0 and result.duration_s < 1.3
 
 
+# An evolved gait (basestation evolve --fitness vision, seed 5) that sits back and slides slowly backwards
+# with the head camera looking at the sky: on odometry alone the robot believed it crossed the finish at
+# its gait's nominal 0.56 m/s.
+SKY_GAZER = {
+    "period_s": 0.2832,
+    "stride_m": 0.0748,
+    "front_lift_m": 0.0104,
+    "rear_lift_m": 0.0422,
+    "front_x_m": -0.0332,
+    "rear_x_m": -0.0171,
+    "front_y_m": 0.0138,
+    "rear_y_m": 0.0198,
+    "front_height_m": 0.0759,
+    "rear_height_m": 0.086,
+    "duty_factor": 0.474,
+    "locus_shape": 0.2031,
+}
+
+
+def test_a_robot_that_cannot_see_where_it_is_is_cut_as_lost(trial):
+    result = trial.run(SKY_GAZER, seed=1)
+    assert result.cut_reason == "lost" and not result.fell
+    assert "sd" in result.detail
+    assert result.true_speed_m_s < 0.0 and result.speed_m_s == 0.0  # it measured nothing
+    assert result.duration_s < 4.0  # cut, not walked to a believed finish at 4.6 s
+
+
+def test_a_lost_cut_needs_the_robots_own_measurement():
+    truth = Trial(TrialConfig(measure="true", camera_hz=30.0)).run(SKY_GAZER, seed=1)
+    assert truth.cut_reason != "lost"  # the ground truth never gets lost
+
+
 def test_the_course_length_is_respected(trial):
     short = Trial(TrialConfig(course_m=0.5)).run(LOCUS.defaults, seed=0)
     full = trial.run(LOCUS.defaults, seed=0)
