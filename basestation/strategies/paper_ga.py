@@ -258,11 +258,11 @@ class PaperGA(Strategy):
         """The children of one generation (survivors sorted best first)."""
         opts, rng = self._options, self._rng
         vectors = [s.vector for s in survivors]
+        per_gene = opts["interpolation"] == "gene"
         children = []
         for _ in range(self.n_children):
             if len(survivors) >= 2 and rng.random() < opts["r_c"]:
                 i, j = sorted(self._parents(len(survivors), 2))
-                per_gene = opts["interpolation"] == "gene"
                 child = crossover(
                     vectors[i], vectors[j], self._lows, self._highs, opts["delta_max"], rng, per_gene
                 )
