@@ -159,8 +159,10 @@ def evolve(
     gait: str | None = typer.Option(
         None, help=f"Gait kind to evolve: {', '.join(GAIT_SPACES)} (default: the robot's first kind)."
     ),
-    fitness: str = typer.Option(
-        "true", help="The fitness: 'true' (ground-truth speed, no camera) or 'vision' (30 Hz head camera)."
+    fitness: str | None = typer.Option(
+        None,
+        help="The fitness: 'vision' (the robot's own measurement, 30 Hz head camera; the default for a "
+        "robot with a camera) or 'true' (ground-truth speed, no camera; the default for one without).",
     ),
     course_m: float | None = typer.Option(
         None, help="Length of the measured course, m (default: the robot's; ers7: 1 m, 2 m with vision)."

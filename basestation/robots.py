@@ -25,12 +25,14 @@ TIMEOUT_S = 60.0
 
 @dataclass(frozen=True)
 class RobotChoice:
-    """A run's robot: the name agents are sent, its gait space, its entry in protocol's table (None for a
-    profile: the trial defaults are the ERS-7's), and the profile's directory (for local agents'
-    $GAITEVO_ROBOTS) when it was given as a path."""
+    """A run's robot: the name agents are sent, its gait space, what it can measure its speed by (the
+    default first), its entry in protocol's table (None for a profile: the trial defaults are the
+    ERS-7's), and the profile's directory (for local agents' $GAITEVO_ROBOTS) when it was given as a
+    path."""
 
     name: str
     space: GaitSpace
+    fitnesses: tuple[str, ...]
     info: Robot | None = None
     profile_dir: str | None = None
 
@@ -45,7 +47,7 @@ def choose_robot(robot: str, kind: str | None = None) -> RobotChoice:
         if space.kind not in info.gait_kinds:
             walks = ", ".join(info.gait_kinds)
             raise ValueError(f"robot {robot!r} walks gait kinds {walks}, got {space.kind!r}")
-        return RobotChoice(robot, space, info)
+        return RobotChoice(robot, space, info.fitnesses, info)
     try:
         command = [robot_agent_command(), "gait-space", "--robot", robot, *(["--gait", kind] if kind else [])]
         done = subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
@@ -58,7 +60,10 @@ def choose_robot(robot: str, kind: str | None = None) -> RobotChoice:
         answer = json.loads(done.stdout)
         space = GaitSpace.from_dict(answer["gait_space"])
         name, profile = str(answer["robot"]), Path(answer["profile"])
-    except (json.JSONDecodeError, KeyError, TypeError, ProtocolError) as exc:
+        fitnesses = tuple(map(str, answer["fitnesses"]))
+        if not fitnesses:
+            raise ValueError("no fitness")
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError, ProtocolError) as exc:
         raise ValueError(f"robot-agent gait-space gave an unreadable answer: {exc}") from None
     from_path = robot.endswith(".toml") or "/" in robot
-    return RobotChoice(name, space, profile_dir=str(profile.parent) if from_path else None)
+    return RobotChoice(name, space, fitnesses, profile_dir=str(profile.parent) if from_path else None)

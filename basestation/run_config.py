@@ -19,7 +19,7 @@ from typing import Any
 
 from basestation.robots import RobotChoice, choose_robot
 from basestation.strategies import make_strategy
-from protocol import GaitSpace, TrialSettings, gait_space
+from protocol import ROBOTS, GaitSpace, TrialSettings, gait_space
 
 DEFAULT_TRIAL = {"robot": "ers7", "course_m": 1.0, "time_limit_s": 12.0, "ramp_s": 1.0}  # the ERS-7's (true)
 CAMERA_HZ = {"true": 0.0, "vision": 30.0}  # the head camera runs only when the fitness needs it
@@ -35,7 +35,7 @@ def new_config(
     evaluations: int | None = None,
     reevaluate: int = 0,
     gait_kind: str | None = None,
-    fitness: str = "true",
+    fitness: str | None = None,
     course_m: float | None = None,
     time_limit_s: float | None = None,
     hopeless_cut: bool = True,
@@ -44,7 +44,8 @@ def new_config(
 ) -> dict[str, Any]:
     """config.json of a new run: the strategy's full options, the budget, the robot and its gait space, the
     trial settings and extra. ``robot`` is a name or profile path (basestation.robots) or its choice; the
-    gait kind, course and time limit default to the robot's (protocol.ROBOTS; the ERS-7's for a profile).
+    gait kind, fitness, course and time limit default to the robot's (the fitness: its own vision if it has
+    a camera; course and time limit from protocol.ROBOTS, the ERS-7's for a profile).
 
     ValueError (ProtocolError included) for an unknown strategy, gait kind, robot or fitness, a gait kind
     or fitness the robot cannot walk or measure, a bad option, a budget without any limit, or trial settings
@@ -60,15 +61,14 @@ def new_config(
             raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
     if generations is None and evaluations is None:
         raise ValueError("a run needs a budget: a number of generations, of evaluations, or both")
+    fitness = robot.fitnesses[0] if fitness is None else fitness
     if fitness not in CAMERA_HZ:
         raise ValueError(f"fitness must be one of {', '.join(CAMERA_HZ)}, got {fitness!r}")
-    if info is not None and fitness not in info.fitnesses:
-        raise ValueError(f"robot {info.name!r} measures fitness {', '.join(info.fitnesses)}, got {fitness!r}")
-    course, time_limit = (
-        (info.course_for(fitness), info.time_limit_s)
-        if info is not None
-        else (DEFAULT_TRIAL["course_m"], DEFAULT_TRIAL["time_limit_s"])
-    )
+    if fitness not in robot.fitnesses:
+        measures = ", ".join(robot.fitnesses)
+        raise ValueError(f"robot {robot.name!r} measures fitness {measures}, got {fitness!r}")
+    defaults = info if info is not None else ROBOTS[DEFAULT_TRIAL["robot"]]  # a profile: the ERS-7's
+    course, time_limit = defaults.course_for(fitness), defaults.time_limit_s
     trial = {
         **DEFAULT_TRIAL,
         "robot": robot.name,

@@ -7,8 +7,9 @@ Each seed runs as its own `basestation evolve --agents A --generations G --seed 
 directory and a free loopback port; the wall time is the whole process's, start-up included. Prints a table
 of seed, initial and best speed (as measured: the fitness), the best gait's true speed, evaluations,
 simulated walking time and wall time, and how many seeds reached the target with their best gait's TRUE
-speed (with `--fitness true` the two are the same). The issues ask for >= 0.43 m/s in at least 4 of 5 seeds,
-each under 60 s (ground truth) or 90 s (vision) on a 2-core machine.
+speed (with `--fitness true` the two are the same; the default fitness is the robot's vision). The issues
+ask for >= 0.43 m/s in at least 4 of 5 seeds, each under 60 s (ground truth) or 90 s (vision) on a 2-core
+machine.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """What the hopeless cut saves: the same evolutions with and without it, seed by seed.
 
 Usage: python benchmarks/hopeless_cut.py [--seeds 1 2 3 4 5] [--generations 24] [--agents 2]
-       [--keep DIR] [-- EXTRA_EVOLVE_OPTIONS ...]   (default extra options: --fitness vision)
+       [--keep DIR] [-- EXTRA_EVOLVE_OPTIONS ...]   (e.g. -- --fitness true; default: the robot's vision)
 
 Each seed runs `basestation evolve ... --hopeless-cut` and `... --no-hopeless-cut` (see evolution_seeds.py
 for how a run is made). With the cut, every candidate carries the speed it must beat to survive selection
@@ -31,18 +31,19 @@ def main() -> None:
     parser.add_argument("--keep", type=Path, help="keep the run directories under this directory")
     parser.add_argument("extra", nargs="*", help="more `basestation evolve` options, after --")
     args = parser.parse_args()
-    extra = args.extra or ["--fitness", "vision"]
 
     runs: dict[str, list[dict]] = {}
     with tempfile.TemporaryDirectory(prefix="hopeless-cut-") as tmp:
         root = args.keep or Path(tmp)
         for name in ("hopeless-cut", "no-hopeless-cut"):
-            options = [*extra, f"--{name}"]
+            options = [*args.extra, f"--{name}"]
             run_args = argparse.Namespace(agents=args.agents, generations=args.generations, extra=options)
             (root / name).mkdir(parents=True, exist_ok=True)
             runs[name] = [evolve(seed, run_args, root / name) for seed in args.seeds]
 
-    table = Table(title=f"hopeless cut, {args.generations} generations, {' '.join(extra)}")
+    table = Table(
+        title=f"hopeless cut, {args.generations} generations, {' '.join(args.extra) or 'default fitness'}"
+    )
     for name in ("seed", "walking s cut", "walking s no cut", "saved", "best true cm/s cut", "no cut"):
         table.add_column(name, justify="right")
     pairs = []

@@ -1,12 +1,13 @@
 """What distribution costs: evaluations per second over Zenoh against the same trials in one process.
 
 Usage: python benchmarks/throughput.py [--agents 1 2] [--evaluations 200] [--populations 10 40]
-       [--strategy ga] [--seed 1] [--out benchmarks/results/throughput.json]
+       [--strategy ga] [--fitness vision|true] [--seed 1] [--out benchmarks/results/throughput.json]
 
 For each population and agent count:
 
 - zenoh: a real `basestation evolve --agents A --strategy S --population P --evaluations E` run over
-  loopback Zenoh with A local robot-agent processes (ground-truth fitness, no camera: the defaults);
+  loopback Zenoh with A local robot-agent processes, on the run's default fitness (the robot's vision, 2 m
+  course: trials of about 0.4 s) or with --fitness true (ground truth, no camera, 1 m: about 0.06 s);
 - pool: the very same trials (each record's gait, trial seed and must_beat) walked by a multiprocessing
   pool of A workers in one process tree, without Zenoh, generation by generation (a generation's trials
   are all handed out, then all awaited, as the base station does), and also all at once (no generation
@@ -73,6 +74,7 @@ def zenoh_run(agents: int, population: int, args: argparse.Namespace, root: Path
         str(args.seed),
     ]
     argv += ["--run-dir", str(run_dir), "--listen", f"tcp/127.0.0.1:{free_port()}"]
+    argv += ["--fitness", args.fitness] if args.fitness else []
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     samples = []  # (time s, the base station's CPU time s)
     while proc.poll() is None:
@@ -148,6 +150,7 @@ def main() -> None:
     parser.add_argument("--evaluations", type=int, default=200)
     parser.add_argument("--populations", type=int, nargs="+", default=[10, 40])
     parser.add_argument("--strategy", default="ga")
+    parser.add_argument("--fitness", choices=["vision", "true"], help="default: the run's (vision)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeat", type=int, default=3, help="zenoh and pool runs alternated; medians")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/throughput.json"))
@@ -167,10 +170,14 @@ def main() -> None:
                 row = {"population": population, "agents": agents, "zenoh": zenoh, "pool": pool}
                 rows.append({**row, "ratios": ratios})
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    report = {"strategy": args.strategy, "evaluations": args.evaluations, "repeat": args.repeat, "rows": rows}
+    fitness = args.fitness or "default (vision)"
+    report = {"strategy": args.strategy, "fitness": fitness, "evaluations": args.evaluations}
+    report = {**report, "repeat": args.repeat, "rows": rows}
     args.out.write_text(json.dumps(report, indent=1))
 
-    print(f"{args.strategy}, {args.evaluations} evaluations, medians of {args.repeat} alternated runs")
+    print(
+        f"{args.strategy}, fitness {fitness}, {args.evaluations} evaluations, medians of {args.repeat} runs"
+    )
     print(
         f"{'pop':>4} {'agents':>6} {'zenoh':>15} {'pool by gen':>15} {'ratio':>13} {'pair ratios':>12} "
         f"{'pool no barrier':>16} {'idle ms/eval':>12} {'BS cpu ms/eval':>14}"

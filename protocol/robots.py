@@ -1,6 +1,7 @@
 """The robots a base station can ask for (TrialSettings.robot) and what each one walks: data both sides read.
 
-A robot names its gait kinds (the first is the default one to evolve), the fitnesses it can measure and its
+A robot names its gait kinds (the first is the default one to evolve), the fitnesses it can measure (the
+first is the default: its own vision where it has a camera, as in seed 000) and its
 trial's default course and time limit. The agent side builds the robot's world and trial from the name
 (robot_agent.robots: the built-in biped, or a robot profile such as the ERS-7's); the base station reads
 this table for these robots' defaults without knowing how a robot is simulated (any other robot is a
@@ -16,7 +17,7 @@ from protocol.errors import ProtocolError
 
 @dataclass(frozen=True)
 class Robot:
-    """One robot: its gait kinds (default first), fitnesses, and trial defaults (m, s).
+    """One robot: its gait kinds and fitnesses (each default first), and trial defaults (m, s).
 
     vision_course_m, if set, is the course when the robot measures its speed itself (fitness "vision"):
     its position estimates are good to a few cm, so a longer course keeps the speed's error small.
@@ -38,12 +39,16 @@ class Robot:
     def default_gait(self) -> str:
         return self.gait_kinds[0]
 
+    @property
+    def default_fitness(self) -> str:
+        return self.fitnesses[0]
+
 
 ROBOTS: dict[str, Robot] = {
     "ers7": Robot(
         "ers7",
         ("locus", "cpg"),
-        ("true", "vision"),
+        ("vision", "true"),
         course_m=1.0,
         time_limit_s=12.0,
         doc="the ERS-7-like quadruped on the RoboCup field: speed over a course, by vision or ground truth",

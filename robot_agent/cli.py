@@ -111,7 +111,7 @@ def trial(
     try:
         chosen = kit(robot, robots_dir or ())
         kind, params = _gait(gait, kind, chosen.gait_space, chosen.default_kind)
-        measure = measure or ("vision" if chosen.camera else "true")
+        measure = measure or chosen.fitnesses[0]
         if measure not in chosen.fitnesses or (camera_video and not chosen.camera):
             measures = ", ".join(chosen.fitnesses)
             raise ValueError(f"robot {chosen.name!r} has no camera: it measures {measures}")
@@ -213,8 +213,9 @@ def gait_space_command(
     gait: str | None = typer.Option(None, help="Gait kind (default: the robot's first kind)."),
 ) -> None:
     """Print a robot's gait space as JSON: {"robot": name, "profile": path (null for the built-in biped),
-    "gait_space": {...}} (what `basestation evolve --robot` searches; a profile's bounds are scaled to the
-    robot, see docs/robot_profiles.md)."""
+    "fitnesses": what it can measure its speed by (the default first), "gait_space": {...}} (what
+    `basestation evolve --robot` searches; a profile's bounds are scaled to the robot, see
+    docs/robot_profiles.md)."""
     from robot_agent.robots import kit
     from sim_field import WorldError
 
@@ -225,7 +226,8 @@ def gait_space_command(
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(2) from None
     profile = None if chosen.profile is None else str(chosen.profile)
-    print(json.dumps({"robot": chosen.name, "profile": profile, "gait_space": space.to_dict()}))
+    answer = {"robot": chosen.name, "profile": profile, "fitnesses": list(chosen.fitnesses)}
+    print(json.dumps({**answer, "gait_space": space.to_dict()}))
 
 
 @app.command("cpg-figures")

@@ -54,8 +54,8 @@ class Kit:
 
     @property
     def fitnesses(self) -> tuple[str, ...]:
-        """What the robot can measure its speed by."""
-        return ("true", "vision") if self.camera else ("true",)
+        """What the robot can measure its speed by, the default first: its own vision if it has a camera."""
+        return ("vision", "true") if self.camera else ("true",)
 
     def gait_space(self, kind: str) -> GaitSpace:
         """The robot's space of a gait kind; ProtocolError for an unknown kind or one it does not walk."""

@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import BIN, read_records
+from typer.testing import CliRunner
 
+from basestation.cli import app
 from robot_agent.robot import load_robot
 from robot_agent.trial import Trial, TrialConfig
 from sim_field import ProfileError, build_world
@@ -58,13 +60,15 @@ def test_a_stance_out_of_reach_is_refused(tmp_path):
 
 
 def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(tmp_path, procs):
-    """`basestation evolve --robot PATH`: the space comes from its profile, local agents find it by name."""
+    """`basestation evolve --robot PATH`: the space comes from its profile, local agents find it by name;
+    without a camera the fitness is the ground truth."""
     run_dir = tmp_path / "run"
-    args = ["--robot", str(BIGDOG), "--fitness", "true", "--generations", "2", "--population", "4"]
+    args = ["--robot", str(BIGDOG), "--generations", "2", "--population", "4"]
     proc = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
     assert procs.wait(proc, 60) == 0, procs.log("basestation")
     config = json.loads((run_dir / "config.json").read_text())
     assert config["trial"]["robot"] == "bigdog" and config["robots_dir"] == str(BIGDOG.parent)
+    assert config["trial"]["fitness"] == "true" and config["trial"]["camera_hz"] == 0.0
     stride = next(p for p in config["gait_space"]["parameters"] if p["name"] == "stride_m")
     assert stride["high"] == pytest.approx(0.12 * 0.44 / 0.1495, rel=1e-3)
     records = read_records(run_dir)
@@ -81,6 +85,15 @@ def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(t
     )
     assert replay.returncode == 0, replay.stderr
     assert json.loads(replay.stdout)["true_speed_m_s"] > 0.1
+
+
+def test_a_run_on_its_vision_is_refused_at_the_door(tmp_path):
+    run_dir = tmp_path / "run"
+    argv = ["--robot", str(BIGDOG), "--fitness", "vision", "--agents", "0", "--run-dir", str(run_dir)]
+    result = CliRunner().invoke(app, ["evolve", *argv])
+    assert result.exit_code == 2, result.output
+    assert "robot 'bigdog' measures fitness true, got 'vision'" in " ".join(result.output.split())
+    assert not run_dir.exists()
 
 
 def test_a_motor_without_a_torque_limit_is_refused(tmp_path):

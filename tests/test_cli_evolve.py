@@ -53,15 +53,20 @@ def test_bad_evolve_options_exit_2_with_a_message(tmp_path, args, message):
 
 
 def test_the_fitness_choice_sets_the_camera_and_the_budget_is_checked():
-    vision = new_config("r", 0, "cmaes", {}, fitness="vision", evaluations=50, generations=None)
+    vision = new_config("r", 0, "cmaes", {}, evaluations=50, generations=None)  # the ERS-7's default
     assert vision["trial"]["fitness"] == "vision" and vision["trial"]["camera_hz"] == 30.0
     assert vision["trial"]["course_m"] == 2.0  # the robot measures itself over a longer course
-    assert new_config("r", 0, "ga", {})["trial"]["course_m"] == 1.0  # ground truth: the robot's course
+    assert new_config("r", 0, "ga", {}, fitness="true")["trial"]["course_m"] == 1.0  # ground truth's
     assert vision["evaluations"] == 50 and vision["generations"] is None
-    true = new_config("r", 0, "ga", {"population": 6}, course_m=2.0, time_limit_s=20.0, hopeless_cut=False)
+    true = new_config(
+        "r", 0, "ga", {"population": 6}, fitness="true", course_m=2.0, time_limit_s=20.0, hopeless_cut=False
+    )
     assert true["trial"]["camera_hz"] == 0.0 and true["trial"]["course_m"] == 2.0
     assert true["strategy_options"]["population"] == 6 and not true["hopeless_cut"]
     with pytest.raises(ValueError, match="needs a budget"):
         new_config("r", 0, "ga", {}, generations=None)
+    assert new_config("r", 0, "ga", {}, robot="biped")["trial"]["fitness"] == "true"  # it has no camera
+    with pytest.raises(ValueError, match="robot 'biped' measures fitness true, got 'vision'"):
+        new_config("r", 0, "ga", {}, robot="biped", fitness="vision")
     with pytest.raises(ProtocolError, match="unknown gait kind"):
         new_config("r", 0, "ga", {}, gait_kind="nope")

@@ -29,6 +29,7 @@ WALKING = re.compile(r"robot_agent INFO walking (g\d{3}-c\d{2}) attempt (\d+)")
 
 def evolve(procs, run_dir: Path, generations: int, population: int, seed: int, lease_s: float):
     args = ["--generations", str(generations), "--population", str(population), "--seed", str(seed)]
+    args += ["--fitness", "true"]  # these tests are about flow control: the cheapest trial
     args += ["--agents", "0", "--lease-s", str(lease_s), "--run-dir", str(run_dir)]
     return procs.basestation("evolve", *args, "--listen", procs.endpoint)
 

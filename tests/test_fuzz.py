@@ -278,7 +278,18 @@ def ask(session: zenoh.Session, key: str, message) -> bytes:
 
 def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harmless(tmp_path, procs):
     run_dir = tmp_path / RUN_ID
-    args = ["--generations", "2", "--population", "4", "--agents", "0", "--lease-s", "300"]
+    args = [
+        "--generations",
+        "2",
+        "--population",
+        "4",
+        "--agents",
+        "0",
+        "--lease-s",
+        "300",
+        "--fitness",
+        "true",
+    ]
     station = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
     settings_ = agent_settings([procs.endpoint])
     settings_.inserts["connect/timeout_ms"] = 10_000

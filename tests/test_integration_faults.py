@@ -14,6 +14,7 @@ EXPECTED = POPULATION + (GENERATIONS - 1) * CHILDREN
 
 def evolve_args(run_dir, endpoint, *extra):
     args = ["evolve", "--generations", str(GENERATIONS), "--population", str(POPULATION), "--seed", "5"]
+    args += ["--fitness", "true"]  # flow control: the cheapest trial
     return [*args, "--run-dir", str(run_dir), "--listen", endpoint, *extra]
 
 

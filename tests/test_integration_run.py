@@ -30,6 +30,9 @@ def test_a_short_run_evaluates_every_candidate_exactly_once(tmp_path, procs):
     assert Counter(r["generation"] for r in records) == {0: POPULATION, 1: CHILDREN, 2: CHILDREN}
     assert all(r["outcome"] == "result" and r["attempt"] == 1 for r in records)
     assert len({r["agent_id"] for r in records}) == 2  # both local agents did work
+    config = json.loads((run_dir / "config.json").read_text())
+    assert config["trial"]["fitness"] == "vision"  # the default: the robots measure themselves
+    assert any(r["speed_m_s"] != r["true_speed_m_s"] for r in records)
 
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["finished"] and summary["generations"] == GENERATIONS
@@ -73,7 +76,18 @@ def test_an_agent_started_first_serves_one_run_after_another(tmp_path, procs):
     agent = procs.agent("early")  # no base station yet: it keeps trying to connect
     for k in range(2):
         run_dir = tmp_path / f"run{k}"
-        args = ["--generations", "2", "--population", "4", "--agents", "0", "--seed", str(k)]
+        args = [
+            "--generations",
+            "2",
+            "--population",
+            "4",
+            "--agents",
+            "0",
+            "--seed",
+            str(k),
+            "--fitness",
+            "true",
+        ]
         station = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
         assert procs.wait(station, 30) == 0, procs.log("basestation")
         records = read_records(run_dir)

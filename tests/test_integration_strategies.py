@@ -18,7 +18,7 @@ CASES = {
 
 
 def evolve_args(case, run_dir, endpoint, *extra):
-    budget = ["--evaluations", str(EVALUATIONS), "--seed", "4"]
+    budget = ["--evaluations", str(EVALUATIONS), "--seed", "4", "--fitness", "true"]
     return ["evolve", *CASES[case], *budget, "--run-dir", str(run_dir), "--listen", endpoint, *extra]
 
 
