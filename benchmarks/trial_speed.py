@@ -2,9 +2,10 @@
 
 Usage: python benchmarks/trial_speed.py [--repeats N] [--walk-s S]
 
-The process pins itself to one CPU and asks Mesa's llvmpipe for one render thread, so the figure is what
-one robot agent costs on one core. The real-time factor is simulated walking time over wall time of the
-whole trial (placement, settling, gait computation and stepping included). "camera 30 Hz" renders the
+The process pins itself to one CPU (Mesa's llvmpipe renders in the calling thread: sim_field's default
+LP_NUM_THREADS=0), so the figure is what one robot agent costs on one core. The real-time factor is
+simulated walking time over wall time of the whole trial (placement, settling, gait computation and
+stepping included). "camera 30 Hz" renders the
 noisy head-camera frames only (the cost of seeing); "vision 30 Hz" also runs the robot's vision and
 self-localisation on every frame and measures the speed with them (measure="vision"), as in an evolution.
 
@@ -19,8 +20,6 @@ import argparse
 import os
 import statistics
 import time
-
-os.environ.setdefault("LP_NUM_THREADS", "1")  # one llvmpipe render thread: set before any GL context
 
 from protocol import LOCUS
 from robot_agent.trial import Trial, TrialConfig
