@@ -102,7 +102,7 @@ def _drive(run: RunDir, network: Network) -> None:
         budget += [f"{config['evaluations']} evaluations"] if config.get("evaluations") else []
         display.message(
             f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} gait "
-            f"of {config['trial']['robot']}, "
+            f"of {config['trial']['robot']}, fitness {config['trial']['fitness']}, "
             f"budget {' or '.join(budget)}, from generation {start.generation + 1}, "
             f"{network.agents} local agents, listening on {', '.join(_endpoints(network))}"
         )
@@ -165,7 +165,7 @@ def evolve(
         "robot with a camera) or 'true' (ground-truth speed, no camera; the default for one without).",
     ),
     course_m: float | None = typer.Option(
-        None, help="Length of the measured course, m (default: the robot's; ers7: 1 m, 2 m with vision)."
+        None, help="Length of the measured course, m (default: the robot's; ers7: 2 m with vision, 1 m true)."
     ),
     time_limit_s: float | None = typer.Option(
         None, help="Walking time allowed, s (default: the robot's, 12 s for ers7, 31 s for biped)."

@@ -44,8 +44,8 @@ def new_config(
 ) -> dict[str, Any]:
     """config.json of a new run: the strategy's full options, the budget, the robot and its gait space, the
     trial settings and extra. ``robot`` is a name or profile path (basestation.robots) or its choice; the
-    gait kind, fitness, course and time limit default to the robot's (the fitness: its own vision if it has
-    a camera; course and time limit from protocol.ROBOTS, the ERS-7's for a profile).
+    gait kind, fitness, course and time limit default to the robot's (the fitness: its own vision if it can
+    see; course and time limit from protocol.ROBOTS, the ERS-7's for a profile: 2 m with vision, 1 m true).
 
     ValueError (ProtocolError included) for an unknown strategy, gait kind, robot or fitness, a gait kind
     or fitness the robot cannot walk or measure, a bad option, a budget without any limit, or trial settings

@@ -70,7 +70,11 @@ def main() -> None:
     def cm(value: float | None) -> str:
         return "-" if value is None else f"{100 * value:.1f}"
 
-    table = Table(title=f"basestation evolve --agents {args.agents} --generations {args.generations}")
+    command = (
+        f"basestation evolve --agents {args.agents} --generations {args.generations} {' '.join(args.extra)}"
+    )
+    fitnesses = sorted({r["fitness"] for r in rows if r["returncode"] == 0})
+    table = Table(title=f"{command.rstrip()} (fitness {', '.join(fitnesses) or '?'})")
     columns = ("seed", "initial cm/s", "best cm/s", "best true cm/s", "evaluations", "walking s", "wall s")
     for name in (*columns, "reached"):
         table.add_column(name, justify="right")

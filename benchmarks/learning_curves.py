@@ -5,10 +5,10 @@ Usage: python benchmarks/learning_curves.py [--strategies ga cmaes kohl_stone ra
        [--out benchmarks/results/learning_curves]
 
 Each (strategy, seed) run evolves the locus gait of the quadruped from the default gait on a budget of
-evaluations, the way `basestation evolve --evaluations N` does (same strategies, trial seeds, fitness
-bands, must_beat and truncation of the last generation), but with ground-truth trials run in this process
-(robot_agent.trial.Trial, TrialConfig(measure="true", camera_hz=0), the run's course and time limit): it
-measures the algorithms, not the distribution. Runs go to a process pool (--workers).
+evaluations, the way `basestation evolve --fitness true --evaluations N` does (same strategies, trial
+seeds, fitness bands, must_beat and truncation of the last generation), with ground-truth trials run in
+this process (robot_agent.trial.Trial, TrialConfig(measure="true", camera_hz=0), the run's course and time
+limit): it measures the algorithms, not the distribution. Runs go to a process pool (--workers).
 
 The curve of a run is the best true speed of a completed walk (whole course, no fall) among its first e
 evaluations. Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every

@@ -114,7 +114,9 @@ def trial(
         measure = measure or chosen.fitnesses[0]
         if measure not in chosen.fitnesses or (camera_video and not chosen.camera):
             measures = ", ".join(chosen.fitnesses)
-            raise ValueError(f"robot {chosen.name!r} has no camera: it measures {measures}")
+            raise ValueError(
+                f"robot {chosen.name!r} has no camera on a pan-tilt head: it measures {measures}"
+            )
         limits = {"course_m": course_m, "time_limit_s": time_limit_s}
         config = chosen.config(
             measure=measure,

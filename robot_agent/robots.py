@@ -30,8 +30,9 @@ GAIT_KINDS = (*ENGINES, BipedGait.kind)  # every gait kind some robot walks
 @dataclass(frozen=True)
 class Kit:
     """One robot: gait spaces (kind -> the robot's space, default first), engines, leg joint names and
-    limits (legs, joints), rad, head joint count, feet, control period (s), camera, trial and config
-    makers, profile file."""
+    limits (legs, joints), rad, head joint count, feet, control period (s), camera (whether it can see
+    for itself: a camera on a tilt-pan-tilt head, what robot_agent.trial's vision needs), trial and
+    config makers, profile file."""
 
     name: str
     spaces: Mapping[str, GaitSpace]
@@ -106,7 +107,7 @@ def _profile_kit(path: Path) -> Kit:
         head_joints=robot.head_low.size,
         feet=len(robot.legs),
         control_period_s=ers7.CONTROL_PERIOD_S,  # robot_agent.trial's, for every profile
-        camera=profile.camera is not None,
+        camera=profile.camera is not None and robot.head_low.size == 3,
         trial=functools.partial(Trial, robot=profile),
         config=TrialConfig,
         profile=profile.path,

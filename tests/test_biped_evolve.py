@@ -38,7 +38,10 @@ def test_robot_agent_trial_refuses_a_camera_for_the_biped():
         text=True,
         timeout=60,
     )
-    assert proc.returncode == 2 and "robot 'biped' has no camera: it measures true" in proc.stderr
+    assert (
+        proc.returncode == 2
+        and "robot 'biped' has no camera on a pan-tilt head: it measures true" in proc.stderr
+    )
 
 
 def test_a_tiny_biped_evolution_runs_end_to_end(tmp_path, procs):

@@ -6,6 +6,7 @@ from typer.testing import CliRunner
 from basestation.cli import app
 from basestation.run_config import new_config
 from protocol import ProtocolError
+from sim_field.profile import BUILTIN_DIR
 
 runner = CliRunner()
 
@@ -70,3 +71,19 @@ def test_the_fitness_choice_sets_the_camera_and_the_budget_is_checked():
         new_config("r", 0, "ga", {}, robot="biped", fitness="vision")
     with pytest.raises(ProtocolError, match="unknown gait kind"):
         new_config("r", 0, "ga", {}, gait_kind="nope")
+
+
+def test_a_profile_robot_measures_by_vision_only_with_a_camera_on_a_pan_tilt_head(tmp_path):
+    """The default fitness comes from what the profile can see with (robot-agent gait-space says)."""
+    ers7 = (BUILTIN_DIR / "ers7.toml").read_text()
+    ers7 = ers7.replace('mjcf = "ers7.xml"', f'mjcf = "{BUILTIN_DIR / "ers7.xml"}"')
+    head = 'head_joints = ["neck_tilt", "head_pan", "head_tilt"]\n'
+    assert head in ers7
+    (tmp_path / "seeing.toml").write_text(ers7)
+    (tmp_path / "headless.toml").write_text(ers7.replace(head, ""))  # a camera, but fixed: no vision
+    seeing = new_config("r", 0, "ga", {}, robot=str(tmp_path / "seeing.toml"))["trial"]
+    assert (seeing["fitness"], seeing["course_m"], seeing["camera_hz"]) == ("vision", 2.0, 30.0)
+    headless = new_config("r", 0, "ga", {}, robot=str(tmp_path / "headless.toml"))["trial"]
+    assert (headless["fitness"], headless["course_m"], headless["camera_hz"]) == ("true", 1.0, 0.0)
+    with pytest.raises(ValueError, match="robot 'headless' measures fitness true, got 'vision'"):
+        new_config("r", 0, "ga", {}, robot=str(tmp_path / "headless.toml"), fitness="vision")

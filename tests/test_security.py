@@ -72,7 +72,16 @@ def start(procs, cwd: Path, name: str, *argv: str) -> subprocess.Popen[bytes]:
 def station(procs, secrets: Path, config: str, endpoint: str, run_dir: Path) -> subprocess.Popen[bytes]:
     """A one-generation run of two candidates, waiting for remote agents, with an example configuration."""
     argv = ["basestation", "evolve", "--generations", "1", "--population", "2", "--agents", "0"]
-    argv += ["--run-dir", str(run_dir), "--zenoh-config", str(EXAMPLES / config), "--listen", endpoint]
+    argv += [
+        "--fitness",
+        "true",
+        "--run-dir",
+        str(run_dir),
+        "--zenoh-config",
+        str(EXAMPLES / config),
+        "--listen",
+        endpoint,
+    ]
     return start(procs, secrets, "basestation", *argv)
 
 
