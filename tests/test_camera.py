@@ -2,6 +2,9 @@
 fill the view."""
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -57,3 +60,22 @@ def test_facing_a_goal_shows_its_colour_on_green_carpet(world, goal):
     assert _fraction(frame, "carpet") > 0.2
     other = "skyblue" if goal == "yellow" else "yellow"
     assert _fraction(frame, other) < 0.001
+
+
+def test_frames_are_rasterised_in_the_rendering_thread():
+    """sim_field asks Mesa's llvmpipe for no worker threads: handing every frame to one on the other core and
+    waiting for it made vision trials about 20% slower (sim_field/__init__.py). In a fresh process with
+    Mesa's defaults otherwise."""
+    script = (
+        "from pathlib import Path\n"
+        "from sim_field import build_world\n"
+        "from sim_field.camera import HeadCamera\n"
+        "with HeadCamera(build_world()) as camera:\n"
+        "    camera.frame()\n"
+        "    print(*[p.read_text().strip() for p in Path('/proc/self/task').glob('*/comm')])\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "LP_NUM_THREADS"}
+    done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    threads = done.stdout.split()
+    assert threads and not [name for name in threads if name.startswith("llvmpipe")], threads
