@@ -17,7 +17,8 @@ For each population and agent count:
 Rates are (n - 1) / (time of the last result - time of the first), so start-up (agents building their
 worlds) is left out on both sides; "steady" is the rate between the 10th and 90th percentile of the result
 times. "ratio" is zenoh over pool by generation for the medians; "pair ratios" the lowest and highest of
-the ratios of each zenoh run to the pool run that followed it, to show how much the machine moved.
+the ratios of each zenoh run to the pool run that followed it, to show how much the machine moved; the
+last line pools every pair of every configuration (mean and two standard errors).
 Also reported: the agents' idle time per evaluation over Zenoh (A * elapsed - sum of the trials' wall_s,
 over n: what an evaluation costs beyond walking it, the agent's safety check included, as the
 agent's wall_s leaves it out) and the base station's CPU time per evaluation between the first and the
@@ -192,6 +193,10 @@ def main() -> None:
             f"{q['rate']:>7.1f} | {q['steady']:<6.1f} {z['idle_ms_per_evaluation']:>12.1f} "
             f"{z['basestation_cpu_ms_per_evaluation']:>14.2f}"
         )
+    pairs = np.array([ratio for r in rows for ratio in r["ratios"]])
+    if len(pairs) > 1:
+        se = pairs.std(ddof=1) / np.sqrt(len(pairs))
+        print(f"all {len(pairs)} pair ratios: mean {pairs.mean():.3f} +- {2 * se:.3f} (2 standard errors)")
     print(f"wrote {args.out}")
 
 
