@@ -39,10 +39,6 @@ class Robot:
     def default_gait(self) -> str:
         return self.gait_kinds[0]
 
-    @property
-    def default_fitness(self) -> str:
-        return self.fitnesses[0]
-
 
 ROBOTS: dict[str, Robot] = {
     "ers7": Robot(

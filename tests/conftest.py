@@ -17,6 +17,9 @@ import pytest
 
 BIN = Path(sys.executable).parent
 T = TypeVar("T")
+# `basestation evolve` options of a small run that waits for agents started by the test (4 + 2 candidates,
+# ground-truth trials: the tests using it are about messages and flow, not vision)
+SMALL_REMOTE_RUN = ("--generations", "2", "--population", "4", "--agents", "0", "--fitness", "true")
 
 
 @pytest.fixture

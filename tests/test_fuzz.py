@@ -20,7 +20,7 @@ from pathlib import Path
 import msgpack
 import numpy as np
 import zenoh
-from conftest import read_records, wait_until
+from conftest import SMALL_REMOTE_RUN, read_records, wait_until
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_protocol_messages import any_message, structures
@@ -278,18 +278,7 @@ def ask(session: zenoh.Session, key: str, message) -> bytes:
 
 def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harmless(tmp_path, procs):
     run_dir = tmp_path / RUN_ID
-    args = [
-        "--generations",
-        "2",
-        "--population",
-        "4",
-        "--agents",
-        "0",
-        "--lease-s",
-        "300",
-        "--fitness",
-        "true",
-    ]
+    args = [*SMALL_REMOTE_RUN, "--lease-s", "300"]
     station = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
     settings_ = agent_settings([procs.endpoint])
     settings_.inserts["connect/timeout_ms"] = 10_000

@@ -4,7 +4,7 @@ import json
 
 import msgpack
 import zenoh
-from conftest import wait_until
+from conftest import SMALL_REMOTE_RUN, wait_until
 
 from protocol import (
     ANY_RUN_EVENTS,
@@ -83,8 +83,7 @@ def ask(session, key: str, payload: bytes):
 
 def test_bad_messages_are_rejected_counted_and_the_run_goes_on(tmp_path, procs):
     run_dir = tmp_path / RUN_ID
-    args = ["--generations", "2", "--population", "4", "--agents", "0", "--run-dir", str(run_dir)]
-    args += ["--fitness", "true"]
+    args = [*SMALL_REMOTE_RUN, "--run-dir", str(run_dir)]
     station = procs.basestation("evolve", *args, "--listen", procs.endpoint)
     with open_session(procs.endpoint) as session:
         check_rejections_and_events(session, procs, station, run_dir)

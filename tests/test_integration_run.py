@@ -4,7 +4,7 @@ import json
 import subprocess
 from collections import Counter
 
-from conftest import BIN, read_records
+from conftest import BIN, SMALL_REMOTE_RUN, read_records
 
 GENERATIONS, POPULATION, CHILDREN = 3, 6, 3  # the GA replaces round(0.5 * 6) members per generation
 
@@ -76,18 +76,7 @@ def test_an_agent_started_first_serves_one_run_after_another(tmp_path, procs):
     agent = procs.agent("early")  # no base station yet: it keeps trying to connect
     for k in range(2):
         run_dir = tmp_path / f"run{k}"
-        args = [
-            "--generations",
-            "2",
-            "--population",
-            "4",
-            "--agents",
-            "0",
-            "--seed",
-            str(k),
-            "--fitness",
-            "true",
-        ]
+        args = [*SMALL_REMOTE_RUN, "--seed", str(k)]
         station = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
         assert procs.wait(station, 30) == 0, procs.log("basestation")
         records = read_records(run_dir)
