@@ -2,10 +2,12 @@
 
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
+from protocol.gait_file import GaitFile
 from protocol.gait_space import BIPED, CPG, GAIT_SPACES, LOCUS, GaitSpace, Parameter, gait_space
 from protocol.keys import (
     ANY_AGENT_ANNOUNCE,
     ANY_AGENT_TOKEN,
+    ANY_ROBOT,
     ANY_RUN_EVENTS,
     ANY_RUN_WORK,
     EVENT_KINDS,
@@ -16,16 +18,21 @@ from protocol.keys import (
     check_id,
     event_key,
     result_key,
+    robot_from_key,
+    robot_key,
     run_id_from_key,
     work_key,
 )
 from protocol.messages import (
     ACK_STATUSES,
+    COURSES,
     CUT_REASONS,
+    DEFAULT_ROBOT,
     FITNESS_KINDS,
     MAX_MESSAGE_BYTES,
     MESSAGE_TYPES,
     PROTOCOL_VERSION,
+    VISION_CAMERA_HZ,
     Ack,
     Announce,
     Candidate,
@@ -33,6 +40,7 @@ from protocol.messages import (
     Idle,
     Message,
     Result,
+    RobotSpec,
     TrialSettings,
     WorkRequest,
 )
@@ -42,11 +50,14 @@ __all__ = [
     "ACK_STATUSES",
     "ANY_AGENT_ANNOUNCE",
     "ANY_AGENT_TOKEN",
+    "ANY_ROBOT",
     "ANY_RUN_EVENTS",
     "ANY_RUN_WORK",
     "BIPED",
+    "COURSES",
     "CPG",
     "CUT_REASONS",
+    "DEFAULT_ROBOT",
     "EVENT_KINDS",
     "FITNESS_KINDS",
     "GAIT_SPACES",
@@ -56,10 +67,12 @@ __all__ = [
     "MESSAGE_TYPES",
     "PROTOCOL_VERSION",
     "ROBOTS",
+    "VISION_CAMERA_HZ",
     "Ack",
     "Announce",
     "Candidate",
     "ErrorReport",
+    "GaitFile",
     "GaitSpace",
     "Idle",
     "Message",
@@ -67,6 +80,7 @@ __all__ = [
     "ProtocolError",
     "Result",
     "Robot",
+    "RobotSpec",
     "TrialSettings",
     "WorkRequest",
     "agent_id_from_token_key",
@@ -79,6 +93,8 @@ __all__ = [
     "gait_space",
     "result_key",
     "robot",
+    "robot_from_key",
+    "robot_key",
     "run_id_from_key",
     "work_key",
 ]

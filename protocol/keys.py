@@ -7,6 +7,7 @@ Runs and agents live in separate subtrees, so that no run id can ever collide wi
     gaitevo/runs/{run_id}/events/{kind}     base-station puts: each dispatched Candidate, each accepted Result
     gaitevo/agents/{agent_id}               the agent's liveliness token
     gaitevo/agents/{agent_id}/announce      the agent's Announce put (for monitors)
+    gaitevo/robots/{robot}                  agents' queryable: (no payload) -> RobotSpec of a robot they walk
 
 Identifiers become key chunks, hence the pattern: no '/', '*', '$', '?', '#', '@' and nothing empty.
 Functions here take plain strings and never import zenoh; pass str(key_expr) from a zenoh reply.
@@ -29,9 +30,11 @@ ANY_RUN_WORK = f"{PREFIX}/runs/*/work"
 ANY_RUN_EVENTS = f"{PREFIX}/runs/*/events/*"
 ANY_AGENT_TOKEN = f"{PREFIX}/agents/*"
 ANY_AGENT_ANNOUNCE = f"{PREFIX}/agents/*/announce"
+ANY_ROBOT = f"{PREFIX}/robots/*"
 
 _RUN_KEY_RE = re.compile(rf"{PREFIX}/runs/({ID_PATTERN})/(?:work|result|events/(?:{'|'.join(EVENT_KINDS)}))")
 _AGENT_TOKEN_RE = re.compile(rf"{PREFIX}/agents/({ID_PATTERN})")
+_ROBOT_KEY_RE = re.compile(rf"{PREFIX}/robots/({ID_PATTERN})")
 
 
 def check_id(what: str, value: object) -> str:
@@ -85,4 +88,17 @@ def agent_id_from_token_key(key: object) -> str:
         raise ProtocolError(
             f"not a gaitevo agent token key: {show(str(key))}; expected {PREFIX}/agents/<agent_id>"
         )
+    return match.group(1)
+
+
+def robot_key(robot: str) -> str:
+    """Where a base station get()s the RobotSpec of a robot from the agents that walk it."""
+    return f"{PREFIX}/robots/{check_id('robot', robot)}"
+
+
+def robot_from_key(key: object) -> str:
+    """The robot name in a robot key (what an agent's queryable on ANY_ROBOT was asked about)."""
+    match = _ROBOT_KEY_RE.fullmatch(str(key))
+    if not match:
+        raise ProtocolError(f"not a gaitevo robot key: {show(str(key))}; expected {PREFIX}/robots/<robot>")
     return match.group(1)

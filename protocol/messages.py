@@ -18,9 +18,10 @@ from typing import Any, ClassVar
 import numpy as np
 
 from protocol.errors import ProtocolError
+from protocol.gait_space import GaitSpace
 from protocol.keys import ID_ALLOWED, check_id
 
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
@@ -29,6 +30,10 @@ INT_MAX = 2**63 - 1
 CUT_REASONS = ("fall", "course", "time", "hopeless", "lost", "diverged")
 ACK_STATUSES = ("accepted", "duplicate", "late", "rejected")
 FITNESS_KINDS = ("vision", "true")
+COURSES = ("distance", "fixed_time")  # RobotSpec.course: what a robot's trial measures its speed over
+MAX_GAIT_SPACES = 8
+DEFAULT_ROBOT = "ers7"  # the robot a run or a trial walks when none is named
+VISION_CAMERA_HZ = 30.0  # the head camera's rate when the robot measures by vision (the ERS-7's 30 fps)
 
 
 def _got(value: object) -> str:
@@ -152,6 +157,70 @@ class _Names:
         return tuple(check_id(f"{where}[{i}]", name) for i, name in enumerate(value))
 
 
+@dataclass(frozen=True)
+class _Choices:
+    """A list of distinct names, each one of ``choices``."""
+
+    choices: tuple[str, ...]
+
+    @property
+    def allowed(self) -> str:
+        names = ", ".join(map(repr, self.choices))
+        return f"a list of 1-{len(self.choices)} distinct names, each one of {names}"
+
+    def __call__(self, where: str, value: object) -> tuple[str, ...]:
+        if (
+            not isinstance(value, list | tuple)
+            or not 1 <= len(value) <= len(self.choices)
+            or any(v not in self.choices for v in value)
+            or len(set(value)) != len(value)
+        ):
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        return tuple(value)
+
+
+class _Spaces:
+    """Gait spaces (GaitSpace.to_dict maps on the wire), distinct kinds, at most MAX_GAIT_SPACES."""
+
+    allowed = f"a list of 1-{MAX_GAIT_SPACES} gait spaces of distinct kinds ({{kind, parameters}} maps)"
+
+    def __call__(self, where: str, value: object) -> tuple[GaitSpace, ...]:
+        if not isinstance(value, list | tuple) or not 1 <= len(value) <= MAX_GAIT_SPACES:
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        spaces = []
+        for i, item in enumerate(value):
+            space = item if isinstance(item, GaitSpace) else _space(f"{where}[{i}]", item)
+            spaces.append(space)
+        kinds = [s.kind for s in spaces]
+        if len(set(kinds)) != len(kinds):
+            raise ProtocolError(f"{where} must be {self.allowed}, got kinds {kinds}")
+        return tuple(spaces)
+
+
+def _space(where: str, value: object) -> GaitSpace:
+    """A GaitSpace from its map, checked: an id kind, 1-MAX_PARAMS parameters with id names and text."""
+    if not isinstance(value, Mapping) or set(value) != {"kind", "parameters"}:
+        raise ProtocolError(f"{where} must be a {{kind, parameters}} map, got {_got(value)}")
+    check_id(f"{where}.kind", value["kind"])
+    params = value["parameters"]
+    if not isinstance(params, list | tuple) or not 1 <= len(params) <= MAX_PARAMS:
+        raise ProtocolError(
+            f"{where}.parameters must be a list of 1-{MAX_PARAMS} parameters, got {_got(params)}"
+        )
+    for k, p in enumerate(params):
+        if not isinstance(p, Mapping):
+            raise ProtocolError(f"{where}.parameters[{k}] must be a map, got {_got(p)}")
+        check_id(f"{where}.parameters[{k}].name", p.get("name"))
+        for key, check in (("unit", _Text(32)), ("doc", LONG_TEXT)):
+            check(f"{where}.parameters[{k}].{key}", p.get(key))
+        for key in ("low", "high", "default"):
+            _Number()(f"{where}.parameters[{k}].{key}", p.get(key))
+    space = GaitSpace.from_dict(value)  # ProtocolError for bad bounds or unknown keys
+    if len(set(space.names)) != len(space.names):
+        raise ProtocolError(f"{where} names a parameter twice: {list(space.names)}")
+    return space
+
+
 class _Params:
     allowed = f"a map of at most {MAX_PARAMS} parameter names ({_Id.allowed}) to finite numbers"
     _value = _Number()
@@ -180,12 +249,18 @@ class _Nested:
         return self.record.from_map(value, where)
 
 
+def params_check(where: str, value: object) -> dict[str, float]:
+    """Gait parameters as a message carries them (names to finite numbers), or ProtocolError."""
+    return _PARAMS(where, value)
+
+
 BOOL, ID, OPT_ID = _Bool(), _Id(), _Optional(_Id())
 TEXT, LONG_TEXT = _Text(128), _Text(1000)
 SPEED = _Number(-10.0, 10.0, "m/s")
 DURATION = _Number(0.0, 3600.0, "s")
 COUNT = _Number(0, 2**31 - 1, integer=True)
 ATTEMPT = _Number(1, 2**31 - 1, integer=True)
+_PARAMS = _Params()
 
 
 def _meta(check: Any) -> dict[str, Any]:
@@ -225,6 +300,8 @@ def _plain(value: Any) -> Any:
     """A field's value as msgpack packs it: nested records as maps, tuples as lists."""
     if isinstance(value, _Record):
         return value.to_map()
+    if isinstance(value, GaitSpace):
+        return value.to_dict()
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
     return value
@@ -329,7 +406,7 @@ class TrialSettings(_Record):
     must_beat_m_s is the speed a candidate must beat to survive selection (None: no "hopeless" cut).
     """
 
-    robot: str = field(default="ers7", metadata=_meta(ID))
+    robot: str = field(default=DEFAULT_ROBOT, metadata=_meta(ID))
     course_m: float = field(default=1.0, metadata=_meta(_Number(0.0, 10.0, "m", open_low=True)))
     time_limit_s: float = field(default=12.0, metadata=_meta(_Number(0.0, 600.0, "s", open_low=True)))
     ramp_s: float = field(default=1.0, metadata=_meta(_Number(0.0, 60.0, "s")))
@@ -418,6 +495,81 @@ class Ack(Message):
     reason: str = field(metadata=_meta(LONG_TEXT))
 
 
+@dataclass(frozen=True)
+class RobotSpec(Message):
+    """What a robot walks and measures, as the agents that walk it describe it: the reply to a get() on
+    robot_key(name). The base station knows no robot of its own; a run's config.json keeps its robot's spec.
+
+    gait_spaces are the robot's spaces (the default kind first; a profile robot's bounds are scaled to it),
+    fitnesses what it can measure its speed by (the default first: its own vision where it has a camera).
+    course is "distance" (the speed over course_m, or vision_course_m when measuring by vision) or
+    "fixed_time" (the progress over time_limit_s - ramp_s; course_m unused). time_limit_s and ramp_s are
+    the trial's defaults. Lengths in m, times in s.
+    """
+
+    TYPE: ClassVar[str] = "robot"
+    name: str = field(metadata=_meta(ID))
+    gait_spaces: tuple[GaitSpace, ...] = field(metadata=_meta(_Spaces()))
+    fitnesses: tuple[str, ...] = field(metadata=_meta(_Choices(FITNESS_KINDS)))
+    course: str = field(metadata=_meta(_Text(choices=COURSES)))
+    course_m: float = field(metadata=_meta(_Number(0.0, 10.0, "m", open_low=True)))
+    vision_course_m: float = field(metadata=_meta(_Number(0.0, 10.0, "m", open_low=True)))
+    time_limit_s: float = field(metadata=_meta(_Number(0.0, 600.0, "s", open_low=True)))
+    ramp_s: float = field(metadata=_meta(_Number(0.0, 60.0, "s")))
+    doc: str = field(metadata=_meta(LONG_TEXT))
+
+    @classmethod
+    def _check_together(cls, values: dict[str, Any], where: str) -> None:
+        if values["ramp_s"] >= values["time_limit_s"]:
+            raise ProtocolError(
+                f"{where}.ramp_s must be below time_limit_s {values['time_limit_s']!r}, "
+                f"got {values['ramp_s']!r}"
+            )
+
+    @property
+    def gait_kinds(self) -> tuple[str, ...]:
+        return tuple(s.kind for s in self.gait_spaces)
+
+    def gait_space(self, kind: str | None = None) -> GaitSpace:
+        """The robot's space of a gait kind (default: its first); ProtocolError for a kind it cannot walk."""
+        for space in self.gait_spaces:
+            if kind is None or space.kind == kind:
+                return space
+        walks = ", ".join(self.gait_kinds)
+        raise ProtocolError(f"robot {self.name!r} walks gait kinds {walks}, got {kind!r}")
+
+    def course_for(self, fitness: str) -> float:
+        """The default course, m, when measuring by that fitness."""
+        return self.vision_course_m if fitness == "vision" else self.course_m
+
+    def trial_settings(
+        self,
+        fitness: str | None = None,
+        *,
+        course_m: float | None = None,
+        time_limit_s: float | None = None,
+        seed: int = 0,
+        must_beat_m_s: float | None = None,
+    ) -> TrialSettings:
+        """The TrialSettings of a trial of this robot: its defaults, with the fitness (default its first;
+        the camera runs only for "vision"), course and time limit given. ProtocolError for a fitness it
+        cannot measure or a value out of bounds."""
+        fitness = self.fitnesses[0] if fitness is None else fitness
+        if fitness not in self.fitnesses:
+            measures = ", ".join(self.fitnesses)
+            raise ProtocolError(f"robot {self.name!r} measures fitness {measures}, got {fitness!r}")
+        return TrialSettings(
+            robot=self.name,
+            course_m=self.course_for(fitness) if course_m is None else course_m,
+            time_limit_s=self.time_limit_s if time_limit_s is None else time_limit_s,
+            ramp_s=self.ramp_s,
+            seed=seed,
+            camera_hz=VISION_CAMERA_HZ if fitness == "vision" else 0.0,
+            fitness=fitness,
+            must_beat_m_s=must_beat_m_s,
+        )
+
+
 MESSAGE_TYPES: dict[str, type[Message]] = {
-    cls.TYPE: cls for cls in (Announce, WorkRequest, Candidate, Idle, Result, ErrorReport, Ack)
+    cls.TYPE: cls for cls in (Announce, WorkRequest, Candidate, Idle, Result, ErrorReport, Ack, RobotSpec)
 }

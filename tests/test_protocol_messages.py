@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 import protocol.codec
 from protocol import (
     ACK_STATUSES,
+    COURSES,
     CUT_REASONS,
     FITNESS_KINDS,
     LOCUS,
@@ -24,9 +25,11 @@ from protocol import (
     Announce,
     Candidate,
     ErrorReport,
+    GaitSpace,
     Idle,
     ProtocolError,
     Result,
+    RobotSpec,
     TrialSettings,
     WorkRequest,
     decode,
@@ -66,7 +69,46 @@ def trials(draw: st.DrawFn) -> TrialSettings:
     )
 
 
+@st.composite
+def parameters(draw: st.DrawFn) -> dict:
+    low, high = sorted(draw(st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=2)))
+    return {
+        "name": draw(ids),
+        "unit": draw(st.text(max_size=32)),
+        "low": low,
+        "high": high,
+        "default": draw(st.floats(low, high)),
+        "doc": draw(st.text(max_size=40)),
+    }
+
+
+gait_spaces = st.builds(
+    lambda kind, params: GaitSpace.from_dict({"kind": kind, "parameters": params}),
+    ids,
+    st.lists(parameters(), min_size=1, max_size=8, unique_by=lambda p: p["name"]),
+)
+
+
+@st.composite
+def robot_specs(draw: st.DrawFn) -> RobotSpec:
+    time_limit = draw(st.floats(0, 600, exclude_min=True))
+    return RobotSpec(
+        name=draw(ids),
+        gait_spaces=draw(st.lists(gait_spaces, min_size=1, max_size=3, unique_by=lambda s: s.kind)),
+        fitnesses=draw(
+            st.permutations(FITNESS_KINDS).flatmap(lambda f: st.integers(1, 2).map(lambda n: f[:n]))
+        ),
+        course=draw(st.sampled_from(COURSES)),
+        course_m=draw(st.floats(0, 10, exclude_min=True)),
+        vision_course_m=draw(st.floats(0, 10, exclude_min=True)),
+        time_limit_s=time_limit,
+        ramp_s=draw(st.floats(0, min(60.0, time_limit), exclude_max=True)),
+        doc=draw(st.text(max_size=1000)),
+    )
+
+
 MESSAGES = {
+    RobotSpec: robot_specs(),
     Announce: announces,
     WorkRequest: announces.map(lambda a: WorkRequest(agent_id=a.agent_id, announce=a)),
     Candidate: st.builds(
