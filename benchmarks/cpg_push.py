@@ -15,6 +15,7 @@ the worst error after the push and the worst before it (rad).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 from collections.abc import Callable
@@ -25,7 +26,8 @@ import numpy as np
 
 from protocol import gait_space
 from robot_agent.cpg import contact_phase as cp
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from sim_field import LEGS, World
 
 TOLERANCE_RAD = math.pi / 4  # an eighth of a cycle: twice the contact timing jitter of an undisturbed walk
@@ -66,8 +68,11 @@ def push_hook(
     return on_step
 
 
-def push_trial(trial: Trial, kind: str, params: dict, push: Push, seed: int = 0) -> PushResult:
-    """Walk the gait with the push and measure the phase relation's recovery from the paw switches."""
+def push_trial(
+    trial: Trial, kind: str, params: dict, push: Push, seed: int = 0, walk_s: float = 8.0
+) -> PushResult:
+    """Walk the gait for walk_s (s, ramp included) with the push, on a 10 m course measured by ground truth,
+    and measure the phase relation's recovery from the paw switches."""
     world = trial.world
     touch = [world.model.sensor(f"{leg}_touch").adr[0] for leg in LEGS]
     times, contacts = [], []
@@ -76,7 +81,8 @@ def push_trial(trial: Trial, kind: str, params: dict, push: Push, seed: int = 0)
         times.append(t)
         contacts.append(w.data.sensordata[touch] > 0.0)
 
-    result = trial.run(params, seed=seed, on_control_step=push_hook(world, push, record), kind=kind)
+    settings = trial.robot.settings("true", course_m=10.0, time_limit_s=walk_s, seed=seed)
+    result = trial.walk(kind, params, settings, on_control_step=push_hook(world, push, record))
     world.data.xfrc_applied[:] = 0.0
     events = cp.relation_events(np.array(times), np.array(contacts))
     t, error = cp.relation_errors(events, (push.at_s - REFERENCE_S, push.at_s))
@@ -91,11 +97,10 @@ def push_trial(trial: Trial, kind: str, params: dict, push: Push, seed: int = 0)
     )
 
 
-def push_config(walk_s: float) -> TrialConfig:
-    """A long straight walk without a camera, so that nothing but a fall ends it."""
-    return TrialConfig(
-        course_m=10.0, course_half_width_m=5.0, time_limit_s=walk_s, camera_hz=0.0, measure="true"
-    )
+def pushed_trial() -> Trial:
+    """The ERS-7's trial with a lane 5 m either side, so that nothing but a fall ends a pushed walk."""
+    ers7 = robot("ers7")
+    return Trial(ers7, layout=dataclasses.replace(ers7.layout, half_width_m=5.0))
 
 
 def _gaits(files: list[Path]) -> list[tuple[str, str, dict]]:
@@ -119,7 +124,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--gait", type=Path, nargs="*", default=[], help="more gait files to push")
     args = parser.parse_args()
-    trial = Trial(push_config(args.walk_s))
+    trial = pushed_trial()
     print(f"sideways push for {args.push_s} s at {args.at_s} s, seeds {args.seeds}")
     print(f"recovery: relation error back within {TOLERANCE_RAD:.2f} rad for good; inf: not in the walk")
     print(
@@ -128,7 +133,7 @@ def main() -> None:
     for name, kind, params in _gaits(args.gait):
         for force in args.forces:
             push = Push(force, args.at_s, args.push_s)
-            runs = [push_trial(trial, kind, params, push, seed) for seed in args.seeds]
+            runs = [push_trial(trial, kind, params, push, seed, args.walk_s) for seed in args.seeds]
             recoveries = " ".join(f"{r.recovery_s:.2f}" for r in runs)
             worst = max(r.worst_error_rad for r in runs)
             before = max(r.baseline_error_rad for r in runs)

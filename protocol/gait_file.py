@@ -8,9 +8,11 @@ unless told otherwise. As JSON:
     {"gait_kind": "locus", "params": {"period_s": 0.45, ...},
      "trial": {TrialSettings fields} or null, "speed_m_s": 0.43 or null}
 
-Two older shapes are read too: a flat map of parameters (of the reader's default kind), and best_gait.json
+Two older shapes are read too: a flat map of parameters (its kind None unless the reader gives a default),
+and best_gait.json
 before protocol version 4, ``{"gait_kind", "params", "speed_m_s"}`` (no trial). The parameters are checked
-here only as numbers; the robot's gait space validates them (bounds, names) where the gait is walked.
+here only as a map of names; the robot's gait space validates them (names, numbers, bounds, with their
+units) where the gait is walked.
 """
 
 from __future__ import annotations
@@ -24,17 +26,18 @@ from typing import Any
 
 from protocol.errors import ProtocolError
 from protocol.keys import check_id
-from protocol.messages import TrialSettings, params_check
+from protocol.messages import MAX_PARAMS, TrialSettings
 
 KEYS = ("gait_kind", "params", "trial", "speed_m_s")
 
 
 @dataclass(frozen=True)
 class GaitFile:
-    """A gait, and the trial it was measured on (None: not measured) with the speed measured (m/s)."""
+    """A gait (its kind None for a flat map of parameters, read without a default), and the trial it was
+    measured on (None: not measured) with the speed measured (m/s)."""
 
-    gait_kind: str
-    params: dict[str, float]
+    gait_kind: str | None
+    params: dict[str, object]  # as read: the robot's gait space validates them
     trial: TrialSettings | None = None
     speed_m_s: float | None = None
 
@@ -52,15 +55,17 @@ class GaitFile:
             raise ValueError(f"gait file is not JSON-serialisable: {exc}") from None
 
     @classmethod
-    def from_data(cls, data: object, where: str, default_kind: str) -> GaitFile:
+    def from_data(cls, data: object, where: str, default_kind: str | None = None) -> GaitFile:
         """The gait file of parsed JSON; ProtocolError naming ``where`` and what is wrong."""
         if not isinstance(data, Mapping):
             raise ProtocolError(f"{where} must hold a JSON object, got {type(data).__name__}")
         if not isinstance(data.get("params"), Mapping):  # a flat map of parameters
-            return cls(default_kind, params_check(f"{where} parameters", data))
+            return cls(default_kind, _names(f"{where} parameters", data))
         unknown = sorted(set(map(str, data)) - set(KEYS))
         if unknown:
             raise ProtocolError(f"{where} has unknown key {unknown[0]!r}; its keys are {', '.join(KEYS)}")
+        if "gait_kind" not in data and default_kind is None:
+            raise ProtocolError(f"{where} has params but no gait_kind")
         kind = check_id(f"{where} gait_kind", data.get("gait_kind", default_kind))
         trial = data.get("trial")
         if trial is not None:
@@ -72,11 +77,11 @@ class GaitFile:
             isinstance(speed, bool) or not isinstance(speed, int | float) or not math.isfinite(speed)
         ):
             raise ProtocolError(f"{where} speed_m_s must be a finite number or null, got {speed!r}")
-        params = params_check(f"{where} params", data["params"])
+        params = _names(f"{where} params", data["params"])
         return cls(kind, params, trial, None if speed is None else float(speed))
 
     @classmethod
-    def read(cls, path: str | Path, default_kind: str) -> GaitFile:
+    def read(cls, path: str | Path, default_kind: str | None = None) -> GaitFile:
         """The gait file at path; ProtocolError for a missing or unreadable file, bad JSON or bad content."""
         where = f"gait file {str(path)!r}"
         try:
@@ -90,3 +95,10 @@ class GaitFile:
         except json.JSONDecodeError as exc:
             raise ProtocolError(f"{where} is not valid JSON: {exc}") from None
         return cls.from_data(data, where, default_kind)
+
+
+def _names(where: str, params: Mapping) -> dict:
+    """The parameters as a dict, or ProtocolError unless they are at most MAX_PARAMS with text names."""
+    if len(params) > MAX_PARAMS or not all(isinstance(k, str) for k in params):
+        raise ProtocolError(f"{where} must be a map of at most {MAX_PARAMS} parameter names to numbers")
+    return dict(params)

@@ -249,18 +249,12 @@ class _Nested:
         return self.record.from_map(value, where)
 
 
-def params_check(where: str, value: object) -> dict[str, float]:
-    """Gait parameters as a message carries them (names to finite numbers), or ProtocolError."""
-    return _PARAMS(where, value)
-
-
 BOOL, ID, OPT_ID = _Bool(), _Id(), _Optional(_Id())
 TEXT, LONG_TEXT = _Text(128), _Text(1000)
 SPEED = _Number(-10.0, 10.0, "m/s")
 DURATION = _Number(0.0, 3600.0, "s")
 COUNT = _Number(0, 2**31 - 1, integer=True)
 ATTEMPT = _Number(1, 2**31 - 1, integer=True)
-_PARAMS = _Params()
 
 
 def _meta(check: Any) -> dict[str, Any]:

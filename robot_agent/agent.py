@@ -1,20 +1,14 @@
-"""The Zenoh robot agent: pulls candidate gaits from a base station, walks them, returns what it measured.
+"""The Zenoh robot agent: pulls candidate gaits from a base station, has them evaluated, returns the outcome.
 
-The only module of robot_agent that imports zenoh. The life cycle is PROTOCOL.md's: a client session that
-connects with retry, a liveliness token, an Announce, then ask for work -> walk -> submit, for ever (a
-thread submits each outcome while the agent walks the next one). The agent validates every candidate
-before it moves a joint and answers what it cannot run with an ErrorReport, never by crashing. A missing or
-restarting base station (no reply, error replies) means: back off, ask again. SIGTERM (or the parent's
-death, with parent_pid) lets the current trial finish and submit, or abandons it while pacing, then
-undeclares the token and closes the session.
-
-Robot safety: before walking, the agent plans the walk engine's joint targets for every control step of the
-trial and refuses ("unsafe_gait") a candidate any of whose targets would leave the robot's joint limits. The
-engines keep their targets within the limits themselves; this is the net under them, as a real robot's
-servos would break before a simulated one complains.
-
-Robots: the candidate's ``trial.robot`` picks the robot's kit (robot_agent.robots: the built-in "biped", or
-a robot profile such as "ers7"), whose trial runner is made on first use and kept.
+The only module of robot_agent that imports zenoh, and only the network: what a candidate becomes is
+robot_agent.evaluation's ``evaluate`` with the agent's Evaluator (the simulator's, robot_agent.simulation,
+or a user's for a real robot). The life cycle is PROTOCOL.md's: a client session that connects with retry,
+a liveliness token, a queryable that describes the robots it walks (RobotSpec on gaitevo/robots/{robot}),
+an Announce, then ask for work -> evaluate -> submit, for ever (a thread submits each outcome while the
+agent walks the next one). What cannot be run is answered with an ErrorReport, never by crashing. A
+missing or restarting base station (no reply, error replies) means: back off, ask again. SIGTERM (or the
+parent's death, with parent_pid) lets the current trial finish and submit, or abandons it while pacing,
+then undeclares the token and closes the session.
 """
 
 from __future__ import annotations
@@ -26,14 +20,13 @@ import queue
 import socket
 import threading
 import time
+from collections.abc import Callable
 from importlib.metadata import PackageNotFoundError, version
-from pathlib import Path
 
-import numpy as np
 import zenoh
 
-import sim_field
 from protocol import (
+    ANY_ROBOT,
     ANY_RUN_WORK,
     Ack,
     Announce,
@@ -42,7 +35,6 @@ from protocol import (
     Idle,
     ProtocolError,
     Result,
-    TrialSettings,
     WorkRequest,
     agent_token_key,
     announce_key,
@@ -50,19 +42,17 @@ from protocol import (
     decode,
     encode,
     result_key,
+    robot_from_key,
     run_id_from_key,
     work_key,
 )
 from protocol.transport import ZenohSettings
-from robot_agent.robots import GAIT_KINDS, Kit, kit
-from robot_agent.trial import Trial
-from sim_field import WorldError
+from robot_agent.evaluation import Evaluator, Refused, evaluate
 
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
 MAX_IDLE_S = 60.0  # never sleep longer than this on an Idle's advice
-LIMIT_TOLERANCE_RAD = 1e-6  # a target this far past a limit is rounding, not danger
 OUTBOX = 1  # outcomes waiting for the submitter beside the one it sends: then walking waits
 
 log = logging.getLogger("robot_agent")
@@ -96,75 +86,25 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
     return config
 
 
-def unsafe_targets(
-    kind: str, params: dict[str, float], settings: TrialSettings, robot: Kit | None = None
-) -> str | None:
-    """Why the walk engine's joint targets for this trial would leave the robot's joint limits, or None.
-    ``robot`` is the robot's kit (robot_agent.robots), default the one ``settings.robot`` names.
-
-    The engine plans every control step of the trial (the time limit, with the trial's ramp-in) and is asked
-    for each step's targets with the sensors of a robot standing still; the standing pose is checked too.
-    """
-    robot = robot or kit(settings.robot)
-    low, high = robot.low, robot.high
-    engine = robot.engine(kind, params)
-    standing = np.asarray(engine.standing_joints(), dtype=float)
-    period = robot.control_period_s
-    times = np.arange(1, round(settings.time_limit_s / period) + 1) * period
-    ramp = np.clip(times / settings.ramp_s, 0.0, 1.0) if settings.ramp_s > 0 else np.ones_like(times)
-    engine.start(times, ramp)
-    sensors = sim_field.Sensors(
-        time_s=0.0,
-        leg_joints_rad=standing,
-        head_joints_rad=np.zeros(robot.head_joints),
-        accelerometer_m_s2=np.array([0.0, 0.0, 9.81]),
-        gyro_rad_s=np.zeros(3),
-        foot_contact=np.ones(robot.feet, dtype=bool),
-    )
-    # copies: an engine may hand out one buffer it refills every step
-    planned = [standing] + [np.array(engine.targets(k, sensors), dtype=float) for k in range(times.size)]
-    odd = next((p.shape for p in planned if p.shape != low.shape), None)
-    if odd is not None:
-        return f"the engine planned joint targets of shape {odd}, not {low.shape}"
-    targets = np.stack(planned)  # (1 + steps, legs, joints): standing first, then every control step
-    outside = (targets < low - LIMIT_TOLERANCE_RAD) | (targets > high + LIMIT_TOLERANCE_RAD)
-    bad = ~np.isfinite(targets) | outside
-    if not bad.any():
-        return None
-    step, leg, joint = (int(i) for i in np.argwhere(bad)[0])
-    name = robot.joint_names[leg][joint]
-    when = "standing" if step == 0 else f"at t = {times[step - 1]:.3f} s"
-    return (
-        f"joint target {name} = {targets[step, leg, joint]:.4f} rad {when} is outside its limits "
-        f"[{low[leg, joint]:.4f}, {high[leg, joint]:.4f}] rad"
-    )
-
-
 class Agent:
-    """Serves trials on an open session until ``stop`` is set; ``pace`` > 0 stretches each trial to at
-    least duration_s / pace seconds of wall time. It walks the biped and every robot whose profile it can
-    resolve (sim_field.profile: built-in, $GAITEVO_ROBOTS, then ``robots_dirs``), one trial runner (world)
-    per robot, made on first use (``trial``: one made already)."""
+    """Serves an Evaluator's trials on an open session until ``stop`` is set; ``pace`` > 0 stretches each
+    trial to at least duration_s / pace seconds of wall time."""
 
     def __init__(
         self,
         session: zenoh.Session,
         agent_id: str,
         stop: threading.Event,
+        evaluator: Evaluator,
         *,
-        trial: Trial | None = None,
         pace: float = 0.0,
-        robots_dirs: tuple[Path, ...] = (),
     ) -> None:
         self.session, self.agent_id = session, check_id("agent id", agent_id)
-        self.stop, self.pace, self.robots_dirs = stop, pace, robots_dirs
-        self.trials: dict[str, object] = {} if trial is None else {trial.world.name: trial}
-        self.kits: dict[str, Kit] = {}  # by robot name, resolved once
-        self.robots = sim_field.known_robots(robots_dirs)
+        self.stop, self.pace, self.evaluator = stop, pace, evaluator
         self.announce = Announce(
             agent_id=agent_id,
-            gait_kinds=GAIT_KINDS,
-            robots=self.robots,
+            gait_kinds=evaluator.gait_kinds(),
+            robots=evaluator.robots(),
             host=socket.gethostname()[:128],
             pid=os.getpid(),
             software_version=_software_version(),
@@ -264,81 +204,39 @@ class Agent:
         )
 
     def _walk(self, run_id: str, candidate: Candidate) -> Result | ErrorReport | None:
-        """Walk the candidate; an ErrorReport if it cannot be run; None if stopped while pacing."""
-        cid, settings = candidate.candidate_id, candidate.trial
+        """The candidate's outcome (robot_agent.evaluation.evaluate); None if stopped while pacing."""
         if candidate.run_id != run_id:
-            return self._error(run_id, cid, "bad_message", f"candidate is for run {candidate.run_id!r}")
-        if settings.robot not in self.robots:
-            return self._error(run_id, cid, "unknown_robot", f"this agent walks {', '.join(self.robots)}")
-        try:
-            robot = self.kits.get(settings.robot) or kit(settings.robot, self.robots_dirs)
-        except WorldError as exc:
-            return self._error(run_id, cid, "unknown_robot", str(exc))
-        self.kits[settings.robot] = robot
-        if candidate.gait_kind not in robot.spaces:
             return self._error(
-                run_id,
-                cid,
-                "unknown_gait_kind",
-                f"this agent runs {', '.join(robot.spaces)} on robot {robot.name!r}",
+                run_id, candidate.candidate_id, "bad_message", f"candidate is for run {candidate.run_id!r}"
             )
-        try:
-            params = robot.spaces[candidate.gait_kind].validate(candidate.params)
-        except ProtocolError as exc:
-            return self._error(run_id, cid, "bad_gait", str(exc))
-        try:
-            unsafe = unsafe_targets(candidate.gait_kind, params, settings, robot)
-        except Exception as exc:  # an engine that cannot even plan the walk fails the trial, not the agent
-            log.exception("planning %s failed", cid)
-            return self._error(run_id, cid, "trial_failed", f"planning the walk: {type(exc).__name__}: {exc}")
-        if unsafe is not None:
-            log.warning("refusing %s: %s", cid, unsafe)
-            return self._error(run_id, cid, "unsafe_gait", unsafe)
         started = time.monotonic()
-        try:
-            config = robot.config(
-                course_m=settings.course_m,
-                ramp_s=settings.ramp_s,
-                time_limit_s=settings.time_limit_s,
-                camera_hz=settings.camera_hz,
-                measure=settings.fitness,
+        outcome = evaluate(self.evaluator, candidate, self.agent_id)
+        if isinstance(outcome, Result):
+            paced_s = outcome.duration_s / self.pace - (time.monotonic() - started) if self.pace > 0 else 0.0
+            if self.pace > 0 and self.stop.wait(max(0.0, paced_s)):
+                log.info("stopped while pacing %s; abandoning it", candidate.candidate_id)
+                return None
+            fell = " (fell)" if outcome.fell else ""
+            log.info(
+                "%s attempt %d: %.1f cm/s%s",
+                outcome.candidate_id,
+                outcome.attempt,
+                100 * outcome.speed_m_s,
+                fell,
             )
-            runner = self.trials.get(robot.name)
-            if runner is None:
-                runner = self.trials[robot.name] = robot.trial(config)
-            elif config != runner.config:
-                runner.config = config  # same world, new course and limits
-            trial = runner.run(
-                params, seed=settings.seed, must_beat_m_s=settings.must_beat_m_s, kind=candidate.gait_kind
-            )
-        except Exception as exc:  # whatever the simulation raises, the agent reports it and goes on
-            log.exception("trial of %s failed", cid)
-            return self._error(run_id, cid, "trial_failed", f"{type(exc).__name__}: {exc}")
-        if self.pace > 0 and self.stop.wait(max(0.0, trial.duration_s / self.pace - trial.wall_s)):
-            log.info("stopped while pacing %s; abandoning it", cid)
-            return None
-        speed = trial.speed_m_s  # measured as settings.fitness says (TrialConfig.measure)
-        try:
-            result = Result(
-                run_id=run_id,
-                candidate_id=cid,
-                attempt=candidate.attempt,
-                agent_id=self.agent_id,
-                speed_m_s=speed,
-                true_speed_m_s=trial.true_speed_m_s,
-                fell=trial.fell,
-                cut_reason=trial.cut_reason,
-                duration_s=trial.duration_s,
-                wall_s=min(time.monotonic() - started, 3600.0),
-            )
-        except ProtocolError as exc:
-            return self._error(
-                run_id, cid, "trial_failed", f"the trial's outcome is not a valid Result: {exc}"
-            )
-        log.info(
-            "%s attempt %d: %.1f cm/s%s", cid, candidate.attempt, 100 * speed, " (fell)" if trial.fell else ""
-        )
-        return result
+        return outcome
+
+    def describe(self, query: zenoh.Query) -> None:
+        """Answer a get() on a robot key with the RobotSpec of a robot this agent walks (else nothing)."""
+        with query:
+            try:
+                name = robot_from_key(query.key_expr)
+                if name in self.evaluator.robots():
+                    query.reply(str(query.key_expr), encode(self.evaluator.describe(name)))
+            except (ProtocolError, Refused) as exc:
+                log.warning("cannot describe robot for %s: %s", query.key_expr, exc)
+            except Exception:  # a callback must never raise into Zenoh
+                log.exception("describing a robot for %s failed", query.key_expr)
 
     def _submit(self, run_id: str, outcome: Result | ErrorReport, lease_s: float) -> None:
         """Send the outcome until an Ack arrives, backing off, while the lease (plus a grace) lasts."""
@@ -409,12 +307,13 @@ def run_agent(
     settings: ZenohSettings,
     agent_id: str,
     stop: threading.Event,
+    make_evaluator: Callable[[], Evaluator],
     *,
     pace: float = 0.0,
-    robots_dirs: tuple[Path, ...] = (),
 ) -> None:
     """Open the session (in a thread: with connect retry, open blocks until the base station is up, and
-    only a thread keeps SIGTERM answerable), serve until stop, close everything."""
+    only a thread keeps SIGTERM answerable), make the evaluator meanwhile, serve until stop, close
+    everything."""
     config = zenoh_config(settings)
     box: list[zenoh.Session | zenoh.ZError] = []
 
@@ -426,7 +325,7 @@ def run_agent(
 
     thread = threading.Thread(target=opener, name="zenoh-open", daemon=True)
     thread.start()
-    trial = Trial()  # build the world while the session connects
+    evaluator = make_evaluator()  # load robots while the session connects
     while thread.is_alive() and not stop.wait(0.05):
         pass
     if not box:
@@ -436,9 +335,14 @@ def run_agent(
         raise AgentError(f"cannot open the Zenoh session: {box[0]}")
     session = box[0]
     try:
-        with session.liveliness().declare_token(agent_token_key(agent_id)):
-            log.info("agent %s connected", agent_id)
-            Agent(session, agent_id, stop, trial=trial, pace=pace, robots_dirs=robots_dirs).serve()
+        agent = Agent(session, agent_id, stop, evaluator, pace=pace)
+        describer = session.declare_queryable(ANY_ROBOT, agent.describe)
+        try:
+            with session.liveliness().declare_token(agent_token_key(agent_id)):
+                log.info("agent %s connected", agent_id)
+                agent.serve()
+        finally:
+            describer.undeclare()
     finally:
         session.close()
         log.info("agent %s stopped", agent_id)

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
-from protocol import LOCUS, GaitSpace, ProtocolError, gait_space
-from robot_agent.trial import TrialConfig
+from protocol import DEFAULT_ROBOT, VISION_CAMERA_HZ, GaitFile, ProtocolError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 err = Console(stderr=True, soft_wrap=True)  # error lines stay whole, for people and scripts
@@ -23,67 +22,69 @@ def main() -> None:
 
 ROBOT_HELP = (
     "Robot: biped (built in), or a profile name (built-in profiles such as ers7, $GAITEVO_ROBOTS, "
-    "--robots-dir) or a profile path."
+    f"--robots-dir) or a profile path (default: the gait file's robot, else {DEFAULT_ROBOT})."
 )
 ROBOTS_DIR_HELP = "Directory of robot profiles to look names up in (repeatable), after $GAITEVO_ROBOTS."
+FITNESS_HELP = (
+    "What the robot measures its speed by: vision (its own head camera) or true (ground truth); default: "
+    "the gait file's trial, else vision if the robot can see. --measure is the old spelling."
+)
 
 
-def load_gait_file(
-    path: Path, kind: str = LOCUS.kind, spaces: Callable[[str], GaitSpace] = gait_space
-) -> tuple[str, dict[str, float]]:
-    """(gait kind, parameters) from a gait JSON file: either {"params": {...}} with an optional "gait_kind"
-    (as in best_gait.json; default ``kind``) or a flat mapping of ``kind``'s parameters, validated against
-    ``spaces(kind)`` (default protocol's, the ERS-7's; a robot's own: Robot.gait_space).
-
-    Raises ProtocolError naming what is wrong (missing file, bad JSON, unknown kind, bad parameter).
-    """
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ProtocolError(f"cannot read gait file {str(path)!r}: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise ProtocolError(
-            f"gait file {str(path)!r} is not UTF-8 text: {exc.reason} at byte {exc.start}"
-        ) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ProtocolError(f"gait file {str(path)!r} is not valid JSON: {exc}") from None
-    if isinstance(data, dict) and isinstance(data.get("params"), dict):
-        kind = data.get("gait_kind", kind)
-        if not isinstance(kind, str):
-            raise ProtocolError(f"gait file {str(path)!r} has a gait_kind that is not a name: {kind!r}")
-        data = data["params"]
-    return kind, spaces(kind).validate(data)
+def _fail(message: object) -> typer.Exit:
+    err.print(f"[red]error:[/red] {escape(str(message))}", highlight=False)
+    return typer.Exit(2)
 
 
-def _gait(
-    path: Path | None,
+def trial_plan(
+    gait: Path | None,
     kind: str | None,
-    spaces: Callable[[str], GaitSpace] = gait_space,
-    default: str = LOCUS.kind,
-) -> tuple[str, dict[str, float]]:
-    """The trial's gait: the file's (of kind ``kind`` if given, which must agree with the file's
-    gait_kind), else the defaults of ``kind`` (``default`` if not given) in the robot's ``spaces``.
-    ProtocolError if they disagree."""
-    if path is None:
-        space = spaces(kind or default)
-        return space.kind, space.defaults
-    file_kind, params = load_gait_file(path, kind or default, spaces)
-    if kind is not None and file_kind != kind:
-        raise ProtocolError(f"gait file {str(path)!r} has gait_kind {file_kind!r}, but --kind is {kind!r}")
-    return file_kind, params
+    robot_name: str | None,
+    search: tuple[Path, ...] = (),
+    **settings: object,
+):
+    """(robot, gait kind, parameters, TrialSettings) of a trial: the gait file's gait (of kind ``kind`` if
+    given, which must agree with the file's), else the robot's defaults of ``kind`` (its first if None);
+    the robot and the settings from ``robot_name`` and ``settings`` (fitness, course_m, time_limit_s,
+    seed; None: not given), else the gait file's trial, else the robot's defaults. ProtocolError or
+    WorldError saying what is wrong."""
+    from robot_agent.robots import robot
+
+    given = {k: v for k, v in settings.items() if v is not None}
+    file = GaitFile.read(gait, kind) if gait is not None else None
+    measured = file.trial if file is not None else None
+    walker = robot(robot_name or (measured.robot if measured is not None else DEFAULT_ROBOT), search)
+    if file is None:
+        space = walker.gait_space(kind)
+        return walker, space.kind, space.defaults, walker.settings(**given)
+    if kind is not None and file.gait_kind != kind:
+        raise ProtocolError(
+            f"gait file {str(gait)!r} has gait_kind {file.gait_kind!r}, but --kind is {kind!r}"
+        )
+    gait_kind = file.gait_kind or walker.default_kind
+    params = walker.gait_space(gait_kind).validate(file.params)
+    if measured is None or measured.robot != walker.name:
+        return walker, gait_kind, params, walker.settings(**given)
+    base = measured
+    if "fitness" in given and given["fitness"] != base.fitness:  # a new fitness: its camera and course
+        base = walker.settings(given["fitness"], time_limit_s=base.time_limit_s)
+    overrides = {k: v for k, v in given.items() if k != "fitness"}
+    return walker, gait_kind, params, base.replace(**overrides)
 
 
 @app.command()
 def trial(
-    gait: Path | None = typer.Option(None, help="Gait JSON file (flat parameters or best_gait.json)."),
+    gait: Path | None = typer.Option(
+        None,
+        help="Gait JSON file (best_gait.json, which also names the trial it was measured on, or flat "
+        "parameters).",
+    ),
     kind: str | None = typer.Option(
         None,
         help="Gait kind: locus or cpg for a quadruped, biped for the biped (default: the gait file's "
         "gait_kind, else the robot's first kind).",
     ),
-    robot: str = typer.Option("ers7", help=ROBOT_HELP),
+    robot: str | None = typer.Option(None, help=ROBOT_HELP),
     robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
     seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
@@ -93,43 +94,42 @@ def trial(
         help="Write the head camera's view with the recognised landmarks and a map of the estimated "
         "and the true path (.mp4 or .gif).",
     ),
-    measure: str | None = typer.Option(
-        None, help="Where the robot's positions come from: vision or true (default: vision if it can)."
-    ),
+    fitness: str | None = typer.Option(None, "--fitness", "--measure", help=FITNESS_HELP),
     course_m: float | None = typer.Option(
-        None, help=f"Length of the measured course, m (default {TrialConfig.course_m} for a quadruped)."
+        None, help="Length of the measured course, m (default: the gait file's, else the robot's)."
     ),
     time_limit_s: float | None = typer.Option(
         None,
-        help=f"Longest walk before the trial is cut, s (default {TrialConfig.time_limit_s} for a "
-        "quadruped); the biped's fixed walk, ramp included (default 31).",
+        help="Longest walk before the trial is cut, s (default: the gait file's, else the robot's); the "
+        "biped's fixed walk, ramp included.",
     ),
 ) -> None:
-    """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result."""
-    from robot_agent.robots import kit
+    """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
+    a run's best_gait.json is walked on the course, time limit and fitness the run measured it on."""
+    from robot_agent.trial import Trial
 
     try:
-        chosen = kit(robot, robots_dir or ())
-        kind, params = _gait(gait, kind, chosen.gait_space, chosen.default_kind)
-        measure = measure or chosen.fitnesses[0]
-        if measure not in chosen.fitnesses or (camera_video and not chosen.camera):
-            measures = ", ".join(chosen.fitnesses)
-            raise ValueError(
-                f"robot {chosen.name!r} has no camera on a pan-tilt head: it measures {measures}"
-            )
-        limits = {"course_m": course_m, "time_limit_s": time_limit_s}
-        config = chosen.config(
-            measure=measure,
-            camera_hz=TrialConfig.camera_hz if measure == "vision" or camera_video else 0.0,
-            **{k: v for k, v in limits.items() if v is not None},
+        walker, kind, params, settings = trial_plan(
+            gait,
+            kind,
+            robot,
+            tuple(robots_dir or ()),
+            fitness=fitness,
+            course_m=course_m,
+            time_limit_s=time_limit_s,
+            seed=seed,
         )
+        if camera_video is not None:
+            if not walker.camera:
+                raise ValueError(f"robot {walker.name!r} has no camera on a pan-tilt head for --camera-video")
+            settings = settings.replace(camera_hz=settings.camera_hz or VISION_CAMERA_HZ)
         for option, path in (("--video", video), ("--camera-video", camera_video)):
             if path is not None and path.suffix.lower() not in (".mp4", ".gif"):
                 raise ValueError(f"{option} must end in .mp4 or .gif, got {path.name!r}")
-        runner = chosen.trial(config)
+        runner = Trial(walker)
+        engine = walker.engine(kind, params)
     except (ProtocolError, ValueError) as exc:  # WorldError included
-        err.print(f"[red]error:[/red] {exc}", highlight=False)
-        raise typer.Exit(2) from None
+        raise _fail(exc) from None
     from robot_agent.video import CameraVideo, VideoRecorder
 
     hooks = []
@@ -142,23 +142,27 @@ def trial(
         for hook in hooks:
             hook(world, walk_time_s)
 
-    result = runner.run(
-        params, seed=seed, on_control_step=every_hook, keep_frames=camera_video is not None, kind=kind
-    )
+    result = runner.run(engine, settings, on_control_step=every_hook, keep_frames=camera_video is not None)
     for hook in hooks:
         if isinstance(hook, VideoRecorder):
             hook.save(video)
         else:
-            hook.save(camera_video, runner.perception.sightings, config.camera_hz)
+            hook.save(camera_video, runner.perception.sightings, settings.camera_hz)
     if as_json:
-        print(json.dumps(result.to_dict()))
+        print(json.dumps({**result.to_dict(), "trial": settings.to_map()}))
         return
     console = Console()
-    status = "fell" if result.fell else (result.cut_reason or chosen.completed)
+    status = "fell" if result.fell else (result.cut_reason or walker.completed)
+    if walker.defaults.course == "fixed_time":
+        course = f"a fixed walk of {settings.time_limit_s - settings.ramp_s:g} s"
+    else:
+        course = f"a {settings.course_m:g} m course within {settings.time_limit_s:g} s"
     console.print(
+        f"{walker.name}, {kind} gait, fitness {settings.fitness}, {course}: "
         f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] "
         f"(true {result.true_speed_m_s * 100:.1f} cm/s), "
-        f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s"
+        f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s",
+        highlight=False,
     )
     for path in (video, camera_video):
         if path is not None:
@@ -178,6 +182,12 @@ def run(
         0.0, min=0.0, help="Walk at most this many times faster than real time (0: as fast as possible)."
     ),
     robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
+    evaluator: str | None = typer.Option(
+        None,
+        help="Serve trials with your own evaluator instead of the simulator: MODULE:CALLABLE, where "
+        "CALLABLE() returns a robot_agent.evaluation.Evaluator (e.g. a driver for a physical robot; see "
+        "examples/evaluators/).",
+    ),
     parent_pid: int | None = typer.Option(None, hidden=True, help="Exit when this parent process dies."),
 ) -> None:
     """Serve a base station's trials over Zenoh until stopped (SIGTERM or Ctrl-C exits cleanly)."""
@@ -188,13 +198,25 @@ def run(
     from protocol import check_id
     from protocol.transport import agent_settings
     from robot_agent.agent import AgentError, default_agent_id, run_agent, watch_parent
+    from robot_agent.evaluation import load_evaluator
 
     try:
         settings = agent_settings(connect, zenoh_config)
         agent_id = check_id("--id", agent_id if agent_id is not None else default_agent_id())
-    except ProtocolError as exc:
-        err.print(f"[red]error:[/red] {exc}", soft_wrap=True, highlight=False)
-        raise typer.Exit(2) from None
+        if evaluator is not None:
+            if robots_dir:
+                raise ValueError("--robots-dir is the simulator's; a user's --evaluator finds its own robots")
+            chosen = load_evaluator(evaluator)
+            make_evaluator = lambda: chosen  # noqa: E731
+        else:
+            search = tuple(robots_dir or ())
+
+            def make_evaluator():
+                from robot_agent.simulation import SimEvaluator
+
+                return SimEvaluator(search)
+    except (ProtocolError, ValueError) as exc:
+        raise _fail(exc) from None
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     stop = threading.Event()
     for signum in (signal.SIGTERM, signal.SIGINT):
@@ -202,33 +224,47 @@ def run(
     if parent_pid is not None:
         watch_parent(parent_pid, stop)
     try:
-        run_agent(settings, agent_id, stop, pace=pace, robots_dirs=tuple(robots_dir or ()))
+        run_agent(settings, agent_id, stop, make_evaluator, pace=pace)
     except AgentError as exc:
-        err.print(f"[red]error:[/red] {exc}", soft_wrap=True, highlight=False)
+        err.print(f"[red]error:[/red] {escape(str(exc))}", soft_wrap=True, highlight=False)
         raise typer.Exit(1) from None
 
 
-@app.command("gait-space")
+@app.command()
+def describe(
+    robot: str = typer.Option(DEFAULT_ROBOT, help=ROBOT_HELP),
+    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
+) -> None:
+    """Print a robot's spec as JSON, what agents tell a base station of it (PROTOCOL.md's RobotSpec: gait
+    spaces, the default first, scaled to the robot; fitnesses; course; trial defaults), with "profile":
+    the profile file it was read from (null for the built-in biped)."""
+    from robot_agent.robots import robot as resolve
+
+    try:
+        walker = resolve(robot, robots_dir or ())
+    except (ProtocolError, ValueError) as exc:  # WorldError included
+        raise _fail(exc) from None
+    profile = None if walker.profile_file is None else str(walker.profile_file)
+    print(json.dumps({**walker.spec.to_map(), "profile": profile}))
+
+
+@app.command("gait-space", hidden=True)
 def gait_space_command(
-    robot: str = typer.Option("ers7", help=ROBOT_HELP),
+    robot: str = typer.Option(DEFAULT_ROBOT, help=ROBOT_HELP),
     robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
     gait: str | None = typer.Option(None, help="Gait kind (default: the robot's first kind)."),
 ) -> None:
-    """Print a robot's gait space as JSON: {"robot": name, "profile": path (null for the built-in biped),
-    "fitnesses": what it can measure its speed by (the default first), "gait_space": {...}} (what
-    `basestation evolve --robot` searches; a profile's bounds are scaled to the robot, see
-    docs/robot_profiles.md)."""
-    from robot_agent.robots import kit
-    from sim_field import WorldError
+    """The old spelling of `describe`, kept for one version: {"robot", "profile", "fitnesses",
+    "gait_space"} of one gait kind."""
+    from robot_agent.robots import robot as resolve
 
     try:
-        chosen = kit(robot, robots_dir or ())
-        space = chosen.gait_space(gait or chosen.default_kind)
-    except (ProtocolError, WorldError) as exc:
-        err.print(f"[red]error:[/red] {exc}", highlight=False)
-        raise typer.Exit(2) from None
-    profile = None if chosen.profile is None else str(chosen.profile)
-    answer = {"robot": chosen.name, "profile": profile, "fitnesses": list(chosen.fitnesses)}
+        walker = resolve(robot, robots_dir or ())
+        space = walker.gait_space(gait)
+    except (ProtocolError, ValueError) as exc:  # WorldError included
+        raise _fail(exc) from None
+    profile = None if walker.profile_file is None else str(walker.profile_file)
+    answer = {"robot": walker.name, "profile": profile, "fitnesses": list(walker.fitnesses)}
     print(json.dumps({**answer, "gait_space": space.to_dict()}))
 
 
@@ -259,11 +295,10 @@ def biped_figures(
     from robot_agent.biped.figures import write_figures
 
     try:
-        gains = None if gait is None else _gait(gait, "biped")[1]
+        gains = None if gait is None else trial_plan(gait, "biped", "biped")[2]
         paths = write_figures(outdir, gains)
     except ProtocolError as exc:
-        err.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2) from None
+        raise _fail(exc) from None
     except OSError as exc:
         err.print(f"[red]error:[/red] cannot write figures into {str(outdir)!r}: {exc.strerror}")
         raise typer.Exit(2) from None

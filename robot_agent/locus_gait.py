@@ -5,32 +5,34 @@ the duty factor on the ground, sliding backwards along a straight stance stroke 
 and the rest in the air, returning along an arc of height ``front_lift_m``/``rear_lift_m``.
 ``locus_shape`` moves the arc from a half-ellipse-like bump (0) towards a rounded rectangle (1), the
 "modified elliptical" locus; the swing is timed with half-cosine ramps, so no target asks a joint for an
-unbounded speed. Foot positions are relative to each leg's root (robot_agent.robot), and go through the
-robot's leg IK (robot_agent.kinematics): a target beyond the leg's reach ends at the nearest reachable
-point within the joint limits, so every gait in the robot's space yields joint targets within them.
+unbounded speed. Foot positions are relative to each leg's root (robot_agent.robots.quadruped), and go
+through the robot's leg IK (robot_agent.kinematics): a target beyond the leg's reach ends at the nearest
+reachable point within the joint limits, so every gait in the robot's space yields joint targets within
+them.
 
 The engine is open loop: joint targets are a function of time alone, so ``start`` computes a whole trial's
 targets at once and ``targets`` only looks them up (robot_agent.engines describes the interface every walk
 engine offers the trial). At full amplitude the path repeats every period, so its IK is solved once, on
 TABLE_STEPS phases of a period, and the control steps interpolate that table; the ramp-in's steps are
-solved one by one. Both are remembered for the last few gaits: an agent plans each candidate twice (its
-safety check, then the trial), and the IK is most of a short trial's cost.
+solved one by one. Both are kept by the engine, so planning the same trial again (the agent's safety
+check, then the walk, on one engine) solves nothing twice: the IK is most of a short trial's cost.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from protocol import LOCUS
-from robot_agent.robot import Robot, load_robot
 from sim_field import LEGS, Sensors
+
+if TYPE_CHECKING:
+    from robot_agent.robots.quadruped import Quadruped
 
 PHASE_OFFSET = np.array([{"lf": 0.0, "rh": 0.0, "rf": 0.5, "lh": 0.5}[leg] for leg in LEGS])  # trot
 TABLE_STEPS = 256  # phases of one period at which the IK of the full-amplitude path is solved
-SOLVES_KEPT = 8  # recent IK solutions kept: an agent's safety check and its trial plan the same gait
-_solved: dict[tuple, np.ndarray] = {}  # (what, ..., robot profile, params) -> joint angles
 
 
 def _smooth_ramp(v: np.ndarray) -> np.ndarray:
@@ -39,15 +41,16 @@ def _smooth_ramp(v: np.ndarray) -> np.ndarray:
 
 
 class LocusGait:
-    """A locus gait for a robot (default the ERS-7), from parameters its locus space (protocol.LOCUS scaled
-    to the robot) validates; ProtocolError on bad ones."""
+    """A locus gait for a quadruped, from parameters its locus space (protocol.LOCUS scaled to the robot)
+    validates; ProtocolError on bad ones."""
 
     kind = LOCUS.kind
 
-    def __init__(self, params: Mapping[str, object], robot: Robot | None = None) -> None:
-        self.robot = robot or load_robot()
-        self.params = self.robot.gait_space(self.kind).validate(params)
+    def __init__(self, params: Mapping[str, object], robot: Quadruped) -> None:
+        self.robot = robot
+        self.params = robot.gait_space(self.kind).validate(params)
         self._plan = np.empty((0, 4, 3))
+        self._solutions: dict[tuple, np.ndarray] = {}  # what was solved -> joint angles (read-only)
 
     def locus(self, phase: np.ndarray, front: bool) -> tuple[np.ndarray, np.ndarray]:
         """Foot offset (x, z) from the locus centre, m, at phase in [0, 1) (0 = touch-down at the front)."""
@@ -116,17 +119,14 @@ class LocusGait:
 
         return self._solved(("period",), solve)
 
-    def _solved(self, what: tuple, solve) -> np.ndarray:
-        """``solve()`` for this robot and these parameters, kept (read-only) for the last SOLVES_KEPT."""
-        # the profile's file names the robot: every Robot made from it has the same legs
-        key = (*what, str(self.robot.profile.path), tuple(sorted(self.params.items())))
-        angles = _solved.get(key)
+    def _solved(self, what: tuple, solve: Callable[[], np.ndarray]) -> np.ndarray:
+        """``solve()``, kept (read-only) under ``what`` for the engine's lifetime: the period table, and the
+        ramp-in of the last few trial plans (keyed by their times and amplitudes)."""
+        angles = self._solutions.get(what)
         if angles is None:
             angles = solve()
             angles.setflags(write=False)
-            if len(_solved) >= SOLVES_KEPT:
-                del _solved[next(iter(_solved))]  # the oldest
-            _solved[key] = angles
+            self._solutions[what] = angles
         return angles
 
     def nominal_speed_m_s(self) -> float:

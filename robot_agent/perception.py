@@ -116,7 +116,7 @@ class Perception:
         self.filter = PoseFilter(self.landmarks, start_pose, start_sd)
         self.head = HeadController(self.landmarks, camera.world.head_low, camera.world.head_high)
         self.camera = camera
-        self.camera_model = vision.CameraModel(camera.world)
+        self.camera_model = vision.CameraModel(camera.world, (camera.width_px, camera.height_px))
         self.camera_every = camera_every
         self.keep_frames = keep_frames
         self.sightings: list[Sighting] = []

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from sim_field import ProfileWorld, ers7, field
+from sim_field import ProfileWorld, field
+from sim_field.camera import HEAD_CAMERA_PX
 
 # Colour classes of the table.
 UNKNOWN, CARPET, WHITE, YELLOW, SKYBLUE, PINK, ORANGE = range(7)
@@ -170,13 +171,13 @@ def _touches_edge(blob: Blob, shape: tuple[int, int]) -> bool:
 
 class CameraModel:
     """Pixel rays of a robot's head camera and their direction in the body frame from the head joints, from
-    the robot's own model (ProfileWorld.camera_in_body): 208 x 160 pixels (HeadCamera's) over the camera's
-    fovy."""
+    the robot's own model (ProfileWorld.camera_in_body): ``pixels`` (width, height; HeadCamera's) over the
+    camera's fovy."""
 
-    def __init__(self, world: ProfileWorld) -> None:
+    def __init__(self, world: ProfileWorld, pixels: tuple[int, int] = HEAD_CAMERA_PX) -> None:
         self.world = world
-        self.cx = ers7.CAMERA_WIDTH / 2
-        self.cy = ers7.CAMERA_HEIGHT / 2
+        self.cx = pixels[0] / 2
+        self.cy = pixels[1] / 2
         fovy = world.model.cam_fovy[world.model.camera(world.camera).id]
         self.focal_px = self.cy / math.tan(math.radians(fovy) / 2)
 

@@ -29,6 +29,7 @@ class RenderError(RuntimeError):
 
 
 HEAD_CAMERA_SLICES_STACKS = (16, 4)  # facets of cylinders, spheres and capsules in the head camera
+HEAD_CAMERA_PX = (ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)  # every robot's head camera: the ERS-7's 208 x 160
 
 
 class _Renderer:
@@ -87,8 +88,9 @@ class HeadCamera(_Renderer):
     ) -> None:
         if world.camera is None:
             raise RenderError(f"robot {world.name!r} has no head camera")
-        super().__init__(world, ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT, HEAD_CAMERA_SLICES_STACKS)
-        shape = (self.NOISE_BANK, ers7.CAMERA_HEIGHT, ers7.CAMERA_WIDTH, 3)
+        self.width_px, self.height_px = HEAD_CAMERA_PX
+        super().__init__(world, self.width_px, self.height_px, HEAD_CAMERA_SLICES_STACKS)
+        shape = (self.NOISE_BANK, self.height_px, self.width_px, 3)
         bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
         self._noise = None if bank is None else np.round(bank).astype(np.int16)
         self._gain_sd = gain_sd

@@ -12,8 +12,8 @@ from conftest import BIN, read_records
 from typer.testing import CliRunner
 
 from basestation.cli import app
-from robot_agent.robot import load_robot
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from sim_field import ProfileError, build_world
 
 BIGDOG = Path(__file__).parents[1] / "examples" / "robots" / "bigdog" / "bigdog.toml"
@@ -21,8 +21,7 @@ BIGDOG = Path(__file__).parents[1] / "examples" / "robots" / "bigdog" / "bigdog.
 
 @pytest.fixture(scope="module")
 def trial():
-    config = TrialConfig(course_m=1.0, time_limit_s=12.0, camera_hz=0.0, measure="true")
-    return Trial(config, robot=str(BIGDOG))
+    return Trial(robot(str(BIGDOG)))
 
 
 def test_its_size_scales_the_gait_space(trial):
@@ -37,14 +36,17 @@ def test_its_size_scales_the_gait_space(trial):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_derived_default_gait_walks_without_falling(trial, seed):
-    result = trial.run(trial.robot.gait_space("locus").defaults, seed=seed)
+    robot = trial.robot
+    result = trial.walk("locus", robot.gait_space("locus").defaults, robot.settings(seed=seed))
     assert not result.fell and result.cut_reason is None
     assert 0.15 < result.true_speed_m_s < 0.5
 
 
 def test_the_pd_loop_holds_the_standing_pose(trial):
     still = dict(trial.robot.gait_space("locus").defaults, stride_m=0.0, front_lift_m=0.0, rear_lift_m=0.0)
-    result = Trial(TrialConfig(time_limit_s=2.0, camera_hz=0.0, measure="true"), world=trial.world).run(still)
+    result = Trial(trial.robot, world=trial.world).walk(
+        "locus", still, trial.robot.settings(time_limit_s=2.0)
+    )
     assert result.cut_reason == "time" and abs(result.true_speed_m_s) < 0.01
     q, qd = trial.world.leg_state()
     assert np.abs(q - trial.robot.standing_rad).max() < 0.1 and np.abs(qd).max() < 0.05
@@ -55,7 +57,7 @@ def test_a_stance_out_of_reach_is_refused(tmp_path):
     path = tmp_path / "tall.toml"
     path.write_text(text.replace('mjcf = "bigdog.xml"', f'mjcf = "{BIGDOG.parent / "bigdog.xml"}"'))
     with pytest.raises(ProfileError, match=r"tall.toml'.*leg lf cannot reach its standing pose.*mm away"):
-        load_robot(str(path))
+        robot(str(path))
     assert build_world(str(path), field=False)  # the model itself is fine
 
 
@@ -77,7 +79,7 @@ def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(t
     assert default["true_speed_m_s"] > 0.15 and not default["fell"]  # the derived default gait walks
     gait = ["--gait", str(run_dir / "best_gait.json")]
     replay = subprocess.run(
-        [str(BIN / "robot-agent"), "trial", "--robot", str(BIGDOG), "--measure", "true", "--json", *gait],
+        [str(BIN / "robot-agent"), "trial", "--robot", str(BIGDOG), "--json", *gait],
         capture_output=True,
         text=True,
         timeout=60,

@@ -7,33 +7,42 @@ import numpy as np
 import pytest
 
 import sim_field
-from protocol import BIPED, ROBOTS, ProtocolError
+from protocol import BIPED, ProtocolError
 from robot_agent.biped import kinematics
 from robot_agent.biped.figures import WALKING, write_figures
 from robot_agent.biped.gait import FREQUENCY_HZ, HIP_X_M, BipedGait
-from robot_agent.biped.trial import BipedTrial, biped_config
 from robot_agent.cpg.coordination import phase_difference
-from robot_agent.robots import kit
+from robot_agent.robots import known_robots, robot
+from robot_agent.trial import Trial
 from sim_field import WorldError, biped, build_world
+
+BIPED_ROBOT = robot("biped")
+WALK = BIPED_ROBOT.settings(time_limit_s=11.0)
 
 
 @pytest.fixture(scope="module")
 def trial():
-    return BipedTrial(biped_config(time_limit_s=11.0))
+    return Trial(BIPED_ROBOT)
 
 
-def test_every_robot_has_a_model_a_kit_and_a_protocol_entry():
-    assert sim_field.known_robots()[:2] == ("biped", "ers7")  # built in first, then the profiles
-    assert set(ROBOTS) <= set(sim_field.known_robots())  # protocol's table: the biped and the ERS-7
-    assert kit("biped").name == "biped" and kit("ers7").default_kind == "locus"
+def walk(trial, gains, seed=0, **hooks):
+    return trial.walk("biped", gains, WALK.replace(seed=seed), **hooks)
+
+
+def test_every_robot_resolves_through_one_registry_with_one_interface():
+    assert sim_field.known_robots()[:2] == known_robots()[:2] == ("biped", "ers7")  # built in first
+    ers7 = robot("ers7")
+    assert BIPED_ROBOT.name == "biped" and ers7.default_kind == "locus"
+    assert BIPED_ROBOT.spec.course == "fixed_time" and ers7.spec.course == "distance"
+    assert BIPED_ROBOT.fitnesses == ("true",) and ers7.fitnesses == ("vision", "true")
     with pytest.raises(WorldError, match=r"unknown robot 'hexapod': .*\(known: biped, ers7"):
         build_world(robot="hexapod")
     with pytest.raises(WorldError, match=r"unknown robot 'hexapod': .*\(known: biped, ers7"):
-        kit("hexapod")
+        robot("hexapod")
     with pytest.raises(ProtocolError, match=r"roll_hip_y must be in \[-5.0, 5.0\] 1/rad, got 9.0"):
         BipedGait({**BIPED.defaults, "roll_hip_y": 9.0})
     with pytest.raises(ProtocolError, match="robot 'biped' walks gait kinds biped, got 'locus'"):
-        kit("biped").engine("locus", {})
+        BIPED_ROBOT.engine("locus", {})
 
 
 def test_the_biped_stands_on_its_servos():
@@ -78,9 +87,9 @@ def test_ik_round_trip_and_the_fk_is_the_mujoco_model():
 
 def test_without_feedback_the_biped_falls_within_10_s_and_with_roll_feedback_it_walks(trial):
     for seed in range(3):
-        result = trial.run(BIPED.defaults, seed=seed)
+        result = walk(trial, BIPED.defaults, seed)
         assert result.fell and result.cut_reason == "fall" and result.duration_s < 10.0, result
-    walked = trial.run(WALKING, seed=0)
+    walked = walk(trial, WALKING)
     assert not walked.fell and walked.cut_reason is None and walked.duration_s == pytest.approx(11.0)
     assert walked.speed_m_s > 0.25
 
@@ -91,16 +100,16 @@ def test_while_walking_the_oscillators_keep_the_seeds_phase_relations(trial):
     trajectory (in the stance ankle's frame) is inverted: the hip always moves forward over the stance
     foot, from -HIP_X_M to +HIP_X_M, while O1 itself, the modified Hip x of Fig. 13, stays continuous."""
     t, y, hip_x, foot_z, step = [], [], [], [], []
+    engine = BIPED_ROBOT.engine("biped", WALKING)
 
     def record(world, walk_time_s):
-        engine = trial.engine
         t.append(walk_time_s)
         y.append(engine.cpg.bank.y.copy())
         hip_x.append(engine.pelvis_m[0])
         foot_z.append(engine.swing_m[2])
         step.append(engine.step)
 
-    result = trial.run(WALKING, seed=1, on_control_step=record)
+    result = trial.run(engine, WALK.replace(seed=1), on_control_step=record)
     assert not result.fell
     t, y, hip_x, foot_z, step = map(np.asarray, (t, y, hip_x, foot_z, step))
     walking = t > 2.0

@@ -12,6 +12,7 @@ import pytest
 from protocol import LOCUS
 from robot_agent import vision
 from robot_agent.locus_gait import LocusGait
+from robot_agent.robots import robot
 from sim_field import build_world, field
 from sim_field.camera import HeadCamera
 
@@ -34,7 +35,7 @@ def world():
 
 
 def _look_at(world, x, y, target_x, target_y):
-    gait = LocusGait(LOCUS.defaults)
+    gait = LocusGait(LOCUS.defaults, robot("ers7"))
     yaw = math.atan2(target_y - y, target_x - x)
     world.place(gait.standing_joints(), np.zeros(3), x, y, 0.115, yaw)
     world.step(25)

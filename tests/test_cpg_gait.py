@@ -16,16 +16,15 @@ from protocol import CPG, ProtocolError
 from robot_agent.cpg.attitude import Attitude
 from robot_agent.cpg.contact_phase import relation_errors, relation_events
 from robot_agent.cpg.quadruped import CpgGait
-from robot_agent.engines import make_engine
-from robot_agent.robot import load_robot
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from sim_field import LEGS, Sensors
 
-ROBOT = load_robot()
+ROBOT = robot("ers7")
 JOINT_LOW, JOINT_HIGH = ROBOT.low, ROBOT.high
 
 AGENT = str(Path(sys.executable).with_name("robot-agent"))
-FAST = TrialConfig(course_m=1.0, time_limit_s=12.0, camera_hz=0.0, measure="true")
+FAST = ROBOT.settings("true")  # 1 m, 12 s, no camera
 
 
 def sensors(pitch=0.0, roll=0.0, rate=(0.0, 0.0, 0.0)) -> Sensors:
@@ -39,12 +38,12 @@ def sensors(pitch=0.0, roll=0.0, rate=(0.0, 0.0, 0.0)) -> Sensors:
 
 @pytest.fixture(scope="module")
 def trial():
-    return Trial(FAST)
+    return Trial(ROBOT)
 
 
 def test_the_default_cpg_gait_walks_forward_without_falling(trial):
     for seed in (0, 1):
-        result = trial.run(CPG.defaults, seed=seed, kind="cpg")
+        result = trial.walk("cpg", CPG.defaults, FAST.replace(seed=seed))
         assert not result.fell and result.cut_reason is None
         assert 0.28 <= result.true_speed_m_s <= 0.36  # measured 0.32 m/s
 
@@ -57,7 +56,7 @@ def test_it_trots_diagonal_pairs_half_a_cycle_apart(trial):
         times.append(t)
         contacts.append(world.data.sensordata[touch] > 0.0)
 
-    trial.run(CPG.defaults, seed=0, kind="cpg", on_control_step=record)
+    trial.walk("cpg", CPG.defaults, FAST, on_control_step=record)
     events = relation_events(np.array(times), np.array(contacts))
     lags = [np.mod(lag[at > 2.0], 1.0) for at, lag in events]  # rh behind lf, lh behind rf, rf behind lf
     assert abs(np.median(lags[2]) - 0.5) < 0.05
@@ -71,14 +70,17 @@ def test_the_engine_is_closed_loop_and_its_targets_stay_within_the_joint_limits(
     rng = np.random.default_rng(5)
     for k in range(6):
         params = CPG.from_vector(rng.uniform(CPG.lows, CPG.highs) if k else CPG.highs)
-        engine = CpgGait(params)
+        engine = CpgGait(params, ROBOT)
         n = 250
         engine.start(np.arange(1, n + 1) * 0.008, np.clip(np.arange(n) / 100, 0, 1))
         for step in range(n):
             tilt = sensors(pitch=0.3 * math.sin(step / 7), roll=0.3 * math.cos(step / 5))
             joints = engine.targets(step, tilt)
             assert np.all(joints >= JOINT_LOW - 1e-12) and np.all(joints <= JOINT_HIGH + 1e-12)
-    fed, blind = CpgGait(dict(CPG.defaults, pitch_gain=3.0)), CpgGait(dict(CPG.defaults, pitch_gain=3.0))
+    fed, blind = (
+        CpgGait(dict(CPG.defaults, pitch_gain=3.0), ROBOT),
+        CpgGait(dict(CPG.defaults, pitch_gain=3.0), ROBOT),
+    )
     for engine in (fed, blind):
         engine.start(np.arange(1, 101) * 0.008, np.ones(100))
     a = [fed.targets(k, sensors(pitch=0.2)) for k in range(100)]
@@ -90,7 +92,7 @@ def test_the_ik_tables_agree_with_the_leg_ik():
     """Interpolated table joints put the feet where the leg IK does: within a cell (2 mm) inside the reach,
     within three cells beside the knee's fold limit (z up to 3 cm above the stance line), where the
     table's corners are clamped to the nearest reachable point."""
-    engine = CpgGait(CPG.defaults)
+    engine = CpgGait(CPG.defaults, ROBOT)
     rng = np.random.default_rng(1)
     for _ in range(50):
         x = engine.centre_x + rng.uniform(-0.04, 0.04, 4)
@@ -113,19 +115,20 @@ def test_pitch_and_roll_from_the_imu():
 
 
 def test_the_engine_is_registered_and_validates_its_parameters():
-    assert isinstance(make_engine("cpg", CPG.defaults), CpgGait)
+    assert isinstance(ROBOT.engine("cpg", CPG.defaults), CpgGait)
     with pytest.raises(ProtocolError, match=r"coupling_k must be in \[0.2, 4.0\] 1, got 9.0"):
-        make_engine("cpg", dict(CPG.defaults, coupling_k=9.0))
+        ROBOT.engine("cpg", dict(CPG.defaults, coupling_k=9.0))
 
 
 def test_the_same_seed_walks_the_same_cpg_trial(trial):
-    a, b = trial.run(CPG.defaults, seed=3, kind="cpg"), trial.run(CPG.defaults, seed=3, kind="cpg")
+    settings = FAST.replace(seed=3)
+    a, b = trial.walk("cpg", CPG.defaults, settings), trial.walk("cpg", CPG.defaults, settings)
     assert a.true_speed_m_s == b.true_speed_m_s and a.duration_s == b.duration_s
 
 
 def _trial_cli(*args):
     proc = subprocess.run(
-        [AGENT, "trial", "--measure", "true", "--json", *args], capture_output=True, text=True
+        [AGENT, "trial", "--fitness", "true", "--json", *args], capture_output=True, text=True
     )
     return proc.returncode, proc.stdout, proc.stderr
 

@@ -12,20 +12,19 @@ import pytest
 
 from protocol import CPG
 from robot_agent.cpg.contact_phase import recovery_time, relation_errors, relation_events, touchdowns
-from robot_agent.trial import Trial
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-from cpg_push import Push, push_config, push_trial
+from cpg_push import Push, push_trial, pushed_trial
 
 
 @pytest.fixture(scope="module")
 def trial():
-    return Trial(push_config(7.0))
+    return pushed_trial()
 
 
 @pytest.mark.parametrize("force_n", [5.0, -5.0])
 def test_the_cpg_trot_recovers_its_phase_relation_within_2_s_of_a_sideways_push(trial, force_n):
-    result = push_trial(trial, "cpg", CPG.defaults, Push(force_n, at_s=4.0, duration_s=0.2))
+    result = push_trial(trial, "cpg", CPG.defaults, Push(force_n, at_s=4.0, duration_s=0.2), walk_s=7.0)
     assert not result.fell
     assert result.worst_error_rad > 1.0  # the push did disturb the trot
     assert result.recovery_s <= 2.0

@@ -34,6 +34,7 @@ from protocol import (
     Announce,
     Candidate,
     ErrorReport,
+    GaitFile,
     Idle,
     ProtocolError,
     Result,
@@ -50,7 +51,6 @@ from protocol import (
 )
 from protocol.transport import agent_settings, check_endpoints, local_connect_endpoint
 from robot_agent.agent import zenoh_config
-from robot_agent.cli import load_gait_file
 
 # what each side passes as `expected`: the agent (work replies, acks), the base station (requests, outcomes)
 EXPECTED = [None, *MESSAGE_TYPES.values(), (Candidate, Idle), (Result, ErrorReport)]
@@ -176,7 +176,7 @@ def test_gait_files_raise_only_protocol_error(content):
         path = Path(tmp) / "gait.json"
         path.write_bytes(content)
         with contextlib.suppress(ProtocolError):
-            load_gait_file(path)
+            GaitFile.read(path, "locus")
 
 
 # ----- the dispatcher's handlers: whatever arrives, only the documented answers come out

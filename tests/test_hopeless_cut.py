@@ -5,7 +5,8 @@ import numpy as np
 from basestation import outcomes as oc
 from basestation.strategies import make_strategy
 from protocol import LOCUS
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 
 
 def evolve(trial: Trial, cut: bool, generations: int = 4) -> tuple[list, list[dict]]:
@@ -16,7 +17,8 @@ def evolve(trial: Trial, cut: bool, generations: int = 4) -> tuple[list, list[di
         must_beat = oc.must_beat_m_s(ga.must_beat()) if cut else None
         batch = []
         for k, v in enumerate(vectors):
-            result = trial.run(LOCUS.from_vector(v), seed=oc.trial_seed(8, g, k), must_beat_m_s=must_beat)
+            settings = trial.robot.settings("true", seed=oc.trial_seed(8, g, k), must_beat_m_s=must_beat)
+            result = trial.walk("locus", LOCUS.from_vector(v), settings)
             batch.append({"outcome": "result", **result.to_dict(), "must_beat": must_beat})
         ga.tell(vectors, [oc.fitness(r) for r in batch])
         records += batch
@@ -24,7 +26,7 @@ def evolve(trial: Trial, cut: bool, generations: int = 4) -> tuple[list, list[di
 
 
 def test_hopeless_cuts_keep_the_same_survivors_and_save_walking_time():
-    trial = Trial(TrialConfig(course_m=1.0, time_limit_s=12.0, camera_hz=0.0, measure="true"))
+    trial = Trial(robot("ers7"))
     plain, plain_records = evolve(trial, cut=False)
     cut, cut_records = evolve(trial, cut=True)
     assert all(np.array_equal(a, b) for a, b in zip(plain, cut, strict=True))

@@ -9,7 +9,7 @@ import pytest
 
 from protocol import LOCUS
 from robot_agent.locus_gait import LocusGait
-from robot_agent.robot import load_robot
+from robot_agent.robots import robot as load_robot
 from sim_field import LEGS, build_world
 
 BIGDOG = str(Path(__file__).parents[1] / "examples" / "robots" / "bigdog" / "bigdog.toml")
@@ -49,7 +49,7 @@ def test_ik_round_trip_over_random_reachable_targets(robot):
 
 def test_the_default_gait_needs_no_clamping_and_its_ik_is_cheap():
     """The hand-tuned gait's feet are all reached exactly, and a 15 s trial's plan costs milliseconds."""
-    robot = load_robot()
+    robot = load_robot("ers7")
     gait = LocusGait(LOCUS.defaults, robot)
     t = np.arange(1, 1876) * 0.008
     feet = gait.feet(t, np.clip(t, 0.0, 1.0))
@@ -62,7 +62,7 @@ def test_the_default_gait_needs_no_clamping_and_its_ik_is_cheap():
 
 
 def test_a_target_out_of_reach_ends_at_the_nearest_point_within_the_limits():
-    robot = load_robot()
+    robot = load_robot("ers7")
     leg = robot.legs[LEGS.index("lf")]
     far = np.array([0.0, 0.0, -0.5])
     joints, miss = leg.inverse(far, robot.standing_rad[0])

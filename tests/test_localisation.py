@@ -9,7 +9,8 @@ from protocol import LOCUS
 from robot_agent.localisation import PoseFilter
 from robot_agent.locus_gait import LocusGait
 from robot_agent.perception import FallDetector, Perception
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from robot_agent.vision import Observation, landmark_positions
 from sim_field import build_world
 from sim_field.camera import HeadCamera
@@ -21,7 +22,7 @@ def test_filter_converges_on_a_standing_robot_from_a_wrong_guess():
     world = build_world(seed=3)
     true_pose = (-0.8, 0.4, math.radians(20))
     world.place(
-        LocusGait(LOCUS.defaults).standing_joints(),
+        LocusGait(LOCUS.defaults, robot("ers7")).standing_joints(),
         np.zeros(3),
         true_pose[0],
         true_pose[1],
@@ -68,12 +69,18 @@ def test_fall_detector_needs_a_sustained_tilt():
 
 @pytest.fixture(scope="module")
 def trial():
-    return Trial(TrialConfig(measure="true", camera_hz=0))
+    return Trial(robot("ers7"))
+
+
+def walk(trial, seed, must_beat_m_s=None):
+    """The default gait over 2 m, measured by ground truth."""
+    settings = trial.robot.settings("true", course_m=2.0, seed=seed, must_beat_m_s=must_beat_m_s)
+    return trial.walk("locus", LOCUS.defaults, settings)
 
 
 def test_hopeless_cut_stops_a_walk_that_cannot_beat_the_survivors(trial):
-    plain = trial.run(LOCUS.defaults, seed=2)
-    cut = trial.run(LOCUS.defaults, seed=2, must_beat_m_s=0.5)
+    plain = walk(trial, seed=2)
+    cut = walk(trial, seed=2, must_beat_m_s=0.5)
     assert plain.cut_reason is None and cut.cut_reason == "hopeless"
     course_time = 2.0 / 0.5  # after this long on the 2 m course it cannot beat 0.5 m/s any more
     assert cut.duration_s == pytest.approx(1.0 + course_time, abs=0.02)
@@ -81,7 +88,7 @@ def test_hopeless_cut_stops_a_walk_that_cannot_beat_the_survivors(trial):
 
 
 def test_hopeless_cut_leaves_a_walk_that_can_survive_alone(trial):
-    plain = trial.run(LOCUS.defaults, seed=2)
-    easy = trial.run(LOCUS.defaults, seed=2, must_beat_m_s=0.2)
+    plain = walk(trial, seed=2)
+    easy = walk(trial, seed=2, must_beat_m_s=0.2)
     assert easy.cut_reason is None
     assert easy.speed_m_s == plain.speed_m_s and easy.duration_s == plain.duration_s

@@ -5,16 +5,16 @@ import pytest
 
 from protocol import LOCUS, ProtocolError
 from robot_agent.locus_gait import LocusGait
-from robot_agent.robot import load_robot
+from robot_agent.robots import robot
 from sim_field import LEGS
 
-ROBOT = load_robot()
+ROBOT = robot("ers7")
 LEG_JOINT_LOW, LEG_JOINT_HIGH = ROBOT.low, ROBOT.high
 
 
 def test_default_gait_stays_within_joint_limits_without_clipping():
     params = LOCUS.defaults
-    gait = LocusGait(params)
+    gait = LocusGait(params, ROBOT)
     t = np.arange(0.0, 12.0, 0.008)
     feet = gait.feet(t, np.clip(t, 0.0, 1.0))
     for i, leg in enumerate(ROBOT.legs):
@@ -27,7 +27,7 @@ def test_any_gait_in_the_space_gives_targets_within_limits():
     rng = np.random.default_rng(3)
     t = np.linspace(0.0, 2.0, 400)
     for _ in range(50):
-        gait = LocusGait(LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs)))
+        gait = LocusGait(LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs)), ROBOT)
         q = gait.joint_targets(t, np.ones_like(t))
         assert np.all(np.isfinite(q))
         assert np.all(q >= LEG_JOINT_LOW) and np.all(q <= LEG_JOINT_HIGH)
@@ -35,7 +35,7 @@ def test_any_gait_in_the_space_gives_targets_within_limits():
 
 def test_stance_stroke_is_flat_and_uniform_and_diagonals_are_in_phase():
     params = dict(LOCUS.defaults, duty_factor=0.6)
-    gait = LocusGait(params)
+    gait = LocusGait(params, ROBOT)
     period, duty, stride = params["period_s"], params["duty_factor"], params["stride_m"]
     t = np.linspace(0.0, period, 1201)[:-1]
     feet = gait.feet(t, np.ones_like(t))
@@ -60,7 +60,7 @@ def test_stance_stroke_is_flat_and_uniform_and_diagonals_are_in_phase():
 
 
 def test_zero_amplitude_is_the_neutral_stance():
-    gait = LocusGait(LOCUS.defaults)
+    gait = LocusGait(LOCUS.defaults, ROBOT)
     t = np.linspace(0.0, 1.0, 17)
     q = gait.joint_targets(t, np.zeros_like(t))
     np.testing.assert_allclose(q, np.broadcast_to(gait.standing_joints(), q.shape), atol=1e-12)
@@ -68,4 +68,4 @@ def test_zero_amplitude_is_the_neutral_stance():
 
 def test_bad_parameters_are_refused_with_the_name_and_bounds():
     with pytest.raises(ProtocolError, match=r"stride_m must be in \[0.0, 0.12\] m, got 0.5"):
-        LocusGait(dict(LOCUS.defaults, stride_m=0.5))
+        LocusGait(dict(LOCUS.defaults, stride_m=0.5), ROBOT)

@@ -5,13 +5,21 @@ import dataclasses
 import numpy as np
 import pytest
 
-from protocol import LOCUS
-from robot_agent.trial import Trial, TrialConfig
+from protocol import LOCUS, ProtocolError
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
+
+ERS7 = robot("ers7")
 
 
 @pytest.fixture(scope="module")
 def trial():
-    return Trial()
+    return Trial(ERS7)
+
+
+def walk(trial, params, seed=0, fitness=None, **settings):
+    """One locus trial with the robot's settings for a fitness (default vision), overridden."""
+    return trial.walk("locus", params, trial.robot.settings(fitness, seed=seed, **settings))
 
 
 def _same(a, b):
@@ -20,21 +28,21 @@ def _same(a, b):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_default_gait_walks_the_papers_starting_speed(trial, seed):
-    result = trial.run(LOCUS.defaults, seed=seed)
+    result = walk(trial, LOCUS.defaults, seed)
     assert not result.fell and result.cut_reason is None
     assert 0.24 <= result.true_speed_m_s <= 0.30
 
 
 def test_same_gait_and_seed_give_the_same_result_bit_for_bit(trial):
     params = dict(LOCUS.defaults, period_s=0.4, stride_m=0.08)
-    a, b = trial.run(params, seed=7), trial.run(params, seed=7)
+    a, b = walk(trial, params, 7), walk(trial, params, 7)
     assert _same(a, b)
-    assert _same(Trial().run(params, seed=7), a)  # a fresh world too
-    assert not _same(trial.run(params, seed=8), a)  # the seed matters
+    assert _same(walk(Trial(ERS7), params, 7), a)  # a fresh world too
+    assert not _same(walk(trial, params, 8), a)  # the seed matters
 
 
-def test_a_gait_that_does_not_move_is_cut_at_the_time_limit():
-    result = Trial(TrialConfig(time_limit_s=3.0)).run(dict(LOCUS.defaults, stride_m=0.0), seed=0)
+def test_a_gait_that_does_not_move_is_cut_at_the_time_limit(trial):
+    result = walk(trial, dict(LOCUS.defaults, stride_m=0.0), time_limit_s=3.0)
     assert result.cut_reason == "time" and not result.fell
     assert abs(result.true_speed_m_s) < 0.02
     assert result.duration_s == pytest.approx(3.0)
@@ -48,7 +56,8 @@ def test_a_robot_knocked_over_is_a_fall(trial):
         else:
             world.data.xfrc_applied[:] = 0.0
 
-    result = trial.run(LOCUS.defaults, seed=0, on_control_step=push)
+    engine = ERS7.engine("locus", LOCUS.defaults)
+    result = trial.run(engine, ERS7.settings(), on_control_step=push)
     assert result.fell and result.cut_reason == "fall"
     assert result.duration_s < 3.0
 
@@ -58,7 +67,7 @@ def test_a_diverging_simulation_ends_the_trial_with_the_reason(trial):
         if t > 1.2:
             world.data.qvel[0] = np.nan
 
-    result = trial.run(LOCUS.defaults, seed=0, on_control_step=blow_up)
+    result = trial.run(ERS7.engine("locus", LOCUS.defaults), ERS7.settings(), on_control_step=blow_up)
     assert result.cut_reason == "diverged" and "non-finite" in result.detail
     assert result.speed_m_s == 0.0 and result.duration_s < 1.3
 
@@ -83,25 +92,32 @@ SKY_GAZER = {
 
 
 def test_a_robot_that_cannot_see_where_it_is_is_cut_as_lost(trial):
-    result = trial.run(SKY_GAZER, seed=1)
+    result = walk(trial, SKY_GAZER, 1)
     assert result.cut_reason == "lost" and not result.fell
     assert "sd" in result.detail
     assert result.true_speed_m_s < 0.0 and result.speed_m_s == 0.0  # it measured nothing
     assert result.duration_s < 4.0  # cut, not walked to a believed finish at 4.6 s
 
 
-def test_a_lost_cut_needs_the_robots_own_measurement():
-    truth = Trial(TrialConfig(measure="true", camera_hz=30.0)).run(SKY_GAZER, seed=1)
+def test_a_lost_cut_needs_the_robots_own_measurement(trial):
+    settings = ERS7.settings("true", seed=1).replace(camera_hz=30.0)  # the camera runs, the truth measures
+    truth = trial.walk("locus", SKY_GAZER, settings)
     assert truth.cut_reason != "lost"  # the ground truth never gets lost
 
 
 def test_the_course_length_is_respected(trial):
-    short = Trial(TrialConfig(course_m=0.5)).run(LOCUS.defaults, seed=0)
-    full = trial.run(LOCUS.defaults, seed=0)
+    short = walk(trial, LOCUS.defaults, course_m=0.5)
+    full = walk(trial, LOCUS.defaults)
     assert short.duration_s < full.duration_s
     assert short.true_speed_m_s == pytest.approx(full.true_speed_m_s, rel=0.1)
 
 
 def test_bad_trial_settings_are_refused():
-    with pytest.raises(ValueError, match=r"course_m must be in \[0.05, 10.0\], got -1"):
-        TrialConfig(course_m=-1)
+    with pytest.raises(ProtocolError, match=r"course_m must be finite and in \(0, 10\] m, got -1"):
+        ERS7.settings(course_m=-1)
+
+
+def test_a_trial_with_a_camera_the_robot_lacks_is_refused():
+    biped = robot("biped")
+    with pytest.raises(ValueError, match="robot 'biped' has no camera on a pan-tilt head"):
+        Trial(biped).walk("biped", biped.gait_space().defaults, biped.settings().replace(camera_hz=30.0))

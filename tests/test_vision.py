@@ -8,6 +8,7 @@ import pytest
 from protocol import LOCUS
 from robot_agent import vision
 from robot_agent.locus_gait import LocusGait
+from robot_agent.robots import robot
 from sim_field import build_world, field
 from sim_field.camera import HeadCamera
 
@@ -21,7 +22,7 @@ def scene():
 
 def _view(scene, x, y, yaw, head=(0.0, 0.0, 0.0)):
     world, camera = scene
-    world.place(LocusGait(LOCUS.defaults).standing_joints(), np.array(head), x, y, 0.115, yaw)
+    world.place(LocusGait(LOCUS.defaults, robot("ers7")).standing_joints(), np.array(head), x, y, 0.115, yaw)
     world.step(40)
     return camera.frame(), world.sensors().head_joints_rad, world.true_pose()
 
@@ -52,7 +53,7 @@ def test_camera_model_matches_the_simulated_camera(scene):
     rng = np.random.default_rng(0)
     for _ in range(4):
         head = np.array([rng.uniform(-1.2, 0.0), rng.uniform(-1.5, 1.5), rng.uniform(-0.25, 0.7)])
-        world.place(LocusGait(LOCUS.defaults).standing_joints(), head, 0.0, 0.0, 0.3, 0.4)
+        world.place(LocusGait(LOCUS.defaults, robot("ers7")).standing_joints(), head, 0.0, 0.0, 0.3, 0.4)
         torso_rot = world.data.xmat[world.model.body("torso").id].reshape(3, 3)
         cam = world.model.camera("head_camera").id
         pos = torso_rot.T @ (world.data.cam_xpos[cam] - world.data.xpos[world.model.body("torso").id])

@@ -7,6 +7,7 @@ import pytest
 
 from protocol import LOCUS
 from robot_agent.locus_gait import LocusGait
+from robot_agent.robots import robot
 from sim_field import WorldError, build_world, ers7, field
 
 
@@ -78,7 +79,7 @@ def test_goals_beacons_and_lines_are_where_the_rules_put_them(world):
 
 def test_robot_stands_for_ten_seconds_and_its_sensors_say_so():
     world = build_world(seed=4)
-    gait = LocusGait(LOCUS.defaults)
+    gait = LocusGait(LOCUS.defaults, robot("ers7"))
     p = gait.params
     world.place(gait.standing_joints(), np.zeros(3), 0.0, 0.0, p["rear_height_m"] + ers7.FOOT_RADIUS, 0.0)
     start = world.true_pose()

@@ -21,31 +21,34 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from protocol import BIPED
-from robot_agent.biped.trial import BipedTrial, biped_config
+from robot_agent.biped.robot import make_biped
+from robot_agent.trial import Trial
 from sim_field.biped import HIP_WIDTH
 
 WALKING = {**BIPED.defaults, "roll_hip_y": 2.5}  # a hand-found walking gain (tests/test_biped.py)
 DURATION_S = 8.0  # walk time plotted, ramp included
 
 
-def trajectories(trial: BipedTrial, gains: Mapping[str, float], seed: int = 0) -> tuple[np.ndarray, bool]:
-    """((n, 5) rows of walk time s, hip x, foot x, foot z, sway (m), fell) of one walk of the gains."""
+def trajectories(trial: Trial, gains: Mapping[str, float], seed: int = 0) -> tuple[np.ndarray, bool]:
+    """((n, 5) rows of walk time s, hip x, foot x, foot z, sway (m), fell) of one DURATION_S walk of the
+    biped's gains."""
     rows = []
+    engine = trial.robot.engine(BIPED.kind, gains)
 
     def record(world, walk_time_s: float) -> None:
-        engine = trial.engine
         pelvis, swing = engine.pelvis_m, engine.swing_m
         sway = pelvis[1] + engine.support * HIP_WIDTH / 2  # from the stance ankle to the feet's midline
         rows.append((walk_time_s, pelvis[0], swing[0], swing[2], sway))
 
-    result = trial.run(gains, seed=seed, on_control_step=record)
+    settings = trial.robot.settings(time_limit_s=DURATION_S, seed=seed)
+    result = trial.run(engine, settings, on_control_step=record)
     return np.array(rows), result.fell
 
 
 def write_figures(outdir: Path, gains: Mapping[str, float] | None = None) -> list[Path]:
     """Write fig18_feedback.png into outdir (created if missing); its path in a list."""
     outdir.mkdir(parents=True, exist_ok=True)
-    trial = BipedTrial(biped_config(time_limit_s=DURATION_S))
+    trial = Trial(make_biped())
     runs = [
         ("no feedback", BIPED.defaults, "tab:red"),
         ("with feedback", BIPED.validate(gains or WALKING), "tab:blue"),

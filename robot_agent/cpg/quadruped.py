@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,8 +37,10 @@ from robot_agent.cpg.coordination import CoordinatedCpg, Target
 from robot_agent.cpg.leg_table import LegTable
 from robot_agent.cpg.matsuoka import CpgError
 from robot_agent.cpg.rules import design
-from robot_agent.robot import Robot, load_robot
 from sim_field import LEGS, Sensors
+
+if TYPE_CHECKING:
+    from robot_agent.robots.quadruped import Quadruped
 
 TROT_LAG_RAD = np.where(np.isin(LEGS, ("rf", "lh")), math.pi, 0.0)  # the diagonal pair half a cycle behind
 X1, X3, Z = slice(1, 5), slice(5, 9), slice(9, 13)  # oscillator indices; 0 is the main oscillator
@@ -55,13 +58,13 @@ def harmonic_peak(h: float) -> float:
 
 
 class CpgGait:
-    """A CPG gait for a robot (default the ERS-7), from parameters its cpg space (protocol.CPG scaled to the
-    robot) validates; ProtocolError on bad ones."""
+    """A CPG gait for a quadruped, from parameters its cpg space (protocol.CPG scaled to the robot)
+    validates; ProtocolError on bad ones."""
 
     kind = CPG.kind
 
-    def __init__(self, params: Mapping[str, object], robot: Robot | None = None) -> None:
-        self.robot = robot = robot or load_robot()
+    def __init__(self, params: Mapping[str, object], robot: Quadruped) -> None:
+        self.robot = robot
         self.params = p = robot.gait_space(self.kind).validate(params)
         front, self.side = robot.front, robot.side
         self.leg_lag = TROT_LAG_RAD + ~front * p["hind_phase_rad"]  # each leg's lag behind main, rad

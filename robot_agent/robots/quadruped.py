@@ -1,47 +1,48 @@
-"""What the walk engines, the trial and the agent know of the robot they drive, read from its world.
+"""A robot profile's quadruped (the ERS-7, bigdog, a user's robot): what its walk engines, its trial and the
+safety check know of it, read from its world.
 
-``Robot.from_world(world)`` takes the legs' kinematics from the model (robot_agent.kinematics), the servo
+``Quadruped.from_world(world)`` takes the legs' kinematics from the model (robot_agent.kinematics), the servo
 limits, the standing pose (solved by IK from the profile's stance; a leg that cannot reach it is a
 ProfileError), the robot's size and its gait spaces: protocol's spaces are the ERS-7's, and a robot
 ``scale`` times the ERS-7's leg length gets them scaled by GaitSpace.scaled, centred on its own stance,
-with any bounds its profile gives. ``load_robot(name)`` builds (once per process) a world without the
-field for engines made outside a trial.
+with any bounds its profile gives. Its trial is the ERS-7's, scaled: a distance course on the RoboCup
+field (1 m measured by ground truth, 2 m by vision), placement error, lane and lost threshold in
+proportion to its size.
 """
 
 from __future__ import annotations
 
-import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from protocol import CPG, LOCUS, GaitSpace, ProtocolError
+from protocol import CPG, LOCUS, ProtocolError
+from robot_agent.engines import ENGINES
 from robot_agent.kinematics import Leg
-from sim_field import LEGS, ProfileError, ProfileWorld, RobotProfile, WorldError, build_world, ers7
+from robot_agent.robots.base import Layout, Robot, TrialDefaults
+from sim_field import LEGS, ProfileError, ProfileWorld, RobotProfile, World, WorldError, build_world, ers7
 
 REFERENCE_LEG_M = ers7.UPPER_LEG + 0.5 * (ers7.LOWER_LEG_FRONT + ers7.LOWER_LEG_REAR)  # protocol's spaces'
 REACH_TOLERANCE_M = 1e-6  # the standing pose must be reached this closely
 SPACES = {s.kind: s for s in (LOCUS, CPG)}  # the quadruped engines' kinds (robot_agent.engines)
+CONTROL_PERIOD_S = ers7.CONTROL_PERIOD_S  # every profile robot takes joint commands at the ERS-7's rate
+START = (-1.5, 0.0, 0.0)  # where the course starts on the field (x m, y m, yaw rad): 2 m ahead stay clear
+DEFAULTS = TrialDefaults(course_m=1.0, vision_course_m=2.0, time_limit_s=12.0, ramp_s=1.0)
+# vision_course_m: benchmarks/vision_accuracy.py measured a median error of 1.6% over 2 m
 
 
-@dataclass(frozen=True)
-class Robot:
-    """A robot's legs (LEGS order), limits (rad), standing pose, size and gait spaces."""
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Quadruped(Robot):
+    """A profile's quadruped: legs (LEGS order), head limits (rad), standing pose, size."""
 
-    profile: RobotProfile
+    robot_profile: RobotProfile
     legs: tuple[Leg, ...]
-    low: np.ndarray  # (4, 3) leg joint limits
-    high: np.ndarray
     head_low: np.ndarray  # (3,) or (0,) without a head
     head_high: np.ndarray
     standing_rad: np.ndarray  # (4, 3)
     scale: float  # leg length over the ERS-7's
-    spaces: dict[str, GaitSpace]
     sole_m: np.ndarray  # (4,) how far the sole is below each leg root's height, less the stance height
-
-    @property
-    def name(self) -> str:
-        return self.profile.name
 
     @property
     def front(self) -> np.ndarray:
@@ -52,11 +53,11 @@ class Robot:
         return np.array([leg.side for leg in self.legs])
 
     @classmethod
-    def from_world(cls, world: ProfileWorld) -> Robot:
+    def from_world(cls, world: ProfileWorld) -> Quadruped:
         """The robot of a profile's world; ProfileError if a leg cannot reach its standing pose, WorldError
-        for a built-in robot's world (the biped: robot_agent.robots.kit walks it)."""
+        for a built-in robot's world (the biped: robot_agent.robots.robot resolves it)."""
         if not isinstance(world, ProfileWorld):
-            raise WorldError(f"robot {world.name!r} is built in, not a profile: use robot_agent.robots.kit")
+            raise WorldError(f"robot {world.name!r} is built in, not a profile: use robot_agent.robots.robot")
         profile = world.profile
         frames = world.leg_frames()
         legs = tuple(
@@ -87,25 +88,44 @@ class Robot:
             }
         except ProtocolError as exc:
             raise ProfileError(f"{profile.where()}: {exc}") from None
+        heads = world.head_low.size
         return cls(
-            profile=profile,
-            legs=legs,
+            name=profile.name,
+            spaces=spaces,
+            joint_names=tuple(profile.legs[leg].joints for leg in LEGS),
             low=world.leg_low,
             high=world.leg_high,
+            head_joints=heads,
+            feet=len(LEGS),
+            control_period_s=CONTROL_PERIOD_S,
+            camera=profile.camera is not None and heads == 3,
+            layout=Layout(
+                start=START,
+                placement_noise_m=0.01 * scale,
+                place_gap_m=0.003 * scale,
+                half_width_m=0.5 * scale,
+                lost_sd_m=0.25 * scale,
+            ),
+            defaults=DEFAULTS,
+            doc=f"{profile.name}: a quadruped (robot profile {profile.path.name}) on the RoboCup field; its "
+            "speed over a course, measured by its own vision or by ground truth",
+            profile_file=profile.path,
+            gains=(profile.kp, profile.kd) if profile.actuator == "motor" else None,
+            robot_profile=profile,
+            legs=legs,
             head_low=world.head_low,
             head_high=world.head_high,
             standing_rad=standing,
             scale=scale,
-            spaces=spaces,
             sole_m=np.array([f.foot_radius_m - leg.root[2] for f, leg in zip(frames, legs, strict=True)]),
         )
 
-    def gait_space(self, kind: str) -> GaitSpace:
-        """This robot's space of a gait kind; ProtocolError listing the known kinds."""
-        try:
-            return self.spaces[kind]
-        except KeyError:
-            raise ProtocolError(f"unknown gait kind {kind!r}; known: {', '.join(self.spaces)}") from None
+    def _engine(self, kind: str, params: Mapping[str, object]):
+        return ENGINES[kind](params, self)
+
+    def build_world(self, seed: int = 0) -> World:
+        """The RoboCup field with the robot at its course's start."""
+        return build_world(self.robot_profile, robot_pose=self.layout.start, seed=seed)
 
     def inverse(self, feet_m: np.ndarray) -> np.ndarray:
         """Joint targets (n, 4, 3), rad, within the limits, for foot targets (n, 4, 3) relative to the leg
@@ -131,7 +151,6 @@ def _mm(v: np.ndarray) -> str:
     return "(" + ", ".join(f"{1000 * x:.1f}" for x in v) + ")"
 
 
-@functools.cache
-def load_robot(robot: str = "ers7") -> Robot:
-    """The robot of a profile name or path, from a world without the field (cached per process)."""
-    return Robot.from_world(build_world(robot, field=False))
+def load_quadruped(profile: RobotProfile) -> Quadruped:
+    """The quadruped of a loaded profile, from a world without the field."""
+    return Quadruped.from_world(build_world(profile, field=False))
