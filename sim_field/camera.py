@@ -1,7 +1,8 @@
 """Offscreen rendering tuned for the CPU: the robot's head camera and a following camera for videos.
 
 With shadows, reflections and skybox off and the model's ``<quality shadowsize="0" offsamples="0"/>``, a
-208 x 160 head-camera frame costs about 1.5 ms on Mesa's CPU renderer instead of about 55 ms (FACTS.md).
+208 x 160 head-camera frame costs about 1.5 ms on Mesa's CPU renderer instead of about 55 ms
+(docs/facts.md, "Simulating the robot in MuJoCo").
 The head camera also draws cylinders and spheres with fewer facets (HEAD_CAMERA_SLICES_STACKS): half of
 what remained was MuJoCo's default tessellation (28 x 16), and at 208 x 160 a 16-sided beacon is round
 to the pixel: 1.4 -> 0.8 ms a frame (benchmarks/trial_speed.py).

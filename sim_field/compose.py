@@ -20,8 +20,8 @@ from sim_field.errors import ProfileError
 from sim_field.profile import RobotProfile
 
 # Contact: one softness for every contact, chosen once (time constant 10 ms, critically damped). It changes
-# the speed of a gait by several cm/s (FACTS.md), so it is fixed here, set on every geom of every robot, and
-# covered by the calibration test.
+# the speed of a gait by several cm/s (docs/facts.md, "Simulating the robot in MuJoCo"), so it is fixed here,
+# set on every geom of every robot, and covered by the calibration test.
 CONTACT_SOLREF = (0.01, 1.0)
 TOUCH_SITE_SCALE = 1.25  # a foot geom's touch site is this much larger than the geom
 BUILD_HEIGHT_M = 0.15  # torso height at build time (World.place puts the robot where it belongs)

@@ -1,7 +1,7 @@
 """An ERS-7-like quadruped as MJCF (sim_field/robots/ers7.xml): dimensions, masses, joints, servos, camera.
 
 Body frame: x forward, y left, z up, origin at the centre of the four leg roots. Every number below is from
-FACTS.md (Sony's ERS-7 model information) except where marked as an estimate.
+docs/facts.md ("Sony Aibo ERS-7": Sony's ERS-7 model information) except where marked as an estimate.
 
 Joint conventions (the walk engines need none of them: their IK reads the axes from the model; see
 robot_agent.kinematics):
@@ -12,10 +12,11 @@ robot_agent.kinematics):
 Servo model (a DC servo, not a bare force limit): a position actuator whose drive torque saturates at the
 stall torque, plus back-EMF damping ``stall_torque / no_load_speed`` on the joint, so a joint at full drive
 cannot turn faster than the no-load speed, whatever the gait asks. The numbers:
-- no-load speed 5 rad/s (FACTS.md; a typical 0.2 s/60 degree micro servo);
+- no-load speed 5 rad/s (docs/facts.md, "Simulating the robot in MuJoCo"; a typical 0.2 s/60 degree
+  micro servo);
 - stall torque 0.6 N m (estimate: holding the 1.6 kg body on four legs in a crouch needs about
   0.25 N m at the shoulder; a servo with a margin of 2-3 on that);
-- armature 0.003 kg m^2 (reflected rotor inertia; FACTS.md: without it the light links jitter).
+- armature 0.003 kg m^2 (reflected rotor inertia; docs/facts.md: without it the light links jitter).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ LEGS = ("lf", "rf", "lh", "rh")  # left/right, fore/hind
 LEG_JOINTS = ("j1", "j2", "j3")
 HEAD_JOINTS = ("neck_tilt", "head_pan", "head_tilt")
 
-SHOULDER_TO_HIP = 0.130  # m, FACTS.md
+SHOULDER_TO_HIP = 0.130  # m, docs/facts.md
 BODY_WIDTH = 0.134  # m, between the left and right leg roots
 UPPER_LEG = 0.0695  # m
 LOWER_LEG_FRONT = 0.077  # m, elbow to foot centre
@@ -41,12 +42,12 @@ UPPER_LEG_MASS = 0.06
 LOWER_LEG_MASS = 0.045
 
 STALL_TORQUE = 1.0  # N m, leg servos (estimate, see module docstring)
-NO_LOAD_SPEED = 5.0  # rad/s, FACTS.md
+NO_LOAD_SPEED = 5.0  # rad/s, docs/facts.md
 SERVO_KP = 12.0  # N m/rad, position gain before saturation
 ARMATURE = 0.002  # kg m^2
 HEAD_STALL_TORQUE = 0.3  # N m
 
-# Joint limits in degrees (FACTS.md). J1 uses the range both sides share in our mirrored convention.
+# Joint limits in degrees (docs/facts.md). J1 uses the range both sides share in our mirrored convention.
 J1_LIMIT_DEG = (-115.0, 115.0)
 J2_LIMIT_DEG = (-10.0, 88.0)
 J3_LIMIT_DEG = (-25.0, 122.0)

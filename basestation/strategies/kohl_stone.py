@@ -1,4 +1,4 @@
-"""The policy-gradient walk learning of Kohl & Stone (ICRA 2004), as FACTS.md describes it.
+"""The policy-gradient walk learning of Kohl & Stone (ICRA 2004), as docs/facts.md ("Peers") describes it.
 
 One iteration (a generation): from the current policy pi, draw ``population`` (the paper's t) random
 policies, each parameter of each perturbed by +epsilon, 0 or -epsilon (uniformly); walk them all. For
