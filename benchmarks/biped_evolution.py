@@ -24,7 +24,8 @@ from evolution_seeds import evolve
 from rich.console import Console
 from rich.table import Table
 
-from robot_agent.biped.trial import BipedTrial
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 
 TARGET_M_S = 0.2
 REPLAY_SEED = 1000  # replays use trial seeds REPLAY_SEED + k, outside any run's seed stream
@@ -33,10 +34,12 @@ RESULTS = Path(__file__).parent / "results" / "biped_evolution.json"
 
 def replay(params: dict[str, float], replays: int) -> list[dict]:
     """The 30 s walk of the gains for trial seeds REPLAY_SEED + k: speed m/s, fell, cut reason."""
-    trial = BipedTrial()
+    biped = robot("biped")
+    trial = Trial(biped)
+    walks = (trial.walk("biped", params, biped.settings(seed=REPLAY_SEED + k)) for k in range(replays))
     return [
         {"speed_m_s": r.speed_m_s, "fell": r.fell, "cut_reason": r.cut_reason, "duration_s": r.duration_s}
-        for r in (trial.run(params, seed=REPLAY_SEED + k) for k in range(replays))
+        for r in walks
     ]
 
 

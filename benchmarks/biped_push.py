@@ -24,7 +24,8 @@ from biped_evolution import RESULTS
 from cpg_push import Push, push_hook
 
 from protocol import BIPED
-from robot_agent.biped.trial import BipedTrial, biped_config
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 
 
 def gaits(files: list[Path]) -> list[tuple[str, dict]]:
@@ -39,9 +40,10 @@ def gaits(files: list[Path]) -> list[tuple[str, dict]]:
     return out
 
 
-def pushed(trial: BipedTrial, params: dict, push: Push, seed: int) -> tuple[bool, float]:
-    """(fell, walk time at the end s) of one walk with the push."""
-    result = trial.run(params, seed=seed, on_control_step=push_hook(trial.world, push))
+def pushed(trial: Trial, params: dict, push: Push, seed: int, walk_s: float) -> tuple[bool, float]:
+    """(fell, walk time at the end s) of one walk of walk_s (after the 1 s ramp) with the push."""
+    settings = trial.robot.settings(time_limit_s=trial.robot.defaults.ramp_s + walk_s, seed=seed)
+    result = trial.walk("biped", params, settings, on_control_step=push_hook(trial.world, push))
     trial.world.data.xfrc_applied[:] = 0.0
     return result.fell, result.duration_s
 
@@ -55,7 +57,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--gait", type=Path, nargs="*", default=[], help="more gait files to push")
     args = parser.parse_args()
-    trial = BipedTrial(biped_config(time_limit_s=1.0 + args.walk_s))
+    trial = Trial(robot("biped"))
     print(f"sideways push for {args.push_s} s at {args.at_s} s, walks of {args.walk_s} s, seeds {args.seeds}")
     print(f"{'gait':>18} {'force N':>7} {'falls to the left, right':>24} {'before the push':>15}")
     for name, params in gaits(args.gait):
@@ -64,7 +66,7 @@ def main() -> None:
             falls, early = [], 0
             for sign in (1.0, -1.0) if force else (1.0,):  # force 0: one walk without a push
                 push = Push(sign * force, args.at_s, args.push_s)
-                runs = [pushed(trial, params, push, seed) for seed in args.seeds]
+                runs = [pushed(trial, params, push, seed, args.walk_s) for seed in args.seeds]
                 falls.append(sum(fell for fell, _ in runs))
                 early += sum(fell and t < args.at_s for fell, t in runs)
             unbroken = unbroken and sum(falls) == 0

@@ -11,6 +11,7 @@ count time lost to other processes on a busy machine). The issue asks for well o
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
@@ -19,7 +20,8 @@ import numpy as np
 
 from protocol import gait_space
 from robot_agent.cpg.quadruped import CpgGait
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from sim_field import Sensors
 
 TARGET = 50.0
@@ -27,17 +29,16 @@ TARGET = 50.0
 
 def real_time_factors(kind: str, repeats: int, walk_s: float) -> tuple[float, float]:
     """Median (wall, CPU) real-time factors over ``repeats`` trials of the kind's default gait."""
-    config = TrialConfig(
-        course_m=10.0, course_half_width_m=5.0, time_limit_s=walk_s, camera_hz=0.0, measure="true"
-    )
-    trial = Trial(config)
+    ers7 = robot("ers7")
+    settings = ers7.settings("true", course_m=10.0, time_limit_s=walk_s)
+    trial = Trial(ers7, layout=dataclasses.replace(ers7.layout, half_width_m=5.0 * ers7.scale))
     params = gait_space(kind).defaults
-    trial.run(params, seed=0, kind=kind)  # warm up (calibration caches)
+    trial.walk(kind, params, settings)  # warm up (calibration caches)
     wall, cpu = [], []
     for seed in range(repeats):
         started = time.process_time()
-        result = trial.run(params, seed=seed, kind=kind)
-        simulated = result.duration_s + config.settle_s
+        result = trial.walk(kind, params, settings.replace(seed=seed))
+        simulated = result.duration_s + trial.layout.settle_s
         wall.append(simulated / result.wall_s)
         cpu.append(simulated / (time.process_time() - started))
     return statistics.median(wall), statistics.median(cpu)
@@ -45,7 +46,7 @@ def real_time_factors(kind: str, repeats: int, walk_s: float) -> tuple[float, fl
 
 def step_cost_us(steps: int = 2000) -> float:
     """CPU microseconds per ``targets`` call of the default CPG gait (oscillators, feedback and IK)."""
-    engine = CpgGait(gait_space("cpg").defaults)
+    engine = CpgGait(gait_space("cpg").defaults, robot("ers7"))
     engine.start(np.arange(1, steps + 1) * 0.008, np.ones(steps))
     level = Sensors(
         0.0, np.zeros((4, 3)), np.zeros(3), np.array([0.0, 0.0, 9.81]), np.zeros(3), np.zeros(4, bool)

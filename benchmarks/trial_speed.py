@@ -17,12 +17,14 @@ a core of its own would give (a little pessimistic: caches are shared).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
 
 from protocol import LOCUS
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from sim_field.camera import HeadCamera
 
 # (label, camera Hz, the robot's vision on, real-time factor the issues ask for)
@@ -50,22 +52,17 @@ class _CameraOnly:
 def real_time_factor(camera_hz: float, vision: bool, repeats: int, walk_s: float) -> dict[str, float]:
     """Median and worst real-time factor (wall clock) and the median per CPU second, over ``repeats``
     trials of the default gait walking ``walk_s``."""
-    config = TrialConfig(
-        course_m=10.0,
-        course_half_width_m=5.0,
-        time_limit_s=walk_s,
-        camera_hz=camera_hz if vision else 0.0,
-        measure="vision" if vision else "true",
-    )
-    trial = Trial(config)
+    ers7 = robot("ers7")
+    settings = ers7.settings("vision" if vision else "true", course_m=10.0, time_limit_s=walk_s)
+    trial = Trial(ers7, layout=dataclasses.replace(ers7.layout, half_width_m=5.0 * ers7.scale))
     hook = _CameraOnly(trial, camera_hz) if camera_hz > 0 and not vision else None
-    trial.run(LOCUS.defaults, seed=0, on_control_step=hook)  # warm up (renderer context, caches)
+    trial.walk("locus", LOCUS.defaults, settings, on_control_step=hook)  # warm up (renderer, caches)
     factors, per_cpu = [], []
     for seed in range(repeats):
         cpu_s = time.process_time()
-        result = trial.run(LOCUS.defaults, seed=seed, on_control_step=hook)
+        result = trial.walk("locus", LOCUS.defaults, settings.replace(seed=seed), on_control_step=hook)
         cpu_s = time.process_time() - cpu_s
-        simulated_s = result.duration_s + config.settle_s
+        simulated_s = result.duration_s + trial.layout.settle_s
         factors.append(simulated_s / result.wall_s)
         per_cpu.append(simulated_s / cpu_s)
     return {"median": statistics.median(factors), "worst": min(factors), "cpu": statistics.median(per_cpu)}

@@ -14,12 +14,14 @@ worst <= 8%.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 
 import numpy as np
 
 from protocol import LOCUS
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 
 D = LOCUS.defaults
 
@@ -81,7 +83,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    trial = Trial(TrialConfig(time_limit_s=40.0, course_half_width_m=1.2))
+    ers7 = robot("ers7")
+    trial = Trial(ers7, layout=dataclasses.replace(ers7.layout, half_width_m=1.2 * ers7.scale))
+    settings = ers7.settings("vision", time_limit_s=40.0, seed=args.seed)  # the 2 m vision course
     errors = []
     print(f"{'gait':36} {'vision cm/s':>11} {'true cm/s':>10} {'error':>7} {'drift cm':>8}  outcome")
     for label, changes in GAITS:
@@ -91,7 +95,7 @@ def main() -> None:
         def track(world, _t, drift=drift):
             drift.append(world.true_pose().y_m)
 
-        result = trial.run(params, seed=args.seed, on_control_step=track)
+        result = trial.walk("locus", params, settings, on_control_step=track)
         outcome = result.cut_reason or "completed"
         error = (
             (result.speed_m_s - result.true_speed_m_s) / result.true_speed_m_s

@@ -5,6 +5,7 @@ Usage: python docs/render_picture.py [OUT.png]   (default docs/robot_on_field.pn
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -13,13 +14,16 @@ import numpy as np
 
 import sim_field  # noqa: F401  (selects offscreen rendering before mujoco loads)
 from protocol import LOCUS
-from robot_agent.trial import Trial, TrialConfig
+from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from sim_field.camera import FollowCamera, HeadCamera
 
 
 def main() -> None:
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).with_name("robot_on_field.png")
-    trial = Trial(TrialConfig(start=(0.3, 0.8, 0.75), time_limit_s=2.0, course_m=5.0))
+    ers7 = robot("ers7")
+    trial = Trial(ers7, layout=dataclasses.replace(ers7.layout, start=(0.3, 0.8, 0.75)))
+    settings = ers7.settings(time_limit_s=2.0, course_m=5.0)
     shots: dict[str, np.ndarray] = {}
 
     def grab(world, t):
@@ -29,7 +33,7 @@ def main() -> None:
             with HeadCamera(world) as cam:
                 shots["head"] = cam.frame()
 
-    trial.run(LOCUS.defaults, seed=0, on_control_step=grab)
+    trial.walk("locus", LOCUS.defaults, settings, on_control_step=grab)
     picture = shots["follow"].copy()
     head = shots["head"]
     h, w = head.shape[:2]

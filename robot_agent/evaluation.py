@@ -14,10 +14,13 @@ This module imports neither zenoh nor mujoco, so an agent for a real robot needs
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import logging
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
+from types import ModuleType
 from typing import Protocol, runtime_checkable
 
 from protocol import Candidate, ErrorReport, ProtocolError, Result, RobotSpec
@@ -109,14 +112,18 @@ def evaluate(evaluator: Evaluator, candidate: Candidate, agent_id: str) -> Resul
 
 
 def load_evaluator(reference: str) -> Evaluator:
-    """The evaluator a ``MODULE:CALLABLE`` reference names: CALLABLE() is called with no arguments and must
-    return an Evaluator. ValueError saying what is wrong (bad reference, import error, wrong type)."""
-    module_name, _, attribute = reference.partition(":")
+    """The evaluator a ``MODULE:CALLABLE`` reference names (MODULE a module name, or a .py file's path):
+    CALLABLE() is called with no arguments and must return an Evaluator. ValueError saying what is wrong
+    (bad reference, import error, wrong type)."""
+    module_name, _, attribute = reference.rpartition(":")
     if not module_name or not attribute:
-        raise ValueError(f"--evaluator must be MODULE:CALLABLE, e.g. my_robot.driver:make, got {reference!r}")
+        raise ValueError(
+            f"--evaluator must be MODULE:CALLABLE (a module name or a .py path), e.g. my_robot.driver:make, "
+            f"got {reference!r}"
+        )
     try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
+        module = _import(module_name)
+    except (ImportError, OSError, SyntaxError) as exc:
         raise ValueError(f"cannot import evaluator module {module_name!r}: {exc}") from None
     factory: Callable[[], object] | None = getattr(module, attribute, None)
     if not callable(factory):
@@ -128,3 +135,16 @@ def load_evaluator(reference: str) -> Evaluator:
             "(robots, gait_kinds, describe and walk: robot_agent.evaluation.Evaluator)"
         )
     return evaluator
+
+
+def _import(name: str) -> ModuleType:
+    """A module by name, or from a .py file's path."""
+    if not name.endswith(".py"):
+        return importlib.import_module(name)
+    path = Path(name)
+    if not path.is_file():
+        raise ImportError(f"no file {name}")
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -40,7 +40,7 @@ def test_robot_agent_trial_refuses_a_camera_for_the_biped():
     )
     assert (
         proc.returncode == 2
-        and "robot 'biped' has no camera on a pan-tilt head: it measures true" in proc.stderr
+        and "robot 'biped' measures fitness true, got 'vision'" in proc.stderr
     )
 
 
