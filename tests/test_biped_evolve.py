@@ -38,10 +38,7 @@ def test_robot_agent_trial_refuses_a_camera_for_the_biped():
         text=True,
         timeout=60,
     )
-    assert (
-        proc.returncode == 2
-        and "robot 'biped' measures fitness true, got 'vision'" in proc.stderr
-    )
+    assert proc.returncode == 2 and "robot 'biped' measures fitness true, got 'vision'" in proc.stderr
 
 
 def test_a_tiny_biped_evolution_runs_end_to_end(tmp_path, procs):
