@@ -292,11 +292,10 @@ def biped_figures(
     ),
 ) -> None:
     """Seed 001's Fig. 18 for the biped: Hip x, Foot x and Foot z without and with feedback, in OUTDIR."""
-    from robot_agent.biped.figures import write_figures
+    from robot_agent.biped.figures import gains_file, write_figures
 
     try:
-        gains = None if gait is None else trial_plan(gait, "biped", "biped")[2]
-        paths = write_figures(outdir, gains)
+        paths = write_figures(outdir, None if gait is None else gains_file(gait))
     except ProtocolError as exc:
         raise _fail(exc) from None
     except OSError as exc:

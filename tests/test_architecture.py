@@ -58,3 +58,27 @@ def test_strategies_import_neither_zenoh_nor_the_dispatcher():
         names = imported_modules(path)
         assert "zenoh" not in imported_tops(path), path
         assert not any(n.startswith(("basestation.flow_control", "basestation.link")) for n in names), path
+
+
+def test_the_agent_and_evaluation_need_no_simulator():
+    """A real robot's agent (robot_agent.agent with a user's evaluator) runs without MuJoCo: the network
+    loop and the evaluation seam import nothing of sim_field or mujoco, nor anything that does."""
+    for name in ("agent.py", "evaluation.py"):
+        tops = imported_tops(ROOT / "robot_agent" / name)
+        assert not tops & {"sim_field", "mujoco"}, name
+        inside = {n for n in imported_modules(ROOT / "robot_agent" / name) if n.startswith("robot_agent.")}
+        assert inside <= {"robot_agent.evaluation"}, f"{name} imports {sorted(inside)}"
+
+
+def test_no_robot_is_named_outside_its_own_modules():
+    """No branch on a built-in robot's name: 'biped' appears in robot_agent only in the biped's modules and
+    the registry that lists it."""
+    allowed = {"robot_agent/robots/__init__.py"}
+    for path in modules("robot_agent"):
+        relative = str(path.relative_to(ROOT))
+        if relative.startswith("robot_agent/biped/") or relative in allowed:
+            continue
+        code = [
+            node.value for node in ast.walk(ast.parse(path.read_text())) if isinstance(node, ast.Constant)
+        ]
+        assert "biped" not in code, f"{relative} names the biped"

@@ -9,7 +9,7 @@ import pytest
 
 from protocol import LOCUS
 from robot_agent.locus_gait import LocusGait
-from robot_agent.robots import robot as load_robot
+from robot_agent.robots import robot as resolve
 from sim_field import LEGS, build_world
 
 BIGDOG = str(Path(__file__).parents[1] / "examples" / "robots" / "bigdog" / "bigdog.toml")
@@ -19,7 +19,7 @@ ROBOTS = ["ers7", BIGDOG]  # pitch-abduction-knee with mirrored axes; abduction-
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_forward_kinematics_matches_the_mujoco_model(robot):
     world = build_world(robot, field=False)
-    legs = load_robot(robot).legs
+    legs = resolve(robot).legs
     rng = np.random.default_rng(1)
     for _ in range(5):
         joints = rng.uniform(world.leg_low, world.leg_high)
@@ -39,7 +39,7 @@ def test_forward_kinematics_matches_the_mujoco_model(robot):
 def test_ik_round_trip_over_random_reachable_targets(robot):
     """FK(IK(p)) == p within 1e-4 m (in practice 1e-6) for feet put anywhere by joint angles within limits."""
     rng = np.random.default_rng(2)
-    for leg in load_robot(robot).legs:
+    for leg in resolve(robot).legs:
         targets = leg.forward(rng.uniform(leg.low, leg.high, (500, 3)))
         joints, miss = leg.inverse(targets)
         assert np.all(joints >= leg.low) and np.all(joints <= leg.high)
@@ -49,7 +49,7 @@ def test_ik_round_trip_over_random_reachable_targets(robot):
 
 def test_the_default_gait_needs_no_clamping_and_its_ik_is_cheap():
     """The hand-tuned gait's feet are all reached exactly, and a 15 s trial's plan costs milliseconds."""
-    robot = load_robot("ers7")
+    robot = resolve("ers7")
     gait = LocusGait(LOCUS.defaults, robot)
     t = np.arange(1, 1876) * 0.008
     feet = gait.feet(t, np.clip(t, 0.0, 1.0))
@@ -62,7 +62,7 @@ def test_the_default_gait_needs_no_clamping_and_its_ik_is_cheap():
 
 
 def test_a_target_out_of_reach_ends_at_the_nearest_point_within_the_limits():
-    robot = load_robot("ers7")
+    robot = resolve("ers7")
     leg = robot.legs[LEGS.index("lf")]
     far = np.array([0.0, 0.0, -0.5])
     joints, miss = leg.inverse(far, robot.standing_rad[0])

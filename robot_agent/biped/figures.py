@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from protocol import BIPED
+from protocol import BIPED, GaitFile, ProtocolError
 from robot_agent.biped.robot import make_biped
 from robot_agent.trial import Trial
 from sim_field.biped import HIP_WIDTH
@@ -43,6 +43,14 @@ def trajectories(trial: Trial, gains: Mapping[str, float], seed: int = 0) -> tup
     settings = trial.robot.settings(time_limit_s=DURATION_S, seed=seed)
     result = trial.run(engine, settings, on_control_step=record)
     return np.array(rows), result.fell
+
+
+def gains_file(path: Path) -> dict[str, float]:
+    """The feedback gains of a biped gait file (protocol.GaitFile); ProtocolError if it is not one."""
+    gait = GaitFile.read(path, BIPED.kind)
+    if gait.gait_kind != BIPED.kind:
+        raise ProtocolError(f"gait file {str(path)!r} has gait_kind {gait.gait_kind!r}, not {BIPED.kind!r}")
+    return BIPED.validate(gait.params)
 
 
 def write_figures(outdir: Path, gains: Mapping[str, float] | None = None) -> list[Path]:
