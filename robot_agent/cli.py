@@ -151,7 +151,7 @@ def trial(
     if as_json:
         print(json.dumps({**result.to_dict(), "trial": settings.to_map()}))
         return
-    console = Console()
+    console = Console(soft_wrap=True)
     status = "fell" if result.fell else (result.cut_reason or walker.completed)
     if walker.defaults.course == "fixed_time":
         course = f"a fixed walk of {settings.time_limit_s - settings.ramp_s:g} s"
