@@ -125,3 +125,11 @@ def procs(tmp_path: Path, port: int) -> Iterator[Processes]:
         yield processes
     finally:
         processes.cleanup()
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """A test that starts real processes (the ``procs`` fixture) is ``slow``, whatever else it is marked:
+    `pytest -m "not slow"` (make test-fast) leaves out every real-process run."""
+    for item in items:
+        if "procs" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)

@@ -63,6 +63,7 @@ def test_facing_a_goal_shows_its_colour_on_green_carpet(world, goal):
     assert _fraction(frame, other) < 0.001
 
 
+@pytest.mark.slow
 def test_frames_are_rasterised_in_the_rendering_thread():
     """sim_field asks Mesa's llvmpipe for no worker threads: handing every frame to one on the other core and
     waiting for it made vision trials about 20% slower (sim_field/__init__.py). In a fresh process with

@@ -10,6 +10,7 @@ import pytest
 
 from protocol import LOCUS
 
+pytestmark = pytest.mark.slow  # every test runs robot-agent as a process
 AGENT = [str(Path(sys.executable).with_name("robot-agent"))]
 
 

@@ -6,11 +6,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from robot_agent.cpg.figures import FIGURES
 
 AGENT = str(Path(sys.executable).with_name("robot-agent"))
 
 
+@pytest.mark.slow
 def test_the_figures_command_writes_every_figure(tmp_path):
     outdir = tmp_path / "figures"
     proc = subprocess.run([AGENT, "cpg-figures", str(outdir)], capture_output=True, text=True, timeout=300)

@@ -133,6 +133,7 @@ def _trial_cli(*args):
     return proc.returncode, proc.stdout, proc.stderr
 
 
+@pytest.mark.slow
 def test_robot_agent_trial_runs_the_cpg_by_kind_or_gait_file(tmp_path):
     code, out, err = _trial_cli("--kind", "cpg")
     assert code == 0, err

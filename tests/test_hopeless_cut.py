@@ -1,6 +1,7 @@
 """Hopeless cuts save walking time without changing the paper GA's selection (real trials, in-process)."""
 
 import numpy as np
+import pytest
 
 from basestation import outcomes as oc
 from basestation.strategies import make_strategy
@@ -25,6 +26,7 @@ def evolve(trial: Trial, cut: bool, generations: int = 4) -> tuple[list, list[di
     return [m.vector for m in ga.population], records
 
 
+@pytest.mark.slow
 def test_hopeless_cuts_keep_the_same_survivors_and_save_walking_time():
     trial = Trial(robot("ers7"))
     plain, plain_records = evolve(trial, cut=False)

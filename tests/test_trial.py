@@ -33,6 +33,7 @@ def test_default_gait_walks_the_papers_starting_speed(trial, seed):
     assert 0.24 <= result.true_speed_m_s <= 0.30
 
 
+@pytest.mark.slow
 def test_same_gait_and_seed_give_the_same_result_bit_for_bit(trial):
     params = dict(LOCUS.defaults, period_s=0.4, stride_m=0.08)
     a, b = walk(trial, params, 7), walk(trial, params, 7)
