@@ -128,7 +128,10 @@ def load_evaluator(reference: str) -> Evaluator:
     factory: Callable[[], object] | None = getattr(module, attribute, None)
     if not callable(factory):
         raise ValueError(f"module {module_name!r} has no callable {attribute!r}")
-    evaluator = factory()
+    try:
+        evaluator = factory()
+    except Exception as exc:  # the user's code: say what it raised, do not crash with a traceback
+        raise ValueError(f"{reference}() failed: {type(exc).__name__}: {exc}") from None
     if not isinstance(evaluator, Evaluator):
         raise ValueError(
             f"{reference}() returned a {type(evaluator).__name__}, not an Evaluator "
