@@ -6,6 +6,7 @@ import json
 import os
 import re
 import signal
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from types import FrameType
@@ -15,13 +16,16 @@ from rich.console import Console
 
 from basestation import link
 from basestation.display import make_display
-from basestation.evolution import AgentsLost, Evolution, Network
+from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
+from basestation.evolution import Evolution
+from basestation.hooks import DisplayHooks, RunLog
+from basestation.local_agents import LocalAgents
 from basestation.robots import DEFAULT_ROBOT, SEARCH_ENV
 from basestation.run_config import new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import GAIT_SPACES, ROBOTS
-from protocol.transport import DEFAULT_ENDPOINT, basestation_settings, local_connect_endpoint
+from protocol.transport import DEFAULT_ENDPOINT, ZenohSettings, basestation_settings, local_connect_endpoint
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 out = Console(soft_wrap=True)
@@ -56,6 +60,17 @@ HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
     "a trial that can no longer beat it (cut 'hopeless'); selection is unchanged, walking time is saved."
 )
+
+
+@dataclass(frozen=True)
+class Network:
+    """How this session reaches agents: Zenoh settings, local agents (count, endpoint, pace), lease in s."""
+
+    settings: ZenohSettings
+    agents: int = 2
+    connect: str = ""
+    agent_pace: float = 0.0
+    lease_s: float = 30.0
 
 
 @app.callback()
@@ -106,8 +121,11 @@ def _drive(run: RunDir, network: Network) -> None:
             f"budget {' or '.join(budget)}, from generation {start.generation + 1}, "
             f"{network.agents} local agents, listening on {', '.join(_endpoints(network))}"
         )
+        agents = LocalAgents(network.agents, network.connect, run.path / "agents", pace=network.agent_pace)
+        evaluator = ZenohEvaluator(network.settings, agents, lease_s=network.lease_s)
+        hooks = [RunLog(run), DisplayHooks(display), EventPublisher(evaluator)]
         try:
-            summary = evolution.run(network, display)
+            summary = evolution.run(evaluator, hooks)
         except KeyboardInterrupt:
             display.message(f"stopped; the run is resumable: basestation resume {run.path}")
             raise typer.Exit(130) from None

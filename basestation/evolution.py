@@ -1,10 +1,12 @@
-"""The evolution loop: the strategy's ask/tell, flow control's dispatch and the run directory, tied together.
+"""The evolution loop (the only one): the strategy's ask/tell, an evaluator and the run directory, together.
 
 Per generation: ask the strategy; save the checkpoint (strategy state right after ask, and the generation's
-candidates); queue the candidates that have no recorded outcome yet; wait (updating the display, expiring
-leases, publishing events) until every candidate has one; tell the strategy; write generations.csv,
-fitness.png, summary.json and best_gait.json. A run resumes from its checkpoint and results.jsonl: the
-strategy state gives the same candidates again, and only those without an outcome are dispatched.
+candidates); hand the candidates that have no recorded outcome yet to the evaluator (basestation.evaluators:
+agents over Zenoh, or an in-process pool), which records each outcome durably; wait until every candidate
+has one, telling the hooks (basestation.hooks: display, events.log, event publishing) what happens; tell the
+strategy; write generations.csv, fitness.png, summary.json and best_gait.json. A run resumes from its
+checkpoint and results.jsonl: the strategy state gives the same candidates again, and only those without
+an outcome are dispatched.
 
 Budget (run_config.budget): the run ends after ``generations`` told generations or once ``evaluations``
 outcomes are recorded, whichever comes first. A generation that would overshoot the evaluation budget is
@@ -24,41 +26,22 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from rich.console import Console
-
 from basestation import outcomes as oc
-from basestation.display import PlainDisplay, Status
-from basestation.flow_control import Dispatcher, Pending
-from basestation.link import StationLink
-from basestation.local_agents import LocalAgents
+from basestation.display import Status
+from basestation.evaluators import Evaluator
+from basestation.flow_control import Pending, Stats
+from basestation.hooks import Hooks
 from basestation.run_config import budget, hopeless_cut, run_space, trial_settings
 from basestation.run_dir import RunDir
 from basestation.strategies import Strategy, make_strategy, strategy_from_state
-from protocol.transport import ZenohSettings
 
 TICK_S = 0.05
 OUTPUTS_EVERY_S = 5.0  # summary, best gait and CSV while running; always at the end
 PLOT_EVERY_S = 60.0  # fitness.png while running (drawing it holds the interpreter for ~0.1 s)
-
-
-class AgentsLost(RuntimeError):
-    """Every local agent exited and no other agent is alive: the run cannot go on."""
-
-
-@dataclass(frozen=True)
-class Network:
-    """How this session reaches agents: Zenoh settings, local agents (count, endpoint, pace), lease in s."""
-
-    settings: ZenohSettings
-    agents: int = 2
-    connect: str = ""
-    agent_pace: float = 0.0
-    lease_s: float = 30.0
-    retry_after_s: float = 0.005
 
 
 @dataclass
@@ -75,7 +58,6 @@ class Evolution:
 
     def __init__(self, run: RunDir) -> None:
         self.run_dir = run
-        self.display = PlainDisplay(Console(quiet=True))
         self.config = run.config
         self.space = run_space(self.config)
         self.generations, self.budget = budget(self.config)
@@ -100,7 +82,8 @@ class Evolution:
             self.strategy = strategy_from_state(self.space, checkpoint["strategy"])
             self.progress = _Progress(checkpoint["generation"], checkpoint["rows"], checkpoint["counters"])
         self._checkpointed = checkpoint["candidates"] if checkpoint else None
-        self._dispatcher: Dispatcher | None = None
+        self._evaluator: Evaluator | None = None
+        self._hooks: tuple[Hooks, ...] = ()
         self._session_start = time.monotonic()
 
     @property
@@ -114,29 +97,17 @@ class Evolution:
 
     # ----- the loop
 
-    def run(self, network: Network, display: PlainDisplay | None = None) -> dict[str, Any]:
-        """Evolve until the budget is spent, showing progress on display; the summary.
+    def run(self, evaluator: Evaluator, hooks: Sequence[Hooks] = ()) -> dict[str, Any]:
+        """Evolve until the budget is spent, with the evaluator walking the candidates and the hooks told
+        what happens; the summary.
 
         KeyboardInterrupt (Ctrl-C, or SIGTERM turned into it by the CLI) stops it, leaving a resumable run;
-        LinkError, FileNotFoundError (no robot-agent) and AgentsLost end it with a clear message.
+        what the evaluator raises (LinkError, FileNotFoundError: no robot-agent, AgentsLost) ends it.
         """
         self._session_start = time.monotonic()
-        self.display = display or self.display
-        dispatcher = Dispatcher(
-            self.config["run_id"],
-            self.run_dir.append_result,
-            record_many=self.run_dir.append_results,
-            lease_s=network.lease_s,
-            retry_after_s=network.retry_after_s,
-        )
-        self._dispatcher = dispatcher
-        link = StationLink(dispatcher, network.settings)
-        agents = LocalAgents(
-            network.agents, network.connect, self.run_dir.path / "agents", pace=network.agent_pace
-        )
+        self._evaluator, self._hooks = evaluator, tuple(hooks)
         try:
-            agents.start()
-            self.run_dir.log(f"session started: {network.agents} local agents, lease {network.lease_s} s")
+            self._emit("log", evaluator.start(self.config["run_id"], self.run_dir.append_results, self._emit))
             while True:
                 vectors = self.strategy.ask()
                 items = self._items(vectors)
@@ -148,30 +119,36 @@ class Evolution:
                 if self.finished:
                     break
                 batch = items[: self._room(known)]
-                dispatcher.add(batch, known)
+                evaluator.add(batch, known)
                 if time.monotonic() - self._outputs_at >= OUTPUTS_EVERY_S:
                     self._write_outputs(final=False)  # the last generation's, while agents walk this one
-                outcomes = self._wait(dispatcher, link, agents, batch, known)
+                outcomes = self._wait(evaluator, batch, known)
                 self._record(batch, outcomes, known)
                 if len(batch) == len(items):
                     self._tell(vectors, items, outcomes)
                 else:  # truncated by the evaluation budget: recorded, not told
                     self.progress.rows.append(self._row(batch, outcomes))
                 done = self.status(self.progress.generation - 1, len(batch), len(batch))
-                self.display.generation_done(done)
-            dispatcher.finish()
-            self._pump(dispatcher, link, agents)
+                for hook in self._hooks:
+                    hook.after_generation(done)
+            evaluator.finish()
         finally:
             try:
-                agents.stop()  # they may still submit: the link stays open until they are gone
-                self._pump(dispatcher, link, None)
+                evaluator.close()
             finally:
-                link.close()
-                for kind, line in dispatcher.drain():  # what the last writes logged (events: too late)
-                    if kind == "log":
-                        self.run_dir.log(line)
-                self.run_dir.log("session ended")
+                self._emit("log", "session ended")
         return self._write_outputs()
+
+    def _emit(self, kind: str, payload: Any) -> None:
+        """Pass an evaluator's event to every hook: ("log", str), ("candidate", Candidate) or ("result",
+        Result)."""
+        for hook in self._hooks:
+            if kind == "log":
+                hook.on_log(payload)
+            elif kind == "candidate":
+                hook.after_dispatch(payload)
+            else:
+                hook.after_result(payload)
 
     def _items(self, vectors: list) -> list[Pending]:
         gen, seed = self.progress.generation, int(self.config["seed"])
@@ -214,36 +191,18 @@ class Evolution:
                 )
 
     def _wait(
-        self,
-        dispatcher: Dispatcher,
-        link: StationLink,
-        agents: LocalAgents,
-        items: list[Pending],
-        known: Mapping[str, Any],
+        self, evaluator: Evaluator, items: list[Pending], known: Mapping[str, Any]
     ) -> dict[str, dict[str, Any]]:
-        """Every candidate's outcome, once all have one; keeps leases, events, agents and display going."""
+        """Every candidate's outcome, once all have one; keeps the evaluator and the hooks going."""
         ids = [i.candidate_id for i in items]
-        while not dispatcher.wait_recorded(TICK_S):
-            self._pump(dispatcher, link, agents)
-            done = len(ids) - dispatcher.stats().open
-            self.display.update(self.status(self.progress.generation, done, len(ids), done - len(known)))
-        self._pump(dispatcher, link, agents)
-        return dispatcher.outcomes(ids)
-
-    def _pump(self, dispatcher: Dispatcher, link: StationLink, agents: LocalAgents | None) -> None:
-        """Expire leases, publish queued events, write queued log lines, watch the local agents."""
-        dispatcher.expire()
-        for kind, payload in dispatcher.drain():
-            if kind == "log":
-                self.run_dir.log(payload)
-            else:
-                link.publish(kind, payload)
-        if agents is None:
-            return
-        for agent_id, code in agents.newly_exited():
-            self.run_dir.log(f"local agent {agent_id} exited with code {code}")
-        if agents.all_exited() and dispatcher.stats().agents_alive == 0:
-            raise AgentsLost(f"every local agent exited; see their logs in {self.run_dir.path / 'agents'}")
+        while not evaluator.wait(TICK_S):
+            evaluator.poll()
+            done = len(ids) - evaluator.stats().open
+            status = self.status(self.progress.generation, done, len(ids), done - len(known))
+            for hook in self._hooks:
+                hook.while_waiting(status)
+        evaluator.poll()
+        return evaluator.outcomes(ids)
 
     def _record(
         self, items: list[Pending], outcomes: Mapping[str, dict[str, Any]], known: Mapping[str, Any]
@@ -273,17 +232,20 @@ class Evolution:
 
     def _survivors(self) -> list[dict[str, Any]]:
         """First records of the members already evaluated (the GA's survivors), for the generation's row."""
-        members = getattr(self.strategy, "population", ())
-        keys = [tuple(m.vector.tolist()) for m in members if m.evaluated]
+        keys = [tuple(vector.tolist()) for vector, _ in self.strategy.survivors()]
         return [self._by_params[k] for k in keys if k in self._by_params]
 
     # ----- what is written
 
+    def _stats(self) -> Stats:
+        """The evaluator's counts of this session (zeros before it runs)."""
+        return self._evaluator.stats() if self._evaluator else Stats(0, 0, 0, 0, 0, 0, 0)
+
     def _counters(self) -> dict[str, float]:
-        base, d = self.progress.counters, self._dispatcher
+        base, stats = self.progress.counters, self._stats()
         return {
-            "redispatched": int(base["redispatched"]) + (d.redispatched if d else 0),
-            "rejected_messages": int(base["rejected_messages"]) + (d.rejected if d else 0),
+            "redispatched": int(base["redispatched"]) + stats.redispatched,
+            "rejected_messages": int(base["rejected_messages"]) + stats.rejected,
             "wall_time_s": float(base["wall_time_s"]) + time.monotonic() - self._session_start,
         }
 
@@ -303,7 +265,7 @@ class Evolution:
     def summary(self) -> dict[str, Any]:
         counters = self._counters()
         best = self._best
-        accepted = self._dispatcher.accepted if self._dispatcher else 0
+        accepted = self._stats().accepted
         return {
             "run_id": self.config["run_id"],
             "strategy": self.config["strategy"],
@@ -349,7 +311,7 @@ class Evolution:
     def status(self, generation: int, done: int, size: int, unrecorded: int = 0) -> Status:
         """The display's view: generation being evaluated, outcomes done of size, unrecorded of them new."""
         best = self._best
-        rows, stats = self.progress.rows, self._dispatcher.stats() if self._dispatcher else None
+        rows, stats = self.progress.rows, self._stats()
         counters = self._counters()
         return Status(
             generation=generation,
@@ -359,9 +321,9 @@ class Evolution:
             size=size,
             best_speed_m_s=None if best is None else best["speed_m_s"],
             mean_speed_m_s=rows[-1]["mean_speed_m_s"] if rows else None,
-            agents_alive=stats.agents_alive if stats else 0,
+            agents_alive=stats.agents_alive,
             evaluations=len(self.records) + unrecorded,
-            evaluations_per_s=oc.rate(stats.accepted if stats else 0, time.monotonic() - self._session_start),
+            evaluations_per_s=oc.rate(stats.accepted, time.monotonic() - self._session_start),
             redispatched=int(counters["redispatched"]),
             rejected=int(counters["rejected_messages"]),
         )

@@ -183,14 +183,14 @@ def test_reevaluation_remeasures_the_best_survivors_and_averages():
     assert len(ga.ask()) == 6  # generation 0: nothing to re-measure
     run(ga, 1)
     asked = ga.ask()
-    best = sorted((m for m in ga.population if m.evaluated), key=lambda m: -m.fitness)[:2]
+    best = sorted((m for m in ga.inner.population if m.evaluated), key=lambda m: -m.fitness)[:2]
     assert len(asked) == 3 + 2 and all(
         np.array_equal(a, m.vector) for a, m in zip(asked[3:], best, strict=True)
     )
     first = best[0].fitness
     ga.tell(asked, [-100.0, -100.0, -100.0, first - 1.0, 10.0])  # the children are eliminated
     assert ga.measurements(best[0].vector) == [first, first - 1.0]
-    member = next(m for m in ga.population if np.array_equal(m.vector, best[0].vector))
+    member = next(m for m in ga.inner.population if np.array_equal(m.vector, best[0].vector))
     assert member.fitness == pytest.approx(first - 0.5)
     with pytest.raises(ValueError, match="keeps evaluated survivors"):
         make_strategy("cmaes", LOCUS, 0, reevaluate=1)

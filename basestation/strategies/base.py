@@ -28,6 +28,7 @@ class Strategy(ABC):
     """
 
     name: ClassVar[str]
+    keeps_survivors: ClassVar[bool] = False  # survivors() can be non-empty (what re-evaluation needs)
 
     def __init__(self, space: GaitSpace, seed: int) -> None:
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
@@ -70,6 +71,11 @@ class Strategy(ABC):
         threshold (no selection, or nothing evaluated yet). Flow control may pass it to agents so that they
         cut a hopeless trial short, so it must be a bound that no survivor-to-be falls below."""
         return None
+
+    def survivors(self) -> list[tuple[np.ndarray, float]]:
+        """The evaluated vectors kept into the generation now asked for, with their fitness (a GA's
+        survivors, best first): they compete with its candidates. [] for a strategy that keeps none."""
+        return []
 
     @abstractmethod
     def best(self) -> tuple[np.ndarray, float] | None:

@@ -139,6 +139,7 @@ class PaperGA(Strategy):
     """
 
     name = "ga"
+    keeps_survivors = True
 
     def __init__(
         self,
@@ -246,6 +247,9 @@ class PaperGA(Strategy):
         (ties keep the older member), so it is among the round(r_os * N) replaced."""
         survivors = [m.fitness for m in self._members if m.evaluated]
         return min(survivors) if survivors else None
+
+    def survivors(self) -> list[tuple[np.ndarray, float]]:
+        return [(m.vector.copy(), float(m.fitness)) for m in self._members if m.evaluated]
 
     def best(self) -> tuple[np.ndarray, float] | None:
         evaluated = [m for m in self._members if m.evaluated]

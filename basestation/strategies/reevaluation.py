@@ -37,7 +37,7 @@ class Reevaluated(Strategy):
     name = "reevaluated"
 
     def __init__(self, inner: Strategy, k: int) -> None:
-        if not hasattr(inner, "population") or "members" not in inner.state():
+        if not inner.keeps_survivors:
             raise ValueError(
                 f"re-evaluation needs a strategy that keeps evaluated survivors (ga); {inner.name!r} has none"
             )
@@ -53,9 +53,8 @@ class Reevaluated(Strategy):
     def generation(self) -> int:
         return self.inner.generation
 
-    @property
-    def population(self) -> tuple:
-        return self.inner.population  # type: ignore[attr-defined]
+    def survivors(self) -> list[tuple[np.ndarray, float]]:
+        return self.inner.survivors()
 
     def measurements(self, vector: np.ndarray) -> list[float]:
         """Every fitness measured of a current survivor (just its first if never re-measured)."""
@@ -63,9 +62,8 @@ class Reevaluated(Strategy):
 
     def _again(self) -> list[np.ndarray]:
         """The k best evaluated members, best first (ties: the earlier member)."""
-        evaluated = [m for m in self.inner.population if m.evaluated]  # type: ignore[attr-defined]
-        evaluated.sort(key=lambda m: -m.fitness)
-        return [m.vector.copy() for m in evaluated[: self.k]]
+        evaluated = sorted(self.inner.survivors(), key=lambda pair: -pair[1])
+        return [vector for vector, _ in evaluated[: self.k]]
 
     def ask(self) -> list[np.ndarray]:
         return self.inner.ask() + self._again()
@@ -76,7 +74,7 @@ class Reevaluated(Strategy):
         for k, fitness in zip(match_told(own + again, vectors, fitnesses), fitnesses, strict=True):
             ordered[k] = float(fitness)
         if again:
-            current = {_key(m.vector): m.fitness for m in self.inner.population}  # type: ignore[attr-defined]
+            current = {_key(vector): fitness for vector, fitness in self.inner.survivors()}
             for vector, fitness in zip(again, ordered[len(own) :], strict=True):
                 key = _key(vector)
                 self._measured.setdefault(key, [current[key]]).append(fitness)
@@ -87,7 +85,7 @@ class Reevaluated(Strategy):
                     row["fitness"] = float(np.mean(self._measured[key]))
             self.inner = type(self.inner).from_state(self.space, state)
         self.inner.tell(own, ordered[: len(own)])
-        alive = {_key(m.vector) for m in self.inner.population}  # type: ignore[attr-defined]
+        alive = {_key(vector) for vector, _ in self.inner.survivors()}  # measurements are of survivors
         self._measured = {k: v for k, v in self._measured.items() if k in alive}
 
     def stop(self) -> bool:
