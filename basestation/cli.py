@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import json
-import os
 import re
 import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -20,11 +21,11 @@ from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
 from basestation.evolution import Evolution
 from basestation.hooks import DisplayHooks, RunLog
 from basestation.local_agents import LocalAgents
-from basestation.robots import DEFAULT_ROBOT, SEARCH_ENV
-from basestation.run_config import new_config
+from basestation.robots import WAIT_S, NoRobotSpec, robot_name, wait_for_spec
+from basestation.run_config import check_choices, new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
-from protocol import GAIT_SPACES, ROBOTS
+from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
 from protocol.transport import DEFAULT_ENDPOINT, ZenohSettings, basestation_settings, local_connect_endpoint
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -52,9 +53,13 @@ REEVALUATE_HELP = (
     "strategies that keep survivors, i.e. ga). 0: off. Hopeless cuts are off while it is on."
 )
 ROBOT_HELP = (
-    f"The robot: {', '.join(ROBOTS)} (protocol's table gives their defaults), a profile name the agents "
-    "know, or a profile path (its gait space comes from `robot-agent gait-space`; local agents are pointed "
-    "at its directory). See docs/robot_profiles.md."
+    "The robot: a name the agents know (ers7, biped, a profile on their search path) or a profile path "
+    "(the robot is its file's stem; local agents are pointed at its directory). Its gait spaces and trial "
+    "defaults come from the agents that walk it. See docs/robot_profiles.md."
+)
+ROBOT_WAIT_HELP = (
+    "Seconds to wait for an agent that walks the robot (local agents starting, or remote ones) to "
+    "describe it, before giving up."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -102,13 +107,54 @@ def _network(
     return Network(settings, agents=agents, connect=connect, agent_pace=pace, lease_s=lease_s)
 
 
-def _drive(run: RunDir, network: Network) -> None:
-    """Run the evolution of a run directory with a display; clean stop on Ctrl-C / SIGTERM. Local agents
-    find a robot that was given as a profile path in its directory (prepended to their $GAITEVO_ROBOTS)."""
+@contextmanager
+def _session(
+    network: Network, log_dir: Path, robots_dir: str | None
+) -> Iterator[tuple[link.StationSession, LocalAgents]]:
+    """The base station's Zenoh session and this session's local agents (logging to log_dir, looking robot
+    names up in robots_dir first), started; stopped and closed at the end. SIGTERM becomes Ctrl-C.
+    LinkError, or FileNotFoundError if there is no robot-agent to start."""
     signal.signal(signal.SIGTERM, _interrupt)
-    if run.config.get("robots_dir"):
-        search = [run.config["robots_dir"], *filter(None, os.environ.get(SEARCH_ENV, "").split(os.pathsep))]
-        os.environ[SEARCH_ENV] = os.pathsep.join(search)
+    station = link.StationSession(network.settings)
+    agents = LocalAgents(
+        network.agents, network.connect, log_dir, pace=network.agent_pace, robots_dir=robots_dir
+    )
+    try:
+        agents.start()
+        yield station, agents
+    finally:
+        try:
+            agents.stop()
+        finally:
+            station.close()
+
+
+def _ask_robot(station: link.StationSession, agents: LocalAgents, name: str, wait_s: float) -> RobotSpec:
+    """The robot's spec from the agents that walk it (NoRobotSpec if none does within wait_s)."""
+    who = f"{len(agents.ids)} local agents starting" if agents.ids else "remote agents"
+    out.print(f"waiting for an agent that walks {name} ({who}; up to {wait_s:g} s)", highlight=False)
+
+    def gone() -> str | None:
+        return (
+            f"every local agent exited; see their logs in {agents.log_dir}" if agents.all_exited() else None
+        )
+
+    try:
+        return wait_for_spec(
+            lambda timeout_s: station.robot_answers(name, timeout_s),
+            name,
+            wait_s,
+            lambda line: err.print(f"[yellow]warning:[/yellow] {line}", highlight=False),
+            gone=gone,
+        )
+    except NoRobotSpec as exc:
+        logs = f"; the local agents' logs are in {agents.log_dir}" if agents.ids else ""
+        raise NoRobotSpec(f"{exc}{logs}") from None
+
+
+def _drive(run: RunDir, network: Network, station: link.StationSession, agents: LocalAgents) -> None:
+    """Run the evolution of a run directory with a display, over the session with its local agents; clean
+    stop on Ctrl-C / SIGTERM."""
     evolution = Evolution(run)
     start = evolution.status(evolution.progress.generation, 0, 0)
     config = run.config
@@ -121,8 +167,7 @@ def _drive(run: RunDir, network: Network) -> None:
             f"budget {' or '.join(budget)}, from generation {start.generation + 1}, "
             f"{network.agents} local agents, listening on {', '.join(_endpoints(network))}"
         )
-        agents = LocalAgents(network.agents, network.connect, run.path / "agents", pace=network.agent_pace)
-        evaluator = ZenohEvaluator(network.settings, agents, lease_s=network.lease_s)
+        evaluator = ZenohEvaluator(station, agents, lease_s=network.lease_s)
         hooks = [RunLog(run), DisplayHooks(display), EventPublisher(evaluator)]
         try:
             summary = evolution.run(evaluator, hooks)
@@ -198,9 +243,17 @@ def evolve(
     agent_pace: float = typer.Option(
         0.0, min=0.0, help="Local agents walk at most this many times faster than real time (0: unpaced)."
     ),
+    robot_wait_s: float = typer.Option(WAIT_S, min=0.1, help=ROBOT_WAIT_HELP),
 ) -> None:
     """Evolve gaits from the default gait, with local agents unless --agents 0, into a new run directory."""
     path = run_dir or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
+    budget = {"generations": generations if generations or evaluations else 24, "evaluations": evaluations}
+    choices = {
+        "reevaluate": reevaluate,
+        "fitness": fitness,
+        "course_m": course_m,
+        "time_limit_s": time_limit_s,
+    }
     try:
         network = _network(listen, zenoh_config, agents, lease_s, agent_pace)
         options = parse_options(strategy_option or [])
@@ -208,30 +261,41 @@ def evolve(
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
             options["population"] = population
-        config = new_config(
-            _run_id(path.name),
-            seed,
-            strategy,
-            options,
-            generations=generations if generations or evaluations else 24,
-            evaluations=evaluations,
-            reevaluate=reevaluate,
-            gait_kind=gait,
-            fitness=fitness,
-            course_m=course_m,
-            time_limit_s=time_limit_s,
-            hopeless_cut=hopeless_cut,
-            robot=robot,
-            lease_s=lease_s,
-            agents=agents,
-            agent_pace=agent_pace,
-            listen=listen or ([] if zenoh_config else [DEFAULT_ENDPOINT]),
-            zenoh_config=None if zenoh_config is None else str(zenoh_config),
-        )
-        run = RunDir.create(path, config)
+        check_choices(strategy, options, **choices, **budget)  # before agents are asked
+        name = robot_name(robot)
     except (ValueError, link.LinkError) as exc:  # ProtocolError included
         raise _fail(exc) from None
-    _drive(run, network)
+    try:
+        with _session(network, path.with_name(f".{path.name}.agents"), name.profile_dir) as (station, local):
+            spec = _ask_robot(station, local, name.name, robot_wait_s)
+            try:
+                config = new_config(
+                    _run_id(path.name),
+                    seed,
+                    strategy,
+                    options,
+                    robot=spec,
+                    robots_dir=name.profile_dir,
+                    gait_kind=gait,
+                    hopeless_cut=hopeless_cut,
+                    **choices,
+                    **budget,
+                    lease_s=lease_s,
+                    agents=agents,
+                    agent_pace=agent_pace,
+                    listen=listen or ([] if zenoh_config else [DEFAULT_ENDPOINT]),
+                    zenoh_config=None if zenoh_config is None else str(zenoh_config),
+                )
+                run = RunDir.create(path, config)
+            except ValueError as exc:  # ProtocolError included
+                raise _fail(exc) from None
+            local.move_logs(run.path / "agents")
+            _drive(run, network, station, local)
+    except KeyboardInterrupt:
+        err.print("stopped before the run started", highlight=False)
+        raise typer.Exit(130) from None
+    except (link.LinkError, FileNotFoundError, NoRobotSpec) as exc:
+        raise _fail(exc, 1) from None
 
 
 @app.command()
@@ -270,7 +334,14 @@ def resume(
         )
     except (ValueError, KeyError, link.LinkError) as exc:
         raise _fail(f"cannot resume {run_dir}: {exc}") from None
-    _drive(run, network)
+    try:
+        with _session(network, run.path / "agents", config.get("robots_dir")) as (station, local):
+            _drive(run, network, station, local)
+    except KeyboardInterrupt:
+        err.print(f"stopped; the run is resumable: basestation resume {run.path}", highlight=False)
+        raise typer.Exit(130) from None
+    except (link.LinkError, FileNotFoundError) as exc:
+        raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
 
 
 @app.command()

@@ -7,7 +7,8 @@ way is told to ``emit(kind, payload)``: ("candidate", Candidate) when one is han
 once one is recorded, ("log", str) for the run's log; the loop passes them on to its hooks.
 
 - ``ZenohEvaluator``: robot agents over Zenoh: flow control's Dispatcher (leases, re-dispatch, rejections,
-  group commit) on a StationLink, with the local robot-agent processes of this session.
+  group commit) served on the session's run keys (a StationLink), with the local robot-agent processes of
+  this session (started by whoever opened the session, or by start()).
 - ``PoolEvaluator``: an ``evaluate(Candidate) -> Result | ErrorReport`` callable in this process
   (``workers=1``) or in a process pool of ``workers``; for benchmarks and tests. No leases: a candidate is
   walked once.
@@ -24,10 +25,9 @@ from typing import Any
 
 from basestation.flow_control import Dispatcher, Pending, Stats, outcome_record
 from basestation.hooks import Hooks
-from basestation.link import StationLink
+from basestation.link import StationLink, StationSession
 from basestation.local_agents import LocalAgents
 from protocol import Candidate, ErrorReport, Result
-from protocol.transport import ZenohSettings
 
 Record = Callable[[list[dict[str, Any]]], None]  # stores outcome records durably (all or raise)
 Emit = Callable[[str, Any], None]  # ("candidate", Candidate) | ("result", Result) | ("log", str)
@@ -77,17 +77,18 @@ class Evaluator(ABC):
 
 
 class ZenohEvaluator(Evaluator):
-    """Robot agents over Zenoh: the Dispatcher served on a StationLink, with local agents (may be none)."""
+    """Robot agents over Zenoh: the Dispatcher served on an open session, with local agents (may be none;
+    stopped by close()). The session stays open for its owner to close."""
 
     def __init__(
         self,
-        settings: ZenohSettings,
+        station: StationSession,
         agents: LocalAgents | None = None,
         *,
         lease_s: float = DEFAULT_LEASE_S,
         retry_after_s: float = 0.005,
     ) -> None:
-        self.settings, self.agents = settings, agents
+        self.station, self.agents = station, agents
         self.lease_s, self.retry_after_s = float(lease_s), float(retry_after_s)
         self.dispatcher: Dispatcher | None = None
         self.link: StationLink | None = None
@@ -102,7 +103,7 @@ class ZenohEvaluator(Evaluator):
             lease_s=self.lease_s,
             retry_after_s=self.retry_after_s,
         )
-        self.link = StationLink(self.dispatcher, self.settings)
+        self.link = self.station.serve(self.dispatcher)
         if self.agents is not None:
             self.agents.start()
         count = len(self.agents.ids) if self.agents is not None else 0

@@ -1,9 +1,14 @@
-"""The dispatcher on the network: the run's two queryables, the agents' liveliness and the event publishers.
+"""The base station on the network: its Zenoh session, the agents' robot specs, and a run's dispatcher served
+on the run's two queryables, the agents' liveliness and the event publishers.
 
-The only module of the base station that imports zenoh. Work callbacks decode, ask the Dispatcher and reply
-at once when there is work (queries are always dropped, via ``with query``); a request with nothing to hand
-out yet is parked on one of PARK_THREADS threads, where it waits up to PARK_S for work (Dispatcher's long
-poll), well inside the agents' get() timeout. Events are published from the main loop with congestion
+The only module of the base station that imports zenoh. ``StationSession`` is the session of one
+`basestation evolve` or `resume`: opened before local agents start, it asks agents about a robot
+(``robot_answers``) before the run directory exists, then serves the run (``serve``: a StationLink).
+
+Work callbacks decode, ask the Dispatcher and reply at once when there is work (queries are always
+dropped, via ``with query``); a request with nothing to hand out yet is parked on one of PARK_THREADS
+threads, where it waits up to PARK_S for work (Dispatcher's long poll), well inside the agents' get()
+timeout. Events are published from the main loop with congestion
 control "block", so no callback ever waits on the network.
 
 Submissions are judged in their callback and, once accepted, answered later by the dispatcher's committer
@@ -28,10 +33,13 @@ from protocol import (
     Candidate,
     Idle,
     ProtocolError,
+    RobotSpec,
     agent_id_from_token_key,
+    decode,
     encode,
     event_key,
     result_key,
+    robot_key,
     work_key,
 )
 from protocol.transport import ZenohSettings
@@ -59,18 +67,52 @@ def _payload(query: zenoh.Query) -> bytes:
     return query.payload.to_bytes() if query.payload is not None else b""
 
 
-class StationLink:
-    """Opens the base station's session and serves one Dispatcher on its run's keys; close() when done."""
+RobotAnswer = tuple[str, RobotSpec | str]  # (who answered, their spec or why it is not one)
 
-    def __init__(self, dispatcher: Dispatcher, settings: ZenohSettings) -> None:
-        self.dispatcher = dispatcher
-        run_id = dispatcher.run_id
-        self._work_key, self._result_key = work_key(run_id), result_key(run_id)
-        self._event_keys = {kind: event_key(run_id, kind) for kind in ("candidate", "result")}
+
+class StationSession:
+    """The base station's Zenoh session (LinkError if it cannot be opened); close() when done."""
+
+    def __init__(self, settings: ZenohSettings) -> None:
         try:
             self.session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
             raise LinkError(f"cannot open the Zenoh session: {exc}") from None
+
+    def robot_answers(self, robot: str, timeout_s: float) -> list[RobotAnswer]:
+        """The agents' answers to a get() on robot_key(robot) within timeout_s, in arrival order: each
+        replier's id with its RobotSpec, or the reason its reply is none (an error reply, a bad message)."""
+        answers: list[RobotAnswer] = []
+        for reply in self.session.get(robot_key(robot), timeout=timeout_s):
+            who = f"agent {reply.replier_id}" if reply.replier_id is not None else "an agent"
+            if reply.ok is None:
+                answers.append((who, f"error reply: {reply.err.payload.to_string()[:200]}"))
+                continue
+            try:
+                spec = decode(reply.ok.payload.to_bytes(), RobotSpec)
+            except ProtocolError as exc:
+                answers.append((who, str(exc)))
+                continue
+            assert isinstance(spec, RobotSpec)
+            answers.append((who, spec))
+        return answers
+
+    def serve(self, dispatcher: Dispatcher) -> StationLink:
+        """The dispatcher on its run's keys (LinkError if they cannot be declared)."""
+        return StationLink(dispatcher, self.session)
+
+    def close(self) -> None:
+        self.session.close()
+
+
+class StationLink:
+    """Serves one Dispatcher on its run's keys of an open session; close() when done (the session stays)."""
+
+    def __init__(self, dispatcher: Dispatcher, session: zenoh.Session) -> None:
+        self.dispatcher, self.session = dispatcher, session
+        run_id = dispatcher.run_id
+        self._work_key, self._result_key = work_key(run_id), result_key(run_id)
+        self._event_keys = {kind: event_key(run_id, kind) for kind in ("candidate", "result")}
         self._parked = ThreadPoolExecutor(PARK_THREADS, thread_name_prefix="park")
         try:
             self._declared = [
@@ -84,7 +126,6 @@ class StationLink:
             }
         except zenoh.ZError as exc:
             self._parked.shutdown()
-            self.session.close()
             raise LinkError(f"cannot declare the base station's keys: {exc}") from None
 
     def _on_work(self, query: zenoh.Query) -> None:
@@ -147,7 +188,8 @@ class StationLink:
         self._publishers[kind].put(encode(message))
 
     def close(self) -> None:
-        """Undeclare everything and close the session (an open session with callbacks hangs the exit)."""
+        """Undeclare everything (an open session with callbacks hangs the exit; the session's owner closes
+        it)."""
         for publisher in self._publishers.values():
             publisher.undeclare()
         self.dispatcher.stop_waiting()
@@ -155,4 +197,3 @@ class StationLink:
             entity.undeclare()
         self._parked.shutdown(wait=True)  # answer the parked work requests (Idle, or done)
         self.dispatcher.close()  # write and answer the submissions already taken
-        self.session.close()

@@ -15,6 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+SEARCH_ENV = "GAITEVO_ROBOTS"  # where agents look robot profile names up (docs/robot_profiles.md)
+
 
 def robot_agent_command() -> str:
     """The robot-agent executable: next to this Python, else on PATH; FileNotFoundError if neither."""
@@ -31,22 +33,35 @@ def robot_agent_command() -> str:
 
 
 class LocalAgents:
-    """``count`` agents connecting to ``connect``, each logging to ``log_dir/<agent_id>.log``."""
+    """``count`` agents connecting to ``connect``, each logging to ``log_dir/<agent_id>.log``; with
+    ``robots_dir`` (a profile's directory) they look robot names up there first."""
 
     def __init__(
-        self, count: int, connect: str, log_dir: Path, *, pace: float = 0.0, prefix: str = ""
+        self,
+        count: int,
+        connect: str,
+        log_dir: Path,
+        *,
+        pace: float = 0.0,
+        prefix: str = "",
+        robots_dir: str | None = None,
     ) -> None:
         self.connect, self.log_dir, self.pace = connect, Path(log_dir), float(pace)
+        self.robots_dir = robots_dir
         tag = prefix or f"local-{os.getpid()}"
         self.ids = [f"{tag}-{k}" for k in range(count)]
         self._procs: dict[str, subprocess.Popen[bytes]] = {}
         self._reported: set[str] = set()
 
     def start(self) -> None:
-        """Start every agent (FileNotFoundError if robot-agent is missing)."""
-        if not self.ids:
+        """Start every agent, once (FileNotFoundError if robot-agent is missing)."""
+        if not self.ids or self._procs:
             return
         command = robot_agent_command()
+        env = dict(os.environ)
+        if self.robots_dir:
+            search = [self.robots_dir, *filter(None, env.get(SEARCH_ENV, "").split(os.pathsep))]
+            env[SEARCH_ENV] = os.pathsep.join(search)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         for agent_id in self.ids:
             argv = [
@@ -67,8 +82,16 @@ class LocalAgents:
                     stdin=subprocess.DEVNULL,
                     stdout=log,
                     stderr=subprocess.STDOUT,
+                    env=env,
                     start_new_session=True,
                 )
+
+    def move_logs(self, log_dir: Path) -> None:
+        """Move the agents' logs to log_dir (a new directory; they keep writing to them)."""
+        log_dir = Path(log_dir)
+        if self.log_dir.is_dir():
+            self.log_dir.rename(log_dir)
+        self.log_dir = log_dir
 
     @property
     def pids(self) -> dict[str, int]:

@@ -1,69 +1,86 @@
-"""Which robot a run evolves gaits for, and that robot's gait space.
+"""Which robot a run evolves gaits for: the robot ``--robot`` names, and its RobotSpec from the agents.
 
-The robots of protocol's table (protocol.ROBOTS: the ERS-7, the biped) walk protocol's gait spaces, and
-the table gives their gait kinds, fitnesses, course and time limit. For any other robot (a profile) the
-agents' side knows the space: ``robot-agent gait-space`` reads the robot's profile and model (bounds scaled
-to its size, docs/robot_profiles.md), and the base station asks it once, when the run is created; the
-run's config.json keeps the space, so a resumed run and the results need no agent. The base station still
-imports nothing of the simulation: it runs a command, as it does to start local agents.
+The base station knows no robot of its own and runs no simulator: it asks the agents that walk the robot
+(a get() on ``robot_key(name)``, PROTOCOL.md) and takes the first valid RobotSpec of that name. Agents
+that describe the robot differently, answer for another robot or send a bad reply are logged and ignored.
+The run's config.json keeps the spec, so a resumed run and its report need no agent.
+
+``--robot`` is a name the agents know (the built-in ERS-7 and biped, a profile on their search path) or a
+profile's path: then the robot's name is the file's stem and local agents get its directory.
 """
 
 from __future__ import annotations
 
-import json
-import subprocess
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from basestation.local_agents import robot_agent_command
-from protocol import ROBOTS, GaitSpace, ProtocolError, Robot, gait_space
+from protocol import RobotSpec, check_id
 
-DEFAULT_ROBOT = "ers7"
-SEARCH_ENV = "GAITEVO_ROBOTS"  # where agents look profile names up (sim_field.profile)
-TIMEOUT_S = 60.0
+ASK_EVERY_S = 1.0  # one get() per second while waiting (its timeout too)
+WAIT_S = 60.0  # how long `basestation evolve` waits for an agent that walks the robot, by default
+
+Answers = Callable[[float], list[tuple[str, RobotSpec | str]]]  # timeout s -> (who, spec or reason)
+
+
+class NoRobotSpec(RuntimeError):
+    """No agent described the robot in time (or the local agents that could have are gone)."""
 
 
 @dataclass(frozen=True)
-class RobotChoice:
-    """A run's robot: the name agents are sent, its gait space, what it can measure its speed by (the
-    default first), its entry in protocol's table (None for a profile: the trial defaults are the
-    ERS-7's), and the profile's directory (for local agents' $GAITEVO_ROBOTS) when it was given as a
-    path."""
+class RobotName:
+    """The robot --robot names: its name for agents, and (a profile given as a path) the profile's
+    directory, for local agents' $GAITEVO_ROBOTS."""
 
     name: str
-    space: GaitSpace
-    fitnesses: tuple[str, ...]
-    info: Robot | None = None
     profile_dir: str | None = None
 
 
-def choose_robot(robot: str, kind: str | None = None) -> RobotChoice:
-    """The robot of ``--robot`` (a name or a profile path) with its ``kind`` gait space (default the
-    robot's first kind); ValueError (with the agent's message) if the robot or the kind is unknown, the
-    robot does not walk the kind, or robot-agent cannot be run."""
-    if robot in ROBOTS:
-        info = ROBOTS[robot]
-        space = gait_space(kind or info.default_gait)
-        if space.kind not in info.gait_kinds:
-            walks = ", ".join(info.gait_kinds)
-            raise ValueError(f"robot {robot!r} walks gait kinds {walks}, got {space.kind!r}")
-        return RobotChoice(robot, space, info.fitnesses, info)
-    try:
-        command = [robot_agent_command(), "gait-space", "--robot", robot, *(["--gait", kind] if kind else [])]
-        done = subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
-    except (FileNotFoundError, subprocess.TimeoutExpired) as exc:
-        raise ValueError(f"cannot ask robot-agent for robot {robot!r}'s gait space: {exc}") from None
-    if done.returncode != 0:
-        message = " ".join(done.stderr.split()).removeprefix("error: ")
-        raise ValueError(message or f"robot-agent gait-space failed with exit code {done.returncode}")
-    try:
-        answer = json.loads(done.stdout)
-        space = GaitSpace.from_dict(answer["gait_space"])
-        name, profile = str(answer["robot"]), Path(answer["profile"])
-        fitnesses = tuple(map(str, answer["fitnesses"]))
-        if not fitnesses:
-            raise ValueError("no fitness")
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError, ProtocolError) as exc:
-        raise ValueError(f"robot-agent gait-space gave an unreadable answer: {exc}") from None
-    from_path = robot.endswith(".toml") or "/" in robot
-    return RobotChoice(name, space, fitnesses, profile_dir=str(profile.parent) if from_path else None)
+def robot_name(robot: str) -> RobotName:
+    """The name (or profile path) of --robot; ValueError for a path that is no file or a bad name."""
+    if robot.endswith(".toml") or "/" in robot:
+        path = Path(robot)
+        if not path.is_file():
+            raise ValueError(f"robot profile {robot!r} does not exist")
+        name = check_id(f"the robot's name (the stem of {robot!r})", path.stem)
+        return RobotName(name, str(path.resolve().parent))
+    return RobotName(check_id("--robot", robot))
+
+
+def wait_for_spec(
+    answers: Answers,
+    name: str,
+    timeout_s: float,
+    log: Callable[[str], None],
+    *,
+    gone: Callable[[], str | None] = lambda: None,
+) -> RobotSpec:
+    """The first valid RobotSpec named ``name`` among the agents' answers, asking every ASK_EVERY_S for
+    up to timeout_s; the other answers of that round that disagree are logged. NoRobotSpec after the
+    timeout, or as soon as ``gone()`` gives a reason to stop waiting (e.g. every local agent exited)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        started = time.monotonic()
+        chosen: tuple[str, RobotSpec] | None = None
+        for who, answer in answers(max(0.1, min(ASK_EVERY_S, deadline - started))):
+            if isinstance(answer, str):
+                log(f"{who} sent a bad description of robot {name!r} (ignored): {answer}")
+            elif answer.name != name:
+                log(f"{who} described robot {answer.name!r} when asked for {name!r} (ignored)")
+            elif chosen is None:
+                chosen = (who, answer)
+            elif answer.to_map() != chosen[1].to_map():
+                log(f"{who} describes robot {name!r} differently from {chosen[0]}; using {chosen[0]}'s")
+        if chosen is not None:
+            return chosen[1]
+        reason = gone()
+        if reason is not None:
+            raise NoRobotSpec(f"no agent described robot {name!r}: {reason}")
+        if time.monotonic() >= deadline:
+            raise NoRobotSpec(
+                f"no agent that walks robot {name!r} answered within {timeout_s:g} s: check the name "
+                "(agents find a profile name on their search path; or give the profile's path), or start "
+                "an agent that walks it (robot-agent run --connect ...)"
+            )
+        time.sleep(max(0.0, started + ASK_EVERY_S - time.monotonic()))

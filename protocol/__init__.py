@@ -44,7 +44,6 @@ from protocol.messages import (
     TrialSettings,
     WorkRequest,
 )
-from protocol.robots import ROBOTS, Robot, robot
 
 __all__ = [
     "ACK_STATUSES",
@@ -66,7 +65,6 @@ __all__ = [
     "MAX_MESSAGE_BYTES",
     "MESSAGE_TYPES",
     "PROTOCOL_VERSION",
-    "ROBOTS",
     "VISION_CAMERA_HZ",
     "Ack",
     "Announce",
@@ -79,7 +77,6 @@ __all__ = [
     "Parameter",
     "ProtocolError",
     "Result",
-    "Robot",
     "RobotSpec",
     "TrialSettings",
     "WorkRequest",
@@ -92,7 +89,6 @@ __all__ = [
     "event_key",
     "gait_space",
     "result_key",
-    "robot",
     "robot_from_key",
     "robot_key",
     "run_id_from_key",

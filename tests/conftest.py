@@ -16,6 +16,7 @@ from typing import Any, TypeVar
 import pytest
 
 BIN = Path(sys.executable).parent
+ROBOT_SPECS = Path(__file__).with_name("robot_specs.py")
 T = TypeVar("T")
 # `basestation evolve` options of a small run that waits for agents started by the test (4 + 2 candidates,
 # ground-truth trials: the tests using it are about messages and flow, not vision)
@@ -83,6 +84,15 @@ class Processes:
 
     def agent(self, agent_id: str, *args: str) -> subprocess.Popen[bytes]:
         return self.start(agent_id, "robot-agent", "run", "--connect", self.endpoint, "--id", agent_id, *args)
+
+    def robot_specs(
+        self, *robots: str, endpoint: str | None = None, config: Path | None = None, cwd: Path | None = None
+    ) -> subprocess.Popen[bytes]:
+        """A stand-in agent that only describes robots (tests/robot_specs.py: default ers7 and biped), so
+        that a base station waiting for remote agents starts its run before any of them."""
+        options = ["--zenoh-config", str(config)] if config else []
+        where = endpoint or self.endpoint
+        return self.start("specs", sys.executable, str(ROBOT_SPECS), where, *options, *robots, cwd=cwd)
 
     def log(self, name: str) -> str:
         path = self.tmp_path / f"{name}.log"

@@ -89,10 +89,11 @@ def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(t
     assert json.loads(replay.stdout)["true_speed_m_s"] > 0.1
 
 
-def test_a_run_on_its_vision_is_refused_at_the_door(tmp_path):
+def test_a_run_on_its_vision_is_refused_at_the_door(tmp_path, procs):
+    procs.robot_specs(str(BIGDOG))  # an agent describes it
     run_dir = tmp_path / "run"
     argv = ["--robot", str(BIGDOG), "--fitness", "vision", "--agents", "0", "--run-dir", str(run_dir)]
-    result = CliRunner().invoke(app, ["evolve", *argv])
+    result = CliRunner().invoke(app, ["evolve", *argv, "--listen", procs.endpoint])
     assert result.exit_code == 2, result.output
     assert "robot 'bigdog' measures fitness true, got 'vision'" in " ".join(result.output.split())
     assert not run_dir.exists()

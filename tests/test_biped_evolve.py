@@ -1,5 +1,6 @@
 """`--robot biped` end to end: the base station evolves biped gains with real agents over Zenoh, and bad
-robot options are refused before any run directory exists."""
+robot options are refused (once an agent described the robot) before any run directory exists. A robot no
+agent walks: tests/test_cli_evolve.py."""
 
 import json
 import subprocess
@@ -17,15 +18,16 @@ runner = CliRunner()
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--robot", "hexapod"], "unknown robot 'hexapod': no hexapod.toml in"),
         (["--robot", "biped", "--gait", "cpg"], "robot 'biped' walks gait kinds biped, got 'cpg'"),
         (["--robot", "biped", "--fitness", "vision"], "robot 'biped' measures fitness true, got 'vision'"),
         (["--gait", "biped"], "robot 'ers7' walks gait kinds locus, cpg, got 'biped'"),
     ],
 )
-def test_bad_robot_options_exit_2_with_a_message(tmp_path, args, message):
+def test_bad_robot_options_exit_2_with_a_message(tmp_path, procs, args, message):
+    procs.robot_specs()
     run_dir = tmp_path / "run"
-    result = runner.invoke(app, ["evolve", *args, "--run-dir", str(run_dir), "--agents", "0"])
+    argv = ["evolve", *args, "--run-dir", str(run_dir), "--agents", "0", "--listen", procs.endpoint]
+    result = runner.invoke(app, argv)
     assert result.exit_code == 2, result.output
     assert message in " ".join(result.output.split())
     assert not run_dir.exists()

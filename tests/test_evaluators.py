@@ -12,8 +12,19 @@ from basestation.evolution import Evolution
 from basestation.hooks import Hooks, RunLog
 from basestation.run_config import new_config
 from basestation.run_dir import RunDir
-from protocol import LOCUS, Candidate, ErrorReport, GaitFile, Result
+from protocol import LOCUS, Candidate, ErrorReport, GaitFile, Result, RobotSpec
 
+ANALYTIC = RobotSpec(
+    name="analytic",
+    gait_spaces=(LOCUS,),
+    fitnesses=("true",),
+    course="distance",
+    course_m=1.0,
+    vision_course_m=1.0,
+    time_limit_s=12.0,
+    ramp_s=1.0,
+    doc="a made-up robot whose walks are a formula (analytic_walk)",
+)
 TARGET = LOCUS.lows + 0.7 * (LOCUS.highs - LOCUS.lows)
 
 
@@ -75,10 +86,11 @@ class Counting(Hooks):
 
 
 def new_run(path, strategy="ga", evaluations=40, **options) -> RunDir:
+    options = {"population": 6, **options}
     config = new_config(
-        path.name, 3, strategy, {"population": 6, **options}, evaluations=evaluations, generations=None
+        path.name, 3, strategy, options, robot=ANALYTIC, evaluations=evaluations, generations=None
     )
-    return RunDir.create(path, {**config, "trial": {**config["trial"], "fitness": "true", "camera_hz": 0.0}})
+    return RunDir.create(path, config)
 
 
 def walked(run: RunDir) -> list[tuple]:

@@ -280,6 +280,7 @@ def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harm
     run_dir = tmp_path / RUN_ID
     args = [*SMALL_REMOTE_RUN, "--lease-s", "300"]
     station = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
+    procs.robot_specs()  # describes the robot, so that the run starts before the worker comes
     settings_ = agent_settings([procs.endpoint])
     settings_.inserts["connect/timeout_ms"] = 10_000
     with zenoh.open(zenoh_config(settings_)) as session:

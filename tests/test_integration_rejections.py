@@ -85,6 +85,7 @@ def test_bad_messages_are_rejected_counted_and_the_run_goes_on(tmp_path, procs):
     run_dir = tmp_path / RUN_ID
     args = [*SMALL_REMOTE_RUN, "--run-dir", str(run_dir)]
     station = procs.basestation("evolve", *args, "--listen", procs.endpoint)
+    procs.robot_specs()  # describes the robot, so that the run starts before the honest agent comes
     with open_session(procs.endpoint) as session:
         check_rejections_and_events(session, procs, station, run_dir)
 

@@ -9,7 +9,7 @@ import zenoh
 from test_flow_control import RUN, pending, request, result
 
 from basestation.flow_control import Dispatcher
-from basestation.link import PARK_S, StationLink
+from basestation.link import PARK_S, StationSession
 from protocol import Candidate, Idle, decode, result_key, work_key
 from protocol.transport import agent_settings, basestation_settings
 from robot_agent.agent import zenoh_config
@@ -21,12 +21,14 @@ def link_and_client():
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     dispatcher = Dispatcher(RUN, print)
-    link = StationLink(dispatcher, basestation_settings([f"tcp/127.0.0.1:{port}"]))
+    station = StationSession(basestation_settings([f"tcp/127.0.0.1:{port}"]))
+    link = station.serve(dispatcher)
     client = zenoh.open(zenoh_config(agent_settings([f"tcp/127.0.0.1:{port}"])))
     time.sleep(0.3)
     yield dispatcher, link, client
     client.close()
     link.close()
+    station.close()
 
 
 def ask(client, key: str, payload: bytes) -> tuple[zenoh.Reply, float]:

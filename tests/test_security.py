@@ -193,6 +193,9 @@ def test_an_agent_with_the_wrong_password_has_no_link_and_takes_no_work(
     wrong = variant(secrets, "agent-wrong.json5", "agent-usrpwd.json5", **{"change-me-agent": "guessed"})
     intruder = agent(procs, secrets, "intruder", wrong, endpoint)  # first in line, retrying for ever
     right = EXAMPLES / "agent-usrpwd.json5"
+    procs.robot_specs(
+        endpoint=endpoint, config=right, cwd=secrets
+    )  # an agent that only describes the robot: the run starts
     wait_until(lambda: (run_dir / "events.log").exists(), 15, "the base station's session")
     found = assert_linked(right, endpoint)  # the right password, from the same file: a link, an answer
     assert all(str(x.dst).startswith("tcp/") for x in found)
@@ -220,6 +223,9 @@ def test_mutual_tls_refuses_an_agent_without_a_client_certificate(secrets, procs
     rogue = variant(
         secrets, "agent-rogue.json5", "agent-mtls.json5", **{"certs/agent": "rogue/agent"}
     )  # a certificate signed by another authority
+    procs.robot_specs(
+        endpoint=endpoint, config=EXAMPLES / "agent-mtls.json5", cwd=secrets
+    )  # the run starts: see above
     wait_until(lambda: (run_dir / "events.log").exists(), 15, "the base station's session")
     assert_linked(EXAMPLES / "agent-mtls.json5", endpoint)
     assert_all_cut_off([no_cert, rogue], endpoint)
@@ -237,6 +243,9 @@ def test_with_access_control_an_agent_cannot_publish_events_or_pose_as_the_base_
     monkeypatch.chdir(secrets)
     endpoint, run_dir = f"tls/localhost:{procs.port}", tmp_path / RUN_ID
     proc = station(procs, secrets, "basestation-acl.json5", f"tls/127.0.0.1:{procs.port}", run_dir)
+    procs.robot_specs(
+        endpoint=endpoint, config=EXAMPLES / "agent-mtls.json5", cwd=secrets
+    )  # the run starts: see above
     wait_until(lambda: (run_dir / "events.log").exists(), 15, "the base station's session")
 
     seen, lock = [], threading.Lock()

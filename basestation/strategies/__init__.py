@@ -22,14 +22,23 @@ def _strategy_class(name: object) -> type[Strategy]:
         raise ValueError(f"unknown strategy {name!r}; known: {', '.join(STRATEGIES)}") from None
 
 
-def make_strategy(name: str, space: GaitSpace, seed: int, *, reevaluate: int = 0, **options: Any) -> Strategy:
-    """A new strategy by registry name, wrapped in Reevaluated when reevaluate > 0; ValueError for an
-    unknown name or option, or a bad option value."""
+def check_strategy(name: str, options: Mapping[str, Any], reevaluate: int = 0) -> type[Strategy]:
+    """The strategy class of a name, if it has these options and can be re-evaluated when asked to
+    (the checks that need no gait space); ValueError otherwise."""
     cls = _strategy_class(name)
     known = cls.default_options()
     unknown = sorted(set(options) - set(known))
     if unknown:
         raise ValueError(f"unknown option {unknown[0]!r} for strategy {name!r}; known: {', '.join(known)}")
+    if reevaluate and not cls.keeps_survivors:
+        raise ValueError(Reevaluated.refusal(name))
+    return cls
+
+
+def make_strategy(name: str, space: GaitSpace, seed: int, *, reevaluate: int = 0, **options: Any) -> Strategy:
+    """A new strategy by registry name, wrapped in Reevaluated when reevaluate > 0; ValueError for an
+    unknown name or option, or a bad option value."""
+    cls = check_strategy(name, options, reevaluate)
     strategy = cls(space, seed, **options)
     return Reevaluated(strategy, reevaluate) if reevaluate else strategy
 
@@ -54,6 +63,7 @@ __all__ = [
     "RandomSearch",
     "Reevaluated",
     "Strategy",
+    "check_strategy",
     "make_strategy",
     "parse_options",
     "strategy_from_state",

@@ -38,12 +38,15 @@ class Reevaluated(Strategy):
 
     def __init__(self, inner: Strategy, k: int) -> None:
         if not inner.keeps_survivors:
-            raise ValueError(
-                f"re-evaluation needs a strategy that keeps evaluated survivors (ga); {inner.name!r} has none"
-            )
+            raise ValueError(self.refusal(inner.name))
         super().__init__(inner.space, inner.seed)
         self.inner, self.k = inner, checks.integer("reevaluate", k, 1, 1000)
         self._measured: dict[tuple[float, ...], list[float]] = {}  # survivor -> each fitness measured
+
+    @staticmethod
+    def refusal(strategy: str) -> str:
+        """Why a strategy without survivors cannot be re-evaluated."""
+        return f"re-evaluation needs a strategy that keeps evaluated survivors (ga); {strategy!r} has none"
 
     @property
     def options(self) -> dict[str, Any]:
