@@ -3,13 +3,14 @@
 Usage: python benchmarks/cpg_evolution.py [--kind cpg|locus] [--seeds 1 2 3 4 5] [--generations 24]
        [--workers 2] [--target 0.43]
 
-Each seed runs ``basestation.strategies.make_strategy("ga", space, seed)`` against
-``robot_agent.trial.Trial`` with the settings of ``basestation evolve`` (1 m course, 12 s limit, 1 s ramp,
-no camera, true speed as the fitness, fitness bands of basestation.outcomes), in its own process. Prints
+Each seed runs `basestation evolve --gait KIND --fitness true --no-hopeless-cut --generations G --seed S`
+in its own process: the real loop (benchmarks/in_process.py: basestation.evolution with an in-process
+evaluator) with the robot's trial (1 m course, 12 s limit, 1 s ramp, no camera, true speed as the fitness)
+walked by robot_agent.simulation.evaluate, as an agent walks it. Prints
 per seed the best completed walk's true speed, the share of trials that completed the course, evaluations
 and wall time, and how many seeds reached the target. ``basestation evolve --gait KIND`` is the real
-thing (with hopeless cuts, which shorten trials that cannot survive selection; they did not change any
-best speed in our runs); this script is for quick comparisons of spaces.
+thing over Zenoh (by default with hopeless cuts, which shorten trials that cannot survive selection; they
+did not change any best speed in our runs); this script is for quick comparisons of spaces.
 """
 
 from __future__ import annotations
@@ -18,35 +19,23 @@ import argparse
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from basestation import outcomes
-from basestation.strategies import make_strategy
-from protocol import gait_space
-from robot_agent.trial import Trial, TrialConfig
+import in_process
 
-CONFIG = TrialConfig(course_m=1.0, time_limit_s=12.0, ramp_s=1.0, camera_hz=0.0, measure="true")
+from basestation import outcomes
 
 
 def evolve(kind: str, seed: int, generations: int) -> dict:
     """One seed's run: best completed true speed, its parameters, completed share, evaluations, wall s."""
     started = time.monotonic()
-    space = gait_space(kind)
-    strategy = make_strategy("ga", space, seed)
-    trial = Trial(CONFIG)
-    best, best_params, completed, evaluations = 0.0, None, 0, 0
-    for generation in range(generations):
-        vectors = strategy.ask()
-        fitnesses = []
-        for index, vector in enumerate(vectors):
-            params = space.from_vector(vector)
-            result = trial.run(params, seed=outcomes.trial_seed(seed, generation, index), kind=kind)
-            record = {"outcome": "result", **result.to_dict()}
-            fitnesses.append(outcomes.fitness(record))
-            evaluations += 1
-            if outcomes.is_walk(record) and result.cut_reason is None:
-                completed += 1
-                if result.true_speed_m_s > best:
-                    best, best_params = result.true_speed_m_s, params
-        strategy.tell(vectors, fitnesses)
+    records, _ = in_process.evolve(
+        "ga", {}, seed, gait_kind=kind, generations=generations, fitness="true", hopeless_cut=False
+    )
+    best, best_params, completed, evaluations = 0.0, None, 0, len(records)
+    for record in records:
+        if outcomes.is_walk(record) and record["cut_reason"] is None:
+            completed += 1
+            if record["true_speed_m_s"] > best:
+                best, best_params = record["true_speed_m_s"], record["params"]
     wall = time.monotonic() - started
     return {
         "seed": seed,

@@ -23,7 +23,6 @@ import numpy as np
 from learning_curves import TARGET_M_S, evolve
 
 from basestation import outcomes as oc
-from basestation.run_config import DEFAULT_TRIAL
 
 
 def best_so_far(records: list[dict]) -> np.ndarray:
@@ -39,12 +38,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 21)))
     parser.add_argument("--budget", type=int, default=125)
-    parser.add_argument("--course", type=float, default=DEFAULT_TRIAL["course_m"], help="m")
+    parser.add_argument("--course", type=float, help="m (default: the robot's, 1 m with ground truth)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--no-hopeless-cut", dest="cut", action="store_false")
     parser.add_argument("options", nargs="*", default=["{}", '{"mutant_gene_prob": 0.05}'])
     args = parser.parse_args()
-    print(f"GA, {args.budget} evaluations, course {args.course} m, seeds {args.seeds[0]}..{args.seeds[-1]}")
+    course = "the robot's course" if args.course is None else f"course {args.course} m"
+    print(f"GA, {args.budget} evaluations, {course}, seeds {args.seeds[0]}..{args.seeds[-1]}")
     with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         for text in args.options:
             options = json.loads(text)

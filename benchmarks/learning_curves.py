@@ -5,10 +5,10 @@ Usage: python benchmarks/learning_curves.py [--strategies ga cmaes kohl_stone ra
        [--out benchmarks/results/learning_curves]
 
 Each (strategy, seed) run evolves the locus gait of the quadruped from the default gait on a budget of
-evaluations, the way `basestation evolve --fitness true --evaluations N` does (same strategies, trial
-seeds, fitness bands, must_beat and truncation of the last generation), with ground-truth trials run in
-this process (robot_agent.trial.Trial, TrialConfig(measure="true", camera_hz=0), the run's course and time
-limit): it measures the algorithms, not the distribution. Runs go to a process pool (--workers).
+evaluations: it is `basestation evolve --fitness true --evaluations N` (the same loop, benchmarks/
+in_process.py: basestation.evolution with an in-process evaluator), with ground-truth trials walked in
+this process (robot_agent.simulation.evaluate, the trial an agent walks, safety check included): it
+measures the algorithms, not the distribution. Runs go to a process pool (--workers).
 
 The curve of a run is the best true speed of a completed walk (whole course, no fall) among its first e
 evaluations. Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every
@@ -24,17 +24,14 @@ import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import in_process
 import numpy as np
 
 from basestation import outcomes as oc
-from basestation.run_config import DEFAULT_TRIAL
-from basestation.strategies import STRATEGIES, make_strategy, parse_options
-from protocol import LOCUS
-from robot_agent.trial import Trial, TrialConfig
+from basestation.strategies import STRATEGIES, parse_options
 
 TARGET_M_S = 0.43
 MARKS = (100, 200, 300)
-_trials: dict[float, Trial] = {}  # per course, one set per worker process
 
 
 def evolve(
@@ -44,30 +41,21 @@ def evolve(
     budget: int,
     reevaluate: int,
     cut: bool,
-    course_m: float = DEFAULT_TRIAL["course_m"],
+    course_m: float | None = None,
 ) -> list[dict]:
-    """The records (speed, true speed, fell, cut reason, duration) of one run, in evaluation order."""
-    if course_m not in _trials:
-        config = {k: DEFAULT_TRIAL[k] for k in ("time_limit_s", "ramp_s")}
-        _trials[course_m] = Trial(TrialConfig(**config, course_m=course_m, camera_hz=0.0, measure="true"))
-    trial = _trials[course_m]
-    strategy = make_strategy(name, LOCUS, seed, reevaluate=reevaluate, **options)
-    records: list[dict] = []
-    generation = 0
-    while len(records) < budget and not strategy.stop():
-        vectors = strategy.ask()
-        must_beat = oc.must_beat_m_s(strategy.must_beat()) if cut else None
-        batch = vectors[: budget - len(records)]
-        for k, vector in enumerate(batch):
-            result = trial.run(
-                LOCUS.from_vector(vector), seed=oc.trial_seed(seed, generation, k), must_beat_m_s=must_beat
-            )
-            record = {"outcome": "result", **result.to_dict()}
-            del record["detail"], record["wall_s"]
-            records.append(record)
-        if len(batch) == len(vectors):
-            strategy.tell(vectors, [oc.fitness(r) for r in records[-len(vectors) :]])
-            generation += 1
+    """The records of one run (`basestation evolve --strategy NAME --seed SEED --evaluations BUDGET
+    --fitness true`; course_m None: the robot's), in evaluation order."""
+    records, _ = in_process.evolve(
+        name,
+        options,
+        seed,
+        evaluations=budget,
+        generations=None,
+        reevaluate=reevaluate,
+        hopeless_cut=cut,
+        fitness="true",
+        course_m=course_m,
+    )
     return records
 
 
@@ -78,7 +66,7 @@ def curve(records: list[dict], budget: int) -> np.ndarray:
     for e in range(budget):
         if e < len(records):
             r = records[e]
-            if not r["fell"] and r["cut_reason"] is None:
+            if oc.is_walk(r) and r["cut_reason"] is None:
                 best = r["true_speed_m_s"] if np.isnan(best) else max(best, r["true_speed_m_s"])
         out[e] = best
     return out

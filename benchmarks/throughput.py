@@ -8,11 +8,13 @@ For each population and agent count:
 - zenoh: a real `basestation evolve --agents A --strategy S --population P --evaluations E` run over
   loopback Zenoh with A local robot-agent processes, on the run's default fitness (the robot's vision, 2 m
   course: trials of about 0.4 s) or with --fitness true (ground truth, no camera, 1 m: about 0.06 s);
-- pool: the very same trials (each record's gait, trial seed and must_beat) walked by a multiprocessing
-  pool of A workers in one process tree, without Zenoh, generation by generation (a generation's trials
-  are all handed out, then all awaited, as the base station does), and also all at once (no generation
-  barriers: the ideal). Each worker does what an agent does for a candidate but the networking: the
-  agent's safety check of the planned joint targets (robot_agent.agent.unsafe_targets), then the trial.
+- pool: the same run (its config.json) again through the same loop (basestation.evolution) with an
+  in-process evaluator instead of Zenoh: basestation.evaluators.PoolEvaluator, a process pool of A
+  workers in one process tree, each walking robot_agent.simulation.evaluate (what an agent does for a
+  candidate but the networking: the safety check, then the trial), generation by generation (a
+  generation's trials are all handed out, then all awaited, as over Zenoh); the trials are the zenoh
+  run's, bit for bit ("same trials" checks it). Also the same trials all at once (no generation
+  barriers: the ideal). Every pool worker walks the default gait once before the clock starts.
 
 Rates are (n - 1) / (time of the last result - time of the first), so start-up (agents building their
 worlds) is left out on both sides; "steady" is the rate between the 10th and 90th percentile of the result
@@ -35,13 +37,14 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 
 BASESTATION = Path(sys.executable).parent / "basestation"
-_trial = None  # one per pool worker
+WALKED = ("candidate_id", "params", "seed", "must_beat_m_s", "speed_m_s", "true_speed_m_s", "cut_reason")
 
 
 def free_port() -> int:
@@ -86,7 +89,7 @@ def zenoh_run(agents: int, population: int, args: argparse.Namespace, root: Path
         time.sleep(0.05)
     if proc.wait() != 0:
         raise SystemExit(f"basestation exited {proc.returncode}: {proc.stderr.read()[-2000:]}")
-    records = [json.loads(line) for line in (run_dir / "results.jsonl").read_text().splitlines()]
+    records = read_records(run_dir)
     times = [datetime.fromisoformat(r["recorded_at"]).timestamp() for r in records]
     elapsed = max(times) - min(times)
     walking = sum(r["wall_s"] for r in records[1:])  # the first result's walk lies before the clock starts
@@ -100,42 +103,51 @@ def zenoh_run(agents: int, population: int, args: argparse.Namespace, root: Path
     }
 
 
-def walk(job: tuple) -> float:
-    """Pool worker: walk one recorded trial; the time it finished (s since the epoch)."""
-    global _trial
-    from protocol import TrialSettings
-    from robot_agent.agent import unsafe_targets
-    from robot_agent.trial import Trial, TrialConfig
+def candidate(config: dict, generation: int, candidate_id: str, params: dict, seed: int, must_beat):
+    from basestation.run_config import trial_settings
+    from protocol import Candidate
 
-    params, seed, must_beat, trial = job
-    if _trial is None:
-        config = TrialConfig(
-            course_m=trial["course_m"],
-            ramp_s=trial["ramp_s"],
-            time_limit_s=trial["time_limit_s"],
-            camera_hz=trial["camera_hz"],
-            measure=trial["fitness"],
-        )
-        _trial = Trial(config)
-    settings = TrialSettings(**{**trial, "seed": seed, "must_beat_m_s": must_beat})
-    if unsafe_targets("locus", params, settings) is None:
-        _trial.run(params, seed=seed, must_beat_m_s=must_beat)
-    return time.time()
+    trial = trial_settings(config, seed, must_beat)
+    kind = config["gait_kind"]
+    return Candidate(config["run_id"], generation, candidate_id, kind, params, trial, attempt=1, lease_s=30.0)
 
 
-def pool_runs(records: list[dict], trial: dict, workers: int) -> dict:
-    """The recorded trials walked by a pool: by generation (with barriers) and all at once."""
-    jobs = [(r["params"], r["seed"], r.get("must_beat_m_s"), trial) for r in records]
-    generations = sorted({r["generation"] for r in records})
-    out = {}
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
-        pool.map(walk, jobs[: 2 * workers])  # warm up: every worker builds its world
+def pool_runs(zenoh_dir: Path, workers: int) -> dict:
+    """The zenoh run's config evolved again by the loop with a pool evaluator (by generation), and its
+    trials walked all at once."""
+    from basestation.evaluators import PoolEvaluator
+    from basestation.evolution import Evolution
+    from basestation.run_config import run_space
+    from basestation.run_dir import RunDir
+    from robot_agent.simulation import evaluate
+
+    config = json.loads((zenoh_dir / "config.json").read_text())
+    warm_up = candidate(config, 0, "warm-up", run_space(config).defaults, 0, None)
+    run = RunDir.create(zenoh_dir.with_name(f"{zenoh_dir.name}-pool"), config)
+    Evolution(run).run(PoolEvaluator(evaluate, workers, warm_up=warm_up))
+    records = run.results().records
+    zenoh = {r["candidate_id"]: [r.get(k) for k in WALKED] for r in read_records(zenoh_dir)}
+    same = zenoh == {r["candidate_id"]: [r.get(k) for k in WALKED] for r in records}
+    times = [datetime.fromisoformat(r["recorded_at"]).timestamp() for r in records]
+    out = {"by_generation": rates(times), "same_trials": same}
+    jobs = [
+        candidate(config, r["generation"], r["candidate_id"], r["params"], r["seed"], r.get("must_beat_m_s"))
+        for r in records
+    ]
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=evaluate, initargs=(warm_up,)) as pool:
+        list(pool.map(evaluate, [warm_up] * workers))  # every worker started and warm
+        futures = [pool.submit(evaluate, job) for job in jobs]
         times = []
-        for g in generations:
-            times += pool.map(walk, [j for j, r in zip(jobs, records, strict=True) if r["generation"] == g])
-        out["by_generation"] = rates(times)
-        out["all_at_once"] = rates(list(pool.imap_unordered(walk, jobs)))
+        for future in as_completed(futures):
+            future.result()
+            times.append(time.time())
+        out["all_at_once"] = rates(times)
     return out
+
+
+def read_records(run_dir: Path) -> list[dict]:
+    return [json.loads(line) for line in (run_dir / "results.jsonl").read_text().splitlines()]
 
 
 def median_of(runs: list) -> dict | float:
@@ -164,8 +176,10 @@ def main() -> None:
                 for k in range(args.repeat):
                     root = Path(tmp) / str(k)
                     zenohs.append(zenoh_run(agents, population, args, root))
-                    config = json.loads((root / f"zenoh-a{agents}-p{population}" / "config.json").read_text())
-                    pools.append(pool_runs(zenohs[-1].pop("records"), config["trial"], agents))
+                    zenohs[-1].pop("records")
+                    pools.append(pool_runs(root / f"zenoh-a{agents}-p{population}", agents))
+                    if not pools[-1].pop("same_trials"):
+                        raise SystemExit("the pool run walked other trials than the zenoh run")
                 ratios = [z["rate"] / q["by_generation"]["rate"] for z, q in zip(zenohs, pools, strict=True)]
                 zenoh, pool = median_of(zenohs), median_of(pools)
                 row = {"population": population, "agents": agents, "zenoh": zenoh, "pool": pool}
