@@ -358,7 +358,7 @@ def report(run_dir: Path = typer.Argument(..., help="A finished or running run d
     out.print(generations_table(rows, title=f"Run {config.get('run_id', run.path.name)}"))
     generation = checkpoint.get("generation", 0)
     ids = {c["candidate_id"] for c in checkpoint.get("candidates", [])}
-    recorded = sum(1 for r in records if r["candidate_id"] in ids)
+    recorded = sum(1 for r in records if r.candidate_id in ids)
     generations, evaluations = config.get("generations"), config.get("evaluations")
     if (generations is not None and generation >= generations) or (
         evaluations is not None and len(records) >= evaluations

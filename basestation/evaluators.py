@@ -23,13 +23,14 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from typing import Any
 
-from basestation.flow_control import Dispatcher, Pending, Stats, outcome_record
+from basestation.flow_control import Dispatcher, Pending, Stats
 from basestation.hooks import Hooks
 from basestation.link import StationLink, StationSession
 from basestation.local_agents import LocalAgents
+from basestation.outcomes import Outcome
 from protocol import Candidate, ErrorReport, Result
 
-Record = Callable[[list[dict[str, Any]]], None]  # stores outcome records durably (all or raise)
+Record = Callable[[list[Outcome]], None]  # stores outcomes durably (all or raise)
 Emit = Callable[[str, Any], None]  # ("candidate", Candidate) | ("result", Result) | ("log", str)
 Evaluate = Callable[[Candidate], Result | ErrorReport]
 DEFAULT_LEASE_S = 30.0
@@ -47,7 +48,7 @@ class Evaluator(ABC):
         """Get ready to evaluate the run's candidates; a line for the run's log saying with what."""
 
     @abstractmethod
-    def add(self, items: Sequence[Pending], known: Mapping[str, Mapping[str, Any]]) -> None:
+    def add(self, items: Sequence[Pending], known: Mapping[str, Outcome]) -> None:
         """Evaluate these candidates; those in known (recorded before, by candidate id) are done."""
 
     @abstractmethod
@@ -60,8 +61,8 @@ class Evaluator(ABC):
         left to walk."""
 
     @abstractmethod
-    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
-        """The records of those of the candidates that have an outcome."""
+    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, Outcome]:
+        """The outcomes of those of the candidates that have one."""
 
     @abstractmethod
     def stats(self) -> Stats:
@@ -98,7 +99,7 @@ class ZenohEvaluator(Evaluator):
         self._emit = emit
         self.dispatcher = Dispatcher(
             run_id,
-            lambda one: record([dict(one)]),
+            lambda one: record([one]),
             record_many=record,
             lease_s=self.lease_s,
             retry_after_s=self.retry_after_s,
@@ -114,7 +115,7 @@ class ZenohEvaluator(Evaluator):
             raise RuntimeError("the evaluator is not started")
         return self.dispatcher
 
-    def add(self, items: Sequence[Pending], known: Mapping[str, Mapping[str, Any]]) -> None:
+    def add(self, items: Sequence[Pending], known: Mapping[str, Outcome]) -> None:
         self._running().add(items, known)
 
     def wait(self, timeout_s: float) -> bool:
@@ -137,7 +138,7 @@ class ZenohEvaluator(Evaluator):
             where = f"; see their logs in {self.agents.log_dir}"
             raise AgentsLost(f"every local agent exited{where}")
 
-    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
+    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, Outcome]:
         return self._running().outcomes(candidate_ids)
 
     def stats(self) -> Stats:
@@ -208,8 +209,7 @@ class PoolEvaluator(Evaluator):
         self._pool: ProcessPoolExecutor | None = None
         self._queued: list[Candidate] = []  # inline: not walked yet, in order
         self._running: dict[Future, Candidate] = {}
-        self._items: dict[str, Pending] = {}
-        self._records: dict[str, dict[str, Any]] = {}
+        self._records: dict[str, Outcome] = {}
         self._open = 0
         self.accepted = 0
 
@@ -221,22 +221,12 @@ class PoolEvaluator(Evaluator):
             self._pool = ProcessPoolExecutor(self.workers, mp_context=context, **warm)
         return f"session started: {self.workers} in-process evaluators"
 
-    def add(self, items: Sequence[Pending], known: Mapping[str, Mapping[str, Any]]) -> None:
+    def add(self, items: Sequence[Pending], known: Mapping[str, Outcome]) -> None:
         for item in items:
-            self._items[item.candidate_id] = item
             if item.candidate_id in known:
-                self._records[item.candidate_id] = dict(known[item.candidate_id])
+                self._records[item.candidate_id] = known[item.candidate_id]
                 continue
-            candidate = Candidate(
-                run_id=self._run_id,
-                generation=item.generation,
-                candidate_id=item.candidate_id,
-                gait_kind=item.gait_kind,
-                params=item.params,
-                trial=item.trial,
-                attempt=1,
-                lease_s=self.lease_s,
-            )
+            candidate = item.candidate(self._run_id, 1, self.lease_s)
             self._open += 1
             self._emit("candidate", candidate)
             if self._pool is None:
@@ -263,7 +253,7 @@ class PoolEvaluator(Evaluator):
                     f"evaluate({candidate.candidate_id}) returned the outcome of "
                     f"{outcome.run_id}/{outcome.candidate_id}"
                 )
-            records.append(outcome_record(self._items[candidate.candidate_id], outcome, candidate.attempt))
+            records.append(Outcome.of(candidate, outcome))
         if not records:
             return
         self._record(records)
@@ -283,7 +273,7 @@ class PoolEvaluator(Evaluator):
     def finish(self) -> None:
         """Nothing to tell: no agent is waiting for work."""
 
-    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
+    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, Outcome]:
         return {cid: self._records[cid] for cid in candidate_ids if cid in self._records}
 
     def stats(self) -> Stats:

@@ -35,6 +35,7 @@ from basestation.display import Status
 from basestation.evaluators import Evaluator
 from basestation.flow_control import Pending, Stats
 from basestation.hooks import Hooks
+from basestation.outcomes import Outcome
 from basestation.run_config import budget, hopeless_cut, run_space, trial_settings
 from basestation.run_dir import RunDir
 from basestation.strategies import Strategy, make_strategy, strategy_from_state
@@ -67,7 +68,7 @@ class Evolution:
         self._plotted_at = time.monotonic()
         self._by_params = {}
         for record in self.records:
-            self._by_params.setdefault(self._params_key(record["params"]), record)
+            self._by_params.setdefault(self._params_key(record.params), record)
         checkpoint = run.load_checkpoint()
         if checkpoint is None:
             self.strategy: Strategy = make_strategy(
@@ -111,9 +112,7 @@ class Evolution:
             while True:
                 vectors = self.strategy.ask()
                 items = self._items(vectors)
-                known = {
-                    r["candidate_id"]: r for r in self.records if r["generation"] == self.progress.generation
-                }
+                known = {r.candidate_id: r for r in self.records if r.generation == self.progress.generation}
                 self._check_resumed(items, known)
                 self._checkpoint(items)
                 if self.finished:
@@ -165,13 +164,13 @@ class Evolution:
             for k, vector in enumerate(vectors)
         ]
 
-    def _room(self, known: Mapping[str, Any]) -> int | None:
+    def _room(self, known: Mapping[str, Outcome]) -> int | None:
         """How many of this generation's candidates the evaluation budget allows (None: all of them)."""
         if self.budget is None:
             return None
         return self.budget - (len(self.records) - len(known))
 
-    def _check_resumed(self, items: list[Pending], known: Mapping[str, Mapping[str, Any]]) -> None:
+    def _check_resumed(self, items: list[Pending], known: Mapping[str, Outcome]) -> None:
         """On resume, the strategy must ask for the checkpoint's candidates again, and the recorded outcomes
         must be of those candidates; ValueError otherwise (a corrupt or foreign run directory)."""
         expected, self._checkpointed = self._checkpointed, None
@@ -185,14 +184,14 @@ class Evolution:
                 )
         by_id = {i.candidate_id: i for i in items}
         for cid, record in known.items():
-            if cid not in by_id or record["params"] != by_id[cid].params:
+            if cid not in by_id or record.params != by_id[cid].params:
                 raise ValueError(
                     f"results.jsonl has an outcome for {cid} that is not the checkpoint's candidate"
                 )
 
     def _wait(
-        self, evaluator: Evaluator, items: list[Pending], known: Mapping[str, Any]
-    ) -> dict[str, dict[str, Any]]:
+        self, evaluator: Evaluator, items: list[Pending], known: Mapping[str, Outcome]
+    ) -> dict[str, Outcome]:
         """Every candidate's outcome, once all have one; keeps the evaluator and the hooks going."""
         ids = [i.candidate_id for i in items]
         while not evaluator.wait(TICK_S):
@@ -205,23 +204,23 @@ class Evolution:
         return evaluator.outcomes(ids)
 
     def _record(
-        self, items: list[Pending], outcomes: Mapping[str, dict[str, Any]], known: Mapping[str, Any]
+        self, items: list[Pending], outcomes: Mapping[str, Outcome], known: Mapping[str, Outcome]
     ) -> None:
         """Add this session's new outcomes of the generation to the run's records."""
         for item in items:
             if item.candidate_id not in known:
                 record = outcomes[item.candidate_id]
                 self.records.append(record)
-                self._by_params.setdefault(self._params_key(record["params"]), record)
+                self._by_params.setdefault(self._params_key(record.params), record)
                 self._best = oc.best_walk([r for r in (self._best, record) if r is not None])
 
-    def _tell(self, vectors: list, items: list[Pending], outcomes: Mapping[str, dict[str, Any]]) -> None:
+    def _tell(self, vectors: list, items: list[Pending], outcomes: Mapping[str, Outcome]) -> None:
         row = self._row(items, outcomes)
-        self.strategy.tell(vectors, [oc.fitness(outcomes[i.candidate_id]) for i in items])
+        self.strategy.tell(vectors, [outcomes[i.candidate_id].fitness for i in items])
         self.progress.rows.append(row)
         self.progress.generation += 1
 
-    def _row(self, items: list[Pending], outcomes: Mapping[str, dict[str, Any]]) -> dict[str, Any]:
+    def _row(self, items: list[Pending], outcomes: Mapping[str, Outcome]) -> dict[str, Any]:
         """The generation's row over its outcomes and the survivors it was walked against."""
         batch = [outcomes[i.candidate_id] for i in items]
         return oc.generation_row(self.progress.generation, self._survivors() + batch, len(items))
@@ -230,7 +229,7 @@ class Evolution:
         """A record's parameters in space order, the key a member's vector.tolist() finds it by."""
         return tuple(params.get(name) for name in self.space.names)
 
-    def _survivors(self) -> list[dict[str, Any]]:
+    def _survivors(self) -> list[Outcome]:
         """First records of the members already evaluated (the GA's survivors), for the generation's row."""
         keys = [tuple(vector.tolist()) for vector, _ in self.strategy.survivors()]
         return [self._by_params[k] for k in keys if k in self._by_params]
@@ -283,9 +282,9 @@ class Evolution:
             "cut_reasons": oc.cut_reasons(self.records),
             "walking_time_s": round(oc.walking_time_s(self.records), 3),
             "initial_speed_m_s": oc.initial_speed(self.records),
-            "best_speed_m_s": None if best is None else best["speed_m_s"],
-            "best_true_speed_m_s": None if best is None else best["true_speed_m_s"],
-            "best_candidate_id": None if best is None else best["candidate_id"],
+            "best_speed_m_s": None if best is None else best.speed_m_s,
+            "best_true_speed_m_s": None if best is None else best.true_speed_m_s,
+            "best_candidate_id": None if best is None else best.candidate_id,
             "wall_time_s": round(counters["wall_time_s"], 3),
             "evaluations_per_s": round(oc.rate(accepted, time.monotonic() - self._session_start), 3),
             "redispatched": counters["redispatched"],
@@ -300,7 +299,8 @@ class Evolution:
         self.run_dir.write_summary(summary)
         best = self._best
         if best is not None:
-            self.run_dir.write_best_gait(self.space, best["params"], best["speed_m_s"])
+            trial = trial_settings(self.config, 0, None)  # what it was measured on (seed 0: a replay's)
+            self.run_dir.write_best_gait(self.space, best.params, best.speed_m_s, trial)
         if self.progress.rows:
             self.run_dir.write_generations_csv(self.progress.rows)
             if final or now - self._plotted_at >= PLOT_EVERY_S:
@@ -319,7 +319,7 @@ class Evolution:
             budget=self.budget,
             done=done,
             size=size,
-            best_speed_m_s=None if best is None else best["speed_m_s"],
+            best_speed_m_s=None if best is None else best.speed_m_s,
             mean_speed_m_s=rows[-1]["mean_speed_m_s"] if rows else None,
             agents_alive=stats.agents_alive,
             evaluations=len(self.records) + unrecorded,

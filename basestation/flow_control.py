@@ -1,7 +1,8 @@
 """Flow control: which agent walks which candidate, under which lease, and what becomes of what comes back.
 
 ``Dispatcher`` is the bookkeeping, a plain thread-safe class without Zenoh (unit-tested on its own);
-``ZenohLink`` puts it on the network. Policies:
+basestation.link's ``StationLink`` serves it on the network (basestation.evaluators.ZenohEvaluator ties
+them together). Policies:
 
 - Agents pull. A WorkRequest gets the first queued candidate the agent can run (gait kind and robot from its
   Announce; not one it refused before) under a lease of ``lease_s`` seconds, else Idle. A request from a
@@ -24,7 +25,8 @@
   else, and anything that does not decode, is rejected with its reason, counted and logged.
 - Error reports: ``unknown_gait_kind`` / ``unknown_robot`` depend on the agent, so the candidate is
   re-queued for other agents; any other code is recorded as the candidate's (worst-ranked) outcome.
-- An accepted outcome is recorded durably (the ``record`` callable, e.g. RunDir.append_result) before it
+- An accepted outcome (an Outcome, basestation.outcomes) is recorded durably (the ``record`` callable,
+  e.g. RunDir.append_result) before it
   is acknowledged, by group commit on one committer thread: outcomes that arrive while a write is under
   way queue up, and the next write takes them all, in one ``record_many(list)`` call (e.g.
   RunDir.append_results: one fsync) if given, else one ``record`` call each; the committer then answers
@@ -49,9 +51,9 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from typing import Any
 
+from basestation.outcomes import Outcome
 from protocol import (
     Ack,
     Announce,
@@ -88,6 +90,19 @@ class Pending:
     params: dict[str, float]
     trial: TrialSettings
 
+    def candidate(self, run_id: str, attempt: int, lease_s: float) -> Candidate:
+        """The Candidate message of one attempt of it, under a lease of lease_s seconds."""
+        return Candidate(
+            run_id=run_id,
+            generation=self.generation,
+            candidate_id=self.candidate_id,
+            gait_kind=self.gait_kind,
+            params=self.params,
+            trial=self.trial,
+            attempt=attempt,
+            lease_s=lease_s,
+        )
+
 
 @dataclass
 class _Entry:
@@ -95,7 +110,7 @@ class _Entry:
     dispatches: list[str] = field(default_factory=list)  # agent of attempt k at index k - 1
     holder: str | None = None
     deadline: float | None = None
-    record: dict[str, Any] | None = None
+    record: Outcome | None = None
     refused_by: set[str] = field(default_factory=set)
 
 
@@ -108,7 +123,7 @@ class _Commit:
 
     entry: _Entry
     outcome: Result | ErrorReport
-    record: dict[str, Any]
+    record: Outcome
     answer: Answer
 
 
@@ -125,43 +140,22 @@ class Stats:
     open: int  # candidates added without an outcome yet
 
 
-def outcome_record(item: Pending, outcome: Result | ErrorReport, attempt: int) -> dict[str, Any]:
-    """The results.jsonl line for an accepted outcome: the candidate, who walked it and what came back."""
-    record: dict[str, Any] = {
-        "candidate_id": item.candidate_id,
-        "generation": item.generation,
-        "attempt": attempt,
-        "agent_id": outcome.agent_id,
-        "gait_kind": item.gait_kind,
-        "params": dict(item.params),
-        "seed": item.trial.seed,
-        "must_beat_m_s": item.trial.must_beat_m_s,
-        "recorded_at": datetime.now(UTC).isoformat(timespec="milliseconds"),
-    }
-    if isinstance(outcome, Result):
-        record["outcome"] = "result"
-        for name in ("speed_m_s", "true_speed_m_s", "fell", "cut_reason", "duration_s", "wall_s"):
-            record[name] = getattr(outcome, name)
-    else:
-        record.update(outcome="error", error_code=outcome.code, error_message=outcome.message)
-    return record
-
-
 def _last_attempt(entry: _Entry, agent_id: str) -> int:
     """The latest attempt of the entry dispatched to the agent (1-based)."""
     return max(k for k, holder in enumerate(entry.dispatches, start=1) if holder == agent_id)
 
 
 class Dispatcher:
-    """Leases, queue and outcomes of one run. ``record(dict)`` must store an outcome durably or raise OSError
-    or ValueError; ``record_many(list of dicts)``, if given, stores several at once (all or raise)."""
+    """Leases, queue and outcomes of one run. ``record(Outcome)`` must store an outcome durably or raise
+    OSError or ValueError; ``record_many(list of Outcomes)``, if given, stores several at once (all or
+    raise)."""
 
     def __init__(
         self,
         run_id: str,
-        record: Callable[[dict[str, Any]], None],
+        record: Callable[[Outcome], None],
         *,
-        record_many: Callable[[list[dict[str, Any]]], None] | None = None,
+        record_many: Callable[[list[Outcome]], None] | None = None,
         lease_s: float = 30.0,
         retry_after_s: float = 0.05,
         clock: Callable[[], float] = time.monotonic,
@@ -191,14 +185,12 @@ class Dispatcher:
 
     # ----- the main loop's side
 
-    def add(self, items: Iterable[Pending], records: Mapping[str, Mapping[str, Any]] | None = None) -> None:
-        """Register candidates; those with a record (from results.jsonl) are done, the others are queued."""
+    def add(self, items: Iterable[Pending], records: Mapping[str, Outcome] | None = None) -> None:
+        """Register candidates; those with an outcome (from results.jsonl) are done, the others queued."""
         records = records or {}
         with self._lock:
             for item in items:
-                entry = _Entry(
-                    item, record=dict(records[item.candidate_id]) if item.candidate_id in records else None
-                )
+                entry = _Entry(item, record=records.get(item.candidate_id))
                 self._entries[item.candidate_id] = entry
                 if entry.record is None:
                     self._queue.append(item.candidate_id)
@@ -207,8 +199,8 @@ class Dispatcher:
                 self._all_recorded.notify_all()
             self._wake.notify_all()
 
-    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, dict[str, Any]]:
-        """The records of those of the given candidates that have one."""
+    def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, Outcome]:
+        """The outcomes of those of the given candidates that have one."""
         with self._lock:
             entries = [(cid, self._entries[cid].record) for cid in candidate_ids]
         return {cid: record for cid, record in entries if record is not None}
@@ -351,16 +343,7 @@ class Dispatcher:
         attempt = len(entry.dispatches)
         if attempt > 1:
             self.redispatched += 1
-        candidate = Candidate(
-            run_id=self.run_id,
-            generation=item.generation,
-            candidate_id=cid,
-            gait_kind=item.gait_kind,
-            params=item.params,
-            trial=item.trial,
-            attempt=attempt,
-            lease_s=self.lease_s,
-        )
+        candidate = item.candidate(self.run_id, attempt, self.lease_s)
         self._events.append(("candidate", candidate))
         return candidate
 
@@ -423,7 +406,8 @@ class Dispatcher:
         if self._closed:
             return Rejected("the base station is shutting down")
         attempt = outcome.attempt if isinstance(outcome, Result) else _last_attempt(entry, outcome.agent_id)
-        commit = _Commit(entry, outcome, outcome_record(entry.item, outcome, attempt), answer)
+        candidate = entry.item.candidate(self.run_id, attempt, self.lease_s)
+        commit = _Commit(entry, outcome, Outcome.of(candidate, outcome), answer)
         if self._committer is None:  # started on first use (it waits for this lock before it looks)
             committer = threading.Thread(target=self._commit_forever, name="committer", daemon=True)
             try:
@@ -465,7 +449,7 @@ class Dispatcher:
                 for line in failures:
                     self._log(line)
 
-    def _write(self, records: list[dict[str, Any]]) -> None:
+    def _write(self, records: list[Outcome]) -> None:
         if self._record_many is not None:
             self._record_many(records)
         else:
@@ -520,7 +504,7 @@ class Dispatcher:
         entry = self._entries[cid]
         rec = entry.record
         attempt = outcome.attempt if isinstance(outcome, Result) else None
-        if rec is not None and rec["agent_id"] == agent and attempt in (None, rec["attempt"]):
+        if rec is not None and rec.agent_id == agent and attempt in (None, rec.attempt):
             return Ack(candidate_id=cid, status="duplicate", reason="")
         if attempt is None:
             valid = agent in entry.dispatches
@@ -529,7 +513,7 @@ class Dispatcher:
         if not valid:
             return self._reject_ack(cid, f"{cid} attempt {attempt or '?'} was not dispatched to {agent}")
         if rec is not None:
-            reason = f"{cid} already has the outcome of attempt {rec['attempt']} by {rec['agent_id']}"
+            reason = f"{cid} already has the outcome of attempt {rec.attempt} by {rec.agent_id}"
             return Ack(candidate_id=cid, status="late", reason=reason)
         return None
 

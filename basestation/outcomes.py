@@ -1,4 +1,10 @@
-"""What the evolution makes of recorded outcomes: fitness, per-generation rows and the run's summary.
+"""A candidate's outcome (``Outcome``: the one shape of it on the base station) and what the evolution makes
+of outcomes: fitness, per-generation rows and the run's summary.
+
+An Outcome is built from the message an agent (or an in-process evaluator) returned, a Result or an
+ErrorReport, and the Candidate it answers (``Outcome.of``); it is what flow control records and what the
+evolution, the strategies' fitnesses and the report read. Its line in results.jsonl is the run
+directory's (basestation.run_dir documents and reads it).
 
 Fitness mapping (the one place it is defined). Legal speeds lie in [-10, 10] m/s, so the four bands below
 never overlap and each ranks strictly below the one before it:
@@ -22,10 +28,14 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable, Mapping
-from typing import Any
+from collections.abc import Iterable
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from typing import Literal
 
 import numpy as np
+
+from protocol import Candidate, ErrorReport, Result
 
 CUT_OFFSET = 25.0
 FAILED_OFFSET = 50.0
@@ -34,20 +44,84 @@ CUT_WALKS = ("hopeless", "time", "course")
 FAILED_CUTS = ("lost", "diverged")  # failed walks without a fall
 
 
-def is_walk(record: Mapping[str, Any]) -> bool:
-    """The record is a Result of a walk that did not fail (no fall, not lost, no diverged simulation)."""
-    failed = record.get("outcome") != "result" or record["fell"] or record["cut_reason"] in FAILED_CUTS
-    return not failed
+@dataclass(frozen=True)
+class Outcome:
+    """One candidate's recorded outcome: the candidate (id, generation, gait, trial seed and must_beat),
+    which attempt and agent it came from, when it was recorded (UTC ISO time), and what came back: a
+    Result's fields (kind "result"; speeds in m/s, times in s) or an ErrorReport's code and message (kind
+    "error", the result fields None)."""
 
+    candidate_id: str
+    generation: int
+    attempt: int
+    agent_id: str
+    gait_kind: str
+    params: dict[str, float]
+    seed: int
+    must_beat_m_s: float | None
+    kind: Literal["result", "error"]
+    recorded_at: str | None = None
+    speed_m_s: float | None = None
+    true_speed_m_s: float | None = None
+    fell: bool | None = None
+    cut_reason: str | None = None
+    duration_s: float | None = None
+    wall_s: float | None = None
+    error_code: str | None = None
+    error_message: str | None = None
 
-def fitness(record: Mapping[str, Any]) -> float:
-    """The strategy's fitness of one recorded outcome (see the module docstring)."""
-    if record.get("outcome") != "result":
-        return ERROR_FITNESS
-    speed = float(record["speed_m_s"])
-    if not is_walk(record):
-        return speed - FAILED_OFFSET
-    return speed - CUT_OFFSET if record["cut_reason"] in CUT_WALKS else speed
+    @classmethod
+    def of(cls, candidate: Candidate, message: Result | ErrorReport, attempt: int | None = None) -> Outcome:
+        """The outcome a message reports for a candidate, recorded now (attempt: the candidate's, unless
+        given: an ErrorReport names none)."""
+        common = {
+            "candidate_id": candidate.candidate_id,
+            "generation": candidate.generation,
+            "attempt": candidate.attempt if attempt is None else attempt,
+            "agent_id": message.agent_id,
+            "gait_kind": candidate.gait_kind,
+            "params": dict(candidate.params),
+            "seed": candidate.trial.seed,
+            "must_beat_m_s": candidate.trial.must_beat_m_s,
+            "recorded_at": datetime.now(UTC).isoformat(timespec="milliseconds"),
+        }
+        if isinstance(message, ErrorReport):
+            return cls(**common, kind="error", error_code=message.code, error_message=message.message)
+        return cls(
+            **common,
+            kind="result",
+            speed_m_s=message.speed_m_s,
+            true_speed_m_s=message.true_speed_m_s,
+            fell=message.fell,
+            cut_reason=message.cut_reason,
+            duration_s=message.duration_s,
+            wall_s=message.wall_s,
+        )
+
+    @property
+    def is_result(self) -> bool:
+        """A Result (a walk, failed or not), not an error report."""
+        return self.kind == "result"
+
+    @property
+    def is_walk(self) -> bool:
+        """A Result of a walk that did not fail (no fall, not lost, no diverged simulation)."""
+        return self.is_result and not self.fell and self.cut_reason not in FAILED_CUTS
+
+    @property
+    def completed(self) -> bool:
+        """A walk of the whole course (or the whole fixed-time walk): not failed, not cut."""
+        return self.is_walk and self.cut_reason is None
+
+    @property
+    def fitness(self) -> float:
+        """The strategy's fitness of this outcome (see the module docstring)."""
+        if not self.is_result:
+            return ERROR_FITNESS
+        speed = float(self.speed_m_s)  # type: ignore[arg-type]  # a Result has one
+        if not self.is_walk:
+            return speed - FAILED_OFFSET
+        return speed - CUT_OFFSET if self.cut_reason in CUT_WALKS else speed
 
 
 def must_beat_m_s(threshold: float | None) -> float | None:
@@ -58,14 +132,14 @@ def must_beat_m_s(threshold: float | None) -> float | None:
     return float(threshold)
 
 
-def walking_time_s(records: Iterable[Mapping[str, Any]]) -> float:
+def walking_time_s(outcomes: Iterable[Outcome]) -> float:
     """Simulated (or real) walking time of every recorded Result, s: what hopeless cuts save."""
-    return float(sum(float(r["duration_s"]) for r in records if r.get("outcome") == "result"))
+    return float(sum(float(o.duration_s or 0.0) for o in outcomes if o.is_result))
 
 
-def cut_reasons(records: Iterable[Mapping[str, Any]]) -> dict[str, int]:
+def cut_reasons(outcomes: Iterable[Outcome]) -> dict[str, int]:
     """How many Results ended each way: "completed" or their cut reason."""
-    counts = Counter(r["cut_reason"] or "completed" for r in records if r.get("outcome") == "result")
+    counts = Counter(o.cut_reason or "completed" for o in outcomes if o.is_result)
     return dict(sorted(counts.items()))
 
 
@@ -79,41 +153,41 @@ def candidate_id(generation: int, index: int) -> str:
     return f"g{generation:03d}-c{index:02d}"
 
 
-def generation_row(generation: int, population: Iterable[Mapping[str, Any]], evaluations: int) -> dict:
-    """One generations.csv row over the population's records at the end of a generation.
+def generation_row(generation: int, population: Iterable[Outcome], evaluations: int) -> dict:
+    """One generations.csv row over the population's outcomes at the end of a generation.
 
     best_speed_m_s is the speed of the best walk that did not fail (best_walk; of the fastest Result if all
     failed, 0 if there is none); mean and worst are over every Result in the population (error reports have
     no speed).
     """
-    records = list(population)
-    speeds = [float(r["speed_m_s"]) for r in records if r.get("outcome") == "result"]
-    best = best_walk(records)
+    outcomes = list(population)
+    speeds = [float(o.speed_m_s) for o in outcomes if o.is_result]  # type: ignore[arg-type]
+    best = best_walk(outcomes)
     return {
         "generation": generation,
-        "best_speed_m_s": float(best["speed_m_s"]) if best else max(speeds or [0.0]),
+        "best_speed_m_s": float(best.speed_m_s) if best else max(speeds or [0.0]),  # type: ignore[arg-type]
         "mean_speed_m_s": float(np.mean(speeds)) if speeds else 0.0,
         "worst_speed_m_s": min(speeds or [0.0]),
         "evaluations": evaluations,
     }
 
 
-def best_walk(records: Iterable[Mapping[str, Any]]) -> Mapping[str, Any] | None:
+def best_walk(outcomes: Iterable[Outcome]) -> Outcome | None:
     """The walk that did not fail with the highest fitness (a completed walk before any cut one; the
     earliest on ties), or None."""
     best = None
-    for record in records:
-        if is_walk(record) and (best is None or fitness(record) > fitness(best)):
-            best = record
+    for outcome in outcomes:
+        if outcome.is_walk and (best is None or outcome.fitness > best.fitness):
+            best = outcome
     return best
 
 
-def initial_speed(records: Iterable[Mapping[str, Any]]) -> float | None:
+def initial_speed(outcomes: Iterable[Outcome]) -> float | None:
     """The measured speed of the initial gait: generation 0's first candidate (every strategy's first)."""
     first = candidate_id(0, 0)
-    for record in records:
-        if record["candidate_id"] == first and record.get("outcome") == "result":
-            return float(record["speed_m_s"])
+    for outcome in outcomes:
+        if outcome.candidate_id == first and outcome.is_result:
+            return float(outcome.speed_m_s)  # type: ignore[arg-type]
     return None
 
 

@@ -3,14 +3,23 @@
 Layout of a run directory:
 
 - config.json: the run's configuration, written once at creation;
-- results.jsonl: one JSON object per evaluated candidate, appended and fsynced before the base station
-  acknowledges the agent, so an acknowledged result survives a crash (several results that arrive together
-  share one write and one fsync: group commit); a torn last line (crash mid-write, never acknowledged) is
-  ignored by readers and cut off by the next writer;
+- results.jsonl: one line per evaluated candidate, its Outcome (basestation.outcomes), appended and
+  fsynced before the base station acknowledges the agent, so an acknowledged result survives a crash
+  (several results that arrive together share one write and one fsync: group commit); a torn last line
+  (crash mid-write, never acknowledged) is ignored by readers and cut off by the next writer. Each line is
+  a JSON object (this module writes and reads it: ``outcome_line``, ``outcome_from_line``):
+  ``candidate_id``, ``generation``, ``attempt``, ``agent_id`` (who walked it), ``gait_kind``, ``params``
+  (SI units), ``seed`` (the trial's), ``must_beat_m_s`` (null: no hopeless cut), ``recorded_at`` (UTC ISO
+  time), ``outcome`` ("result" or "error"), then for a result ``speed_m_s``, ``true_speed_m_s`` (m/s),
+  ``fell``, ``cut_reason`` (null: it walked the whole course), ``duration_s`` and ``wall_s`` (s), for an
+  error ``error_code`` and ``error_message``. Lines of older runs that lack ``must_beat_m_s`` or
+  ``recorded_at`` read as null;
 - checkpoint.json: replaced atomically; the flow control stores the strategy state taken right after ask()
   and the ids of that generation's candidates, so a resume re-dispatches only those without a result;
 - events.log: plain text, one timestamped line per event (rejected messages, lost agents, repairs);
-- summary.json, best_gait.json, generations.csv, fitness.png: written at the end, or by a report.
+- summary.json, generations.csv, fitness.png: written at the end, or by a report;
+- best_gait.json: the best walk's gait and the trial it was measured on, a protocol.GaitFile, so that
+  ``robot-agent trial --gait best_gait.json`` walks exactly what the run measured.
 
 Whole-file writes go to a temporary file that is fsynced and renamed over the target, then the directory is
 fsynced, so a reader sees the old file or the new one, never half of one.
@@ -32,7 +41,8 @@ from typing import Any
 
 from rich.table import Table
 
-from protocol import GaitSpace, gait_space
+from basestation.outcomes import Outcome
+from protocol import GaitFile, GaitSpace, TrialSettings
 
 CONFIG, RESULTS, CHECKPOINT, EVENTS = "config.json", "results.jsonl", "checkpoint.json", "events.log"
 SUMMARY, BEST_GAIT, GENERATIONS_CSV, FITNESS_PNG = (
@@ -44,12 +54,46 @@ SUMMARY, BEST_GAIT, GENERATIONS_CSV, FITNESS_PNG = (
 GENERATION_COLUMNS = ("generation", "best_speed_m_s", "mean_speed_m_s", "worst_speed_m_s", "evaluations")
 
 
+LINE_KEYS = ("candidate_id", "generation", "attempt", "agent_id", "gait_kind", "params", "seed")
+RESULT_KEYS = ("speed_m_s", "true_speed_m_s", "fell", "cut_reason", "duration_s", "wall_s")
+ERROR_KEYS = ("error_code", "error_message")
+
+
 @dataclass(frozen=True)
 class Results:
-    """The records of results.jsonl, and the torn last line that was ignored (None if the file was whole)."""
+    """The outcomes of results.jsonl in file order, and the torn last line that was ignored (None if the
+    file was whole)."""
 
-    records: list[dict[str, Any]]
+    records: list[Outcome]
     torn_line: str | None
+
+
+def outcome_line(outcome: Outcome) -> dict[str, Any]:
+    """An outcome's results.jsonl line, as a JSON object (see the module docstring)."""
+    line = {name: getattr(outcome, name) for name in LINE_KEYS}
+    line["params"] = dict(outcome.params)
+    line.update(must_beat_m_s=outcome.must_beat_m_s, recorded_at=outcome.recorded_at, outcome=outcome.kind)
+    for name in RESULT_KEYS if outcome.is_result else ERROR_KEYS:
+        line[name] = getattr(outcome, name)
+    return line
+
+
+def outcome_from_line(line: Mapping[str, Any], where: str) -> Outcome:
+    """The Outcome of a results.jsonl line (older runs' too); ValueError naming where if it is none."""
+    kind = line.get("outcome")
+    if kind not in ("result", "error"):
+        raise ValueError(f"{where} is not an outcome: its 'outcome' is {kind!r}, not 'result' or 'error'")
+    needed = (*LINE_KEYS, *(RESULT_KEYS if kind == "result" else ERROR_KEYS))
+    missing = [name for name in needed if name not in line]
+    if missing:
+        raise ValueError(f"{where} is not an outcome: it lacks {', '.join(missing)}")
+    values = {name: line[name] for name in needed}
+    return Outcome(
+        **values,
+        must_beat_m_s=line.get("must_beat_m_s"),
+        recorded_at=line.get("recorded_at"),
+        kind=kind,
+    )
 
 
 def _fsync_dir(path: Path) -> None:
@@ -91,11 +135,11 @@ def _read_json(path: Path) -> Any:
         raise ValueError(f"{path} is not valid JSON: {exc}") from None
 
 
-def _parse_results(raw: bytes, path: Path) -> tuple[list[dict[str, Any]], str | None, int]:
-    """Records, the torn tail (text after the last newline, or None) and the byte length before that tail.
+def _parse_results(raw: bytes, path: Path) -> tuple[list[Outcome], str | None, int]:
+    """Outcomes, the torn tail (text after the last newline, or None) and the byte length before that tail.
 
     Every line the writer finished ends with a newline; a tail without one is a write cut short by a crash,
-    never acknowledged, so it is not a result. A finished line that is not a JSON object is corruption.
+    never acknowledged, so it is not a result. A finished line that is not an outcome is corruption.
     """
     *lines, tail = raw.split(b"\n")
     records = []
@@ -106,7 +150,7 @@ def _parse_results(raw: bytes, path: Path) -> tuple[list[dict[str, Any]], str | 
             raise ValueError(f"{path} line {number} is corrupt: {exc}") from None
         if not isinstance(record, dict):
             raise ValueError(f"{path} line {number} is not a JSON object: {line[:80]!r}")
-        records.append(record)
+        records.append(outcome_from_line(record, f"{path} line {number}"))
     torn = tail.decode(errors="replace") if tail else None
     return records, torn, len(raw) - len(tail)
 
@@ -158,22 +202,22 @@ class RunDir:
         if created:
             _fsync_dir(self.path)
 
-    def append_result(self, record: Mapping[str, Any]) -> None:
-        """Append one result as a JSON line; returns only once it is on disk (fsync)."""
-        self.append_results([record])
+    def append_result(self, outcome: Outcome) -> None:
+        """Append one outcome as a line; returns only once it is on disk (fsync)."""
+        self.append_results([outcome])
 
-    def append_results(self, records: Iterable[Mapping[str, Any]]) -> None:
-        """Append results as JSON lines in one write and one fsync; returns only once all are on disk.
+    def append_results(self, outcomes: Iterable[Outcome]) -> None:
+        """Append outcomes as lines in one write and one fsync; returns only once all are on disk.
 
-        ValueError (nothing written) if one is not a JSON-serialisable mapping; OSError if the disk fails,
+        ValueError (nothing written) if one is not a JSON-serialisable Outcome; OSError if the disk fails,
         after cutting the file back to where it was, so that no failed (never acknowledged) result is left
         to be recorded twice when it is submitted again.
         """
         lines = []
-        for record in records:
-            if not isinstance(record, Mapping):
-                raise ValueError(f"a result record must be a mapping, got {type(record).__name__}")
-            lines.append(_json_bytes(dict(record), "result record", indent=None) + b"\n")
+        for outcome in outcomes:
+            if not isinstance(outcome, Outcome):
+                raise ValueError(f"a result must be an Outcome, got {type(outcome).__name__}")
+            lines.append(_json_bytes(outcome_line(outcome), "outcome", indent=None) + b"\n")
         if not self._tail_checked:
             self._cut_torn_tail()
         with open(self.path / RESULTS, "ab", buffering=0) as f:
@@ -229,20 +273,20 @@ class RunDir:
         _write_atomic(target, _json_bytes(dict(summary), "summary"))
         return target
 
-    def write_best_gait(self, space: GaitSpace | str, params: Mapping[str, float], speed_m_s: float) -> Path:
-        """best_gait.json in the format `robot-agent trial --gait FILE` loads; params validated in the
-        run's gait space (or protocol's space of a kind)."""
-        space = gait_space(space) if isinstance(space, str) else space
-        kind, valid = space.kind, space.validate(params)
+    def write_best_gait(
+        self, space: GaitSpace, params: Mapping[str, float], speed_m_s: float, trial: TrialSettings
+    ) -> Path:
+        """best_gait.json, a protocol.GaitFile: the gait (params validated in the run's gait space), the
+        trial it was measured on and the speed measured (m/s)."""
         if (
             isinstance(speed_m_s, bool)
             or not isinstance(speed_m_s, int | float)
             or not math.isfinite(speed_m_s)
         ):
             raise ValueError(f"speed_m_s must be a finite number, got {speed_m_s!r}")
+        gait = GaitFile(space.kind, space.validate(params), trial, float(speed_m_s))
         target = self.path / BEST_GAIT
-        gait = {"gait_kind": kind, "params": valid, "speed_m_s": float(speed_m_s)}
-        _write_atomic(target, _json_bytes(gait, "best gait"))
+        _write_atomic(target, gait.to_json())
         return target
 
     def write_generations_csv(self, rows: Iterable[Mapping[str, Any]]) -> Path:

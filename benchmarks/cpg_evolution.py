@@ -21,8 +21,6 @@ from concurrent.futures import ProcessPoolExecutor
 
 import in_process
 
-from basestation import outcomes
-
 
 def evolve(kind: str, seed: int, generations: int) -> dict:
     """One seed's run: best completed true speed, its parameters, completed share, evaluations, wall s."""
@@ -32,10 +30,10 @@ def evolve(kind: str, seed: int, generations: int) -> dict:
     )
     best, best_params, completed, evaluations = 0.0, None, 0, len(records)
     for record in records:
-        if outcomes.is_walk(record) and record["cut_reason"] is None:
+        if record.completed:
             completed += 1
-            if record["true_speed_m_s"] > best:
-                best, best_params = record["true_speed_m_s"], record["params"]
+            if record.true_speed_m_s > best:
+                best, best_params = record.true_speed_m_s, record.params
     wall = time.monotonic() - started
     return {
         "seed": seed,

@@ -25,12 +25,12 @@ from learning_curves import TARGET_M_S, evolve
 from basestation import outcomes as oc
 
 
-def best_so_far(records: list[dict]) -> np.ndarray:
+def best_so_far(records: list[oc.Outcome]) -> np.ndarray:
     """True speed of the best walk (by fitness, as the run reports it) among the first e evaluations."""
     out, best = np.zeros(len(records)), None
     for e, record in enumerate(records):
         best = oc.best_walk([r for r in (best, record) if r is not None])  # the earlier one on ties
-        out[e] = best["true_speed_m_s"] if best else np.nan
+        out[e] = best.true_speed_m_s if best else np.nan
     return out
 
 

@@ -42,7 +42,7 @@ def evolve(
     reevaluate: int,
     cut: bool,
     course_m: float | None = None,
-) -> list[dict]:
+) -> list[oc.Outcome]:
     """The records of one run (`basestation evolve --strategy NAME --seed SEED --evaluations BUDGET
     --fitness true`; course_m None: the robot's), in evaluation order."""
     records, _ = in_process.evolve(
@@ -59,15 +59,15 @@ def evolve(
     return records
 
 
-def curve(records: list[dict], budget: int) -> np.ndarray:
+def curve(records: list[oc.Outcome], budget: int) -> np.ndarray:
     """Best true speed of a completed walk among the first e evaluations, e = 1..budget (m/s; NaN before
     the first completed walk; the last value carried on if the strategy stopped early)."""
     best, out = np.nan, np.full(budget, np.nan)
     for e in range(budget):
         if e < len(records):
             r = records[e]
-            if oc.is_walk(r) and r["cut_reason"] is None:
-                best = r["true_speed_m_s"] if np.isnan(best) else max(best, r["true_speed_m_s"])
+            if r.completed:
+                best = r.true_speed_m_s if np.isnan(best) else max(best, r.true_speed_m_s)
         out[e] = best
     return out
 
@@ -78,7 +78,7 @@ def reach(values: np.ndarray, target: float) -> int | None:
     return int(hits[0]) + 1 if len(hits) else None
 
 
-def summarise(curves: np.ndarray, records: list[list[dict]]) -> dict:
+def summarise(curves: np.ndarray, records: list[list[oc.Outcome]]) -> dict:
     """The table row of one strategy: evaluations to the target, best at the marks, walking time."""
     reached = [reach(c, TARGET_M_S) for c in curves]
     as_inf = np.array([np.inf if r is None else r for r in reached])
@@ -145,7 +145,7 @@ def main() -> None:
     ]
     with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         runs = list(pool.map(evolve, *zip(*jobs, strict=True)))
-    by_name: dict[str, list[list[dict]]] = {n: [] for n in args.strategies}
+    by_name: dict[str, list[list[oc.Outcome]]] = {n: [] for n in args.strategies}
     for job, records in zip(jobs, runs, strict=True):
         by_name[job[0]].append(records)
 

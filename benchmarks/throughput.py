@@ -90,9 +90,9 @@ def zenoh_run(agents: int, population: int, args: argparse.Namespace, root: Path
     if proc.wait() != 0:
         raise SystemExit(f"basestation exited {proc.returncode}: {proc.stderr.read()[-2000:]}")
     records = read_records(run_dir)
-    times = [datetime.fromisoformat(r["recorded_at"]).timestamp() for r in records]
+    times = [datetime.fromisoformat(r.recorded_at).timestamp() for r in records]
     elapsed = max(times) - min(times)
-    walking = sum(r["wall_s"] for r in records[1:])  # the first result's walk lies before the clock starts
+    walking = sum(r.wall_s or 0.0 for r in records[1:])  # the first walk lies before the clock starts
     at, cpu = np.array(samples).T
     busy = np.interp(max(times), at, cpu) - np.interp(min(times), at, cpu)  # start-up and the end left out
     return {
@@ -126,13 +126,12 @@ def pool_runs(zenoh_dir: Path, workers: int) -> dict:
     run = RunDir.create(zenoh_dir.with_name(f"{zenoh_dir.name}-pool"), config)
     Evolution(run).run(PoolEvaluator(evaluate, workers, warm_up=warm_up))
     records = run.results().records
-    zenoh = {r["candidate_id"]: [r.get(k) for k in WALKED] for r in read_records(zenoh_dir)}
-    same = zenoh == {r["candidate_id"]: [r.get(k) for k in WALKED] for r in records}
-    times = [datetime.fromisoformat(r["recorded_at"]).timestamp() for r in records]
+    zenoh = {r.candidate_id: [getattr(r, k) for k in WALKED] for r in read_records(zenoh_dir)}
+    same = zenoh == {r.candidate_id: [getattr(r, k) for k in WALKED] for r in records}
+    times = [datetime.fromisoformat(r.recorded_at).timestamp() for r in records]
     out = {"by_generation": rates(times), "same_trials": same}
     jobs = [
-        candidate(config, r["generation"], r["candidate_id"], r["params"], r["seed"], r.get("must_beat_m_s"))
-        for r in records
+        candidate(config, r.generation, r.candidate_id, r.params, r.seed, r.must_beat_m_s) for r in records
     ]
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(workers, mp_context=context, initializer=evaluate, initargs=(warm_up,)) as pool:
@@ -146,8 +145,11 @@ def pool_runs(zenoh_dir: Path, workers: int) -> dict:
     return out
 
 
-def read_records(run_dir: Path) -> list[dict]:
-    return [json.loads(line) for line in (run_dir / "results.jsonl").read_text().splitlines()]
+def read_records(run_dir: Path) -> list:
+    """The run's outcomes (basestation.outcomes.Outcome), in file order."""
+    from basestation.run_dir import RunDir
+
+    return RunDir.open(run_dir).results().records
 
 
 def median_of(runs: list) -> dict | float:

@@ -15,12 +15,36 @@ from typing import Any, TypeVar
 
 import pytest
 
+from basestation.outcomes import Outcome
+from protocol import LOCUS
+
 BIN = Path(sys.executable).parent
 ROBOT_SPECS = Path(__file__).with_name("robot_specs.py")
 T = TypeVar("T")
 # `basestation evolve` options of a small run that waits for agents started by the test (4 + 2 candidates,
 # ground-truth trials: the tests using it are about messages and flow, not vision)
 SMALL_REMOTE_RUN = ("--generations", "2", "--population", "4", "--agents", "0", "--fitness", "true")
+
+
+def outcome(
+    speed: float = 0.3,
+    fell: bool = False,
+    cut: str | None = None,
+    duration: float = 5.0,
+    *,
+    error: str | None = None,
+    candidate_id: str = "g000-c00",
+    agent_id: str = "a",
+    attempt: int = 1,
+) -> Outcome:
+    """A recorded outcome of the default locus gait: a Result's (speed m/s, fell, cut reason, duration s),
+    or with error= an ErrorReport's of that code."""
+    common = {"candidate_id": candidate_id, "generation": 0, "attempt": attempt, "agent_id": agent_id}
+    common.update(gait_kind="locus", params=LOCUS.defaults, seed=0, must_beat_m_s=None)
+    if error is not None:
+        return Outcome(**common, kind="error", error_code=error, error_message="")
+    walk = {"speed_m_s": speed, "true_speed_m_s": speed, "fell": fell, "cut_reason": cut}
+    return Outcome(**common, kind="result", **walk, duration_s=duration, wall_s=0.01)
 
 
 @pytest.fixture

@@ -4,6 +4,8 @@ resumes to exactly the run that was never stopped."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -95,8 +97,8 @@ def new_run(path, strategy="ga", evaluations=40, **options) -> RunDir:
 
 def walked(run: RunDir) -> list[tuple]:
     """What was walked and measured, in candidate order (the moment it was recorded left out)."""
-    records = sorted(run.results().records, key=lambda r: r["candidate_id"])
-    return [tuple((k, v) for k, v in sorted(r.items()) if k != "recorded_at") for r in records]
+    records = sorted(run.results().records, key=lambda r: r.candidate_id)
+    return [replace(r, recorded_at=None) for r in records]
 
 
 def test_the_loop_runs_inline_and_in_a_pool_to_the_same_run(tmp_path):
@@ -107,17 +109,18 @@ def test_the_loop_runs_inline_and_in_a_pool_to_the_same_run(tmp_path):
     assert summary["evaluations"] == 40 and summary["finished"]
     assert walked(inline) == walked(pooled)
     records = inline.results().records
-    assert len({r["candidate_id"] for r in records}) == 40 and {r["attempt"] for r in records} == {1}
-    assert {r["outcome"] for r in records} == {"result", "error"}
-    assert any(r["must_beat_m_s"] is not None for r in records)  # the GA's survivors set the bar
-    assert hooks.dispatched == [r["candidate_id"] for r in records]
-    assert hooks.results == [r["candidate_id"] for r in records if r["outcome"] == "result"]
+    assert len({r.candidate_id for r in records}) == 40 and {r.attempt for r in records} == {1}
+    assert {r.kind for r in records} == {"result", "error"}
+    assert any(r.must_beat_m_s is not None for r in records)  # the GA's survivors set the bar
+    assert hooks.dispatched == [r.candidate_id for r in records]
+    assert hooks.results == [r.candidate_id for r in records if r.is_result]
     rows = inline.load_checkpoint()["rows"]
     assert len(hooks.generations) == len(rows) and hooks.ticks == 40 - len(rows)  # no tick after the last
     assert hooks.lines[0] == "session started: 1 in-process evaluators" and hooks.lines[-1] == "session ended"
     assert "session ended" in (inline.path / "events.log").read_text()
     best = GaitFile.read(inline.path / "best_gait.json", "locus")
-    assert best.speed_m_s == summary["best_speed_m_s"]
+    assert best.speed_m_s == summary["best_speed_m_s"] and best.trial.robot == "analytic"
+    assert (best.trial.seed, best.trial.must_beat_m_s, best.trial.fitness) == (0, None, "true")
 
 
 @pytest.mark.parametrize("strategy", ["ga", "cmaes"])

@@ -6,6 +6,7 @@ import time
 
 import msgpack
 import pytest
+from conftest import outcome
 
 from basestation import outcomes as oc
 from basestation.flow_control import Dispatcher, Pending, Rejected
@@ -82,8 +83,8 @@ def test_each_candidate_goes_to_one_agent_then_idle(setup):
     assert (a.attempt, a.lease_s, a.run_id, a.trial.seed) == (1, 30.0, RUN, 0)
     assert dispatcher.handle_work(request("c")) == Idle(retry_after_s=0.02, done=False)
     assert dispatcher.handle_submission(result(a, "a")).status == "accepted"
-    assert [r["candidate_id"] for r in recorded] == ["g000-c00"]
-    assert recorded[0]["speed_m_s"] == 0.3 and recorded[0]["params"] == LOCUS.defaults
+    assert [r.candidate_id for r in recorded] == ["g000-c00"]
+    assert recorded[0].speed_m_s == 0.3 and recorded[0].params == LOCUS.defaults
     assert set(dispatcher.outcomes(["g000-c00", "g000-c01"])) == {"g000-c00"}
     events = dispatcher.drain()
     assert [kind for kind, _ in events] == ["candidate", "candidate", "result"]
@@ -115,7 +116,7 @@ def test_an_expired_lease_is_redispatched_and_the_first_outcome_wins(setup):
     ack = dispatcher.handle_submission(encode(late))
     assert ack.status == "late" and "attempt 1 by slow" in ack.reason
     assert dispatcher.handle_submission(result(first, "slow")).status == "duplicate"
-    assert len(recorded) == 1 and recorded[0]["attempt"] == 1 and dispatcher.rejected == 0
+    assert len(recorded) == 1 and recorded[0].attempt == 1 and dispatcher.rejected == 0
 
 
 def test_a_lost_agent_gives_its_lease_back_at_once(setup):
@@ -151,7 +152,7 @@ def test_a_lease_named_as_holding_stands_while_its_outcome_is_submitted(setup):
     assert dispatcher.stats().leased == 2 and dispatcher.redispatched == 0
     assert dispatcher.handle_submission(result(first, "a")).status == "accepted"
     assert dispatcher.handle_submission(result(second, "a")).status == "accepted"
-    assert [r["candidate_id"] for r in recorded] == ["g000-c00", "g000-c01"]
+    assert [r.candidate_id for r in recorded] == ["g000-c00", "g000-c01"]
 
 
 def test_invalid_submissions_are_rejected_and_counted(setup):
@@ -196,13 +197,14 @@ def test_error_reports_are_recorded_or_requeued_by_code(setup):
     assert (c.candidate_id, c.attempt) == (a.candidate_id, 2)
     bad = ErrorReport(run_id=RUN, candidate_id=b.candidate_id, agent_id="a", code="bad_gait", message="x")
     assert dispatcher.handle_submission(encode(bad)).status == "accepted"
-    assert recorded[-1]["outcome"] == "error" and recorded[-1]["error_code"] == "bad_gait"
+    assert recorded[-1].kind == "error" and recorded[-1].error_code == "bad_gait"
+    assert recorded[-1].attempt == 1 and recorded[-1].agent_id == "a"
     assert dispatcher.handle_submission(encode(bad)).status == "duplicate"
 
 
 def test_recorded_outcomes_are_not_dispatched_again(setup):
     dispatcher, _, _ = setup
-    old = {"candidate_id": "g000-c00", "attempt": 1, "agent_id": "gone", "outcome": "result"}
+    old = outcome(agent_id="gone")
     dispatcher.add([pending(0), pending(1)], {"g000-c00": old})
     assert dispatcher.handle_work(request("a")).candidate_id == "g000-c01"
     assert set(dispatcher.outcomes(["g000-c00"])) == {"g000-c00"}
@@ -232,10 +234,8 @@ def test_a_failing_disk_is_an_error_reply_not_an_ack(setup):
 
 
 def test_fitness_ranks_walks_then_falls_then_errors():
-    def walk(speed, fell=False, cut=None):
-        return {"outcome": "result", "speed_m_s": speed, "fell": fell, "cut_reason": cut}
-
-    assert oc.fitness(walk(0.31)) == 0.31
+    walk = outcome
+    assert walk(0.31).fitness == 0.31
     ordered = [
         walk(10.0),
         walk(0.0),
@@ -244,10 +244,10 @@ def test_fitness_ranks_walks_then_falls_then_errors():
         walk(1.0, cut="diverged"),
         walk(-10.0, True),
     ]
-    ordered.append({"outcome": "error"})
-    fits = [oc.fitness(r) for r in ordered]
+    ordered.append(walk(error="trial_failed"))
+    fits = [r.fitness for r in ordered]
     assert fits == sorted(fits, reverse=True) and len(set(fits)) == len(fits)
-    row = oc.generation_row(3, [walk(0.2), walk(0.4, True), {"outcome": "error"}], 2)
+    row = oc.generation_row(3, [walk(0.2), walk(0.4, True), walk(error="bad_gait")], 2)
     assert row["best_speed_m_s"] == 0.2 and row["worst_speed_m_s"] == 0.2 and row["evaluations"] == 2
     assert row["mean_speed_m_s"] == pytest.approx(0.3)
 

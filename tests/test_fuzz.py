@@ -215,8 +215,8 @@ def test_the_dispatcher_answers_garbage_only_as_documented(batch):
         assert isinstance(ack, Ack)
         rejected += ack.status == "rejected"
         assert dispatcher.rejected == rejected
-    assert all(r["candidate_id"] in {i.candidate_id for i in ITEMS} for r in records)
-    assert dispatcher.accepted == len(records) == len({r["candidate_id"] for r in records})
+    assert all(r.candidate_id in {i.candidate_id for i in ITEMS} for r in records)
+    assert dispatcher.accepted == len(records) == len({r.candidate_id for r in records})
 
 
 # ----- a flood of malformed requests on a live base station, while an agent works

@@ -4,6 +4,7 @@ import os
 import threading
 
 import pytest
+from conftest import outcome
 from test_flow_control import RUN, pending, request, result
 
 from basestation import flow_control as fc
@@ -24,7 +25,7 @@ class SlowDisk:
         if not self.writes:
             self.started.set()
             self.gate.wait(10)
-        self.writes.append([r["candidate_id"] for r in records])
+        self.writes.append([r.candidate_id for r in records])
         if self.fail:
             raise OSError("disk full")
 
@@ -116,7 +117,7 @@ def test_append_results_is_one_write_one_fsync_and_cut_back_on_failure(tmp_path,
     synced = []
     real_fsync = os.fsync
     monkeypatch.setattr(rd.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
-    run.append_results([{"candidate_id": f"c{k}"} for k in range(4)])
+    run.append_results([outcome(candidate_id=f"c{k}") for k in range(4)])
     assert len(synced) == 1 and len(run.results().records) == 4
     size = (run.path / "results.jsonl").stat().st_size
 
@@ -125,10 +126,10 @@ def test_append_results_is_one_write_one_fsync_and_cut_back_on_failure(tmp_path,
 
     monkeypatch.setattr(rd.os, "fsync", failing)
     with pytest.raises(OSError, match="I/O error"):
-        run.append_results([{"candidate_id": "c9"}])
+        run.append_results([outcome(candidate_id="c9")])
     assert (run.path / "results.jsonl").stat().st_size == size
-    with pytest.raises(ValueError, match="must be a mapping"):
-        run.append_results([{"candidate_id": "ok"}, [1]])
+    with pytest.raises(ValueError, match="must be an Outcome"):
+        run.append_results([outcome(candidate_id="ok"), {"candidate_id": "ok"}])
     assert len(run.results().records) == 4
 
 
@@ -162,7 +163,7 @@ def test_the_committer_outlives_a_failing_answer_and_an_unexpected_write_error()
         if not written:
             written.append(None)
             raise TypeError("a bug in the writer")
-        written.extend(r["candidate_id"] for r in records)
+        written.extend(r.candidate_id for r in records)
 
     dispatcher._record_many = disk
     with pytest.raises(Rejected, match="a bug in the writer"):
@@ -225,7 +226,7 @@ def test_close_writes_and_answers_what_is_queued_before_it_returns():
 
 def test_no_thread_for_the_committer_rejects_the_submission_and_queues_nothing(monkeypatch):
     dispatcher, _, candidates = lease_all(1)
-    written: list[dict] = []
+    written: list = []
     dispatcher._record_many = written.extend
 
     class NoThreads(threading.Thread):
@@ -237,4 +238,4 @@ def test_no_thread_for_the_committer_rejects_the_submission_and_queues_nothing(m
         dispatcher.handle_submission(result(candidates[0], "a0"))
     monkeypatch.undo()
     assert dispatcher.handle_submission(result(candidates[0], "a0")).status == "accepted"  # not deferred
-    assert [r["candidate_id"] for r in written] == [candidates[0].candidate_id]
+    assert [r.candidate_id for r in written] == [candidates[0].candidate_id]

@@ -1,35 +1,35 @@
-"""Hopeless cuts save walking time without changing the paper GA's selection (real trials, in-process)."""
+"""Hopeless cuts save walking time without changing the paper GA's selection (real trials, in process, through
+the evolution loop)."""
 
 import numpy as np
 
 from basestation import outcomes as oc
-from basestation.strategies import make_strategy
-from protocol import LOCUS
-from robot_agent.robots import robot
-from robot_agent.trial import Trial
+from basestation.evaluators import PoolEvaluator
+from basestation.evolution import Evolution
+from basestation.run_config import new_config
+from basestation.run_dir import RunDir
+from robot_agent.simulation import describe, evaluate
 
 
-def evolve(trial: Trial, cut: bool, generations: int = 4) -> tuple[list, list[dict]]:
-    ga = make_strategy("ga", LOCUS, 8, population=6)
-    records = []
-    for g in range(generations):
-        vectors = ga.ask()
-        must_beat = oc.must_beat_m_s(ga.must_beat()) if cut else None
-        batch = []
-        for k, v in enumerate(vectors):
-            settings = trial.robot.settings("true", seed=oc.trial_seed(8, g, k), must_beat_m_s=must_beat)
-            result = trial.walk("locus", LOCUS.from_vector(v), settings)
-            batch.append({"outcome": "result", **result.to_dict(), "must_beat": must_beat})
-        ga.tell(vectors, [oc.fitness(r) for r in batch])
-        records += batch
-    return [m.vector for m in ga.population], records
+def evolve(tmp_path, cut: bool, generations: int = 4) -> Evolution:
+    options = {"population": 6}
+    config = new_config(
+        "cut", 8, "ga", options, robot=describe("ers7"), generations=generations, fitness="true"
+    )
+    evolution = Evolution(RunDir.create(tmp_path / f"cut-{cut}", {**config, "hopeless_cut": cut}))
+    evolution.run(PoolEvaluator(evaluate))
+    return evolution
 
 
-def test_hopeless_cuts_keep_the_same_survivors_and_save_walking_time():
-    trial = Trial(robot("ers7"))
-    plain, plain_records = evolve(trial, cut=False)
-    cut, cut_records = evolve(trial, cut=True)
-    assert all(np.array_equal(a, b) for a, b in zip(plain, cut, strict=True))
-    hopeless = [r for r in cut_records if r["cut_reason"] == "hopeless"]
-    assert hopeless and all(r["speed_m_s"] < r["must_beat"] for r in hopeless)
-    assert oc.walking_time_s(cut_records) < oc.walking_time_s(plain_records)
+def members(evolution: Evolution) -> list[np.ndarray]:
+    """The GA's population at the end: its survivors, then the children it asks for next."""
+    return [vector for vector, _ in evolution.strategy.survivors()] + evolution.strategy.ask()
+
+
+def test_hopeless_cuts_keep_the_same_survivors_and_save_walking_time(tmp_path):
+    plain, cut = evolve(tmp_path, cut=False), evolve(tmp_path, cut=True)
+    assert all(np.array_equal(a, b) for a, b in zip(members(plain), members(cut), strict=True))
+    hopeless = [r for r in cut.records if r.cut_reason == "hopeless"]
+    assert hopeless and all(r.speed_m_s < r.must_beat_m_s for r in hopeless)
+    assert all(r.must_beat_m_s is None for r in plain.records)
+    assert oc.walking_time_s(cut.records) < oc.walking_time_s(plain.records)

@@ -6,11 +6,12 @@ import json
 import os
 
 import pytest
+from conftest import outcome
 from rich.console import Console
 
 from basestation import run_dir as rd
 from basestation.run_dir import RunDir, generations_table
-from protocol import LOCUS
+from protocol import LOCUS, GaitFile, TrialSettings
 
 CONFIG = {"strategy": "ga", "seed": 1, "options": {"population": 10}}
 ROWS = [
@@ -70,32 +71,65 @@ def test_results_survive_reopening_and_are_fsynced(run, monkeypatch):
     synced = []
     real_fsync = os.fsync
     monkeypatch.setattr(rd.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
-    records = [{"candidate": f"g000-c{i:02d}", "speed_m_s": 0.1 * i} for i in range(3)]
+    records = [outcome(0.1 * i, candidate_id=f"g000-c{i:02d}") for i in range(3)] + [outcome(error="x")]
     for i, record in enumerate(records):
         run.append_result(record)
         assert len(synced) >= i + 1, "append_result must fsync before returning"
     reopened = RunDir.open(run.path).results()
     assert reopened.records == records and reopened.torn_line is None
-    with pytest.raises(ValueError, match="a result record must be a mapping"):
+    with pytest.raises(ValueError, match="a result must be an Outcome"):
         run.append_result([1, 2])
+    lines = (run.path / "results.jsonl").read_text().splitlines()
+    assert json.loads(lines[0]) == rd.outcome_line(records[0]) and json.loads(lines[0])["outcome"] == "result"
+    assert set(json.loads(lines[0])) == {
+        *rd.LINE_KEYS,
+        *rd.RESULT_KEYS,
+        "must_beat_m_s",
+        "recorded_at",
+        "outcome",
+    }
+    assert set(json.loads(lines[-1])) == {
+        *rd.LINE_KEYS,
+        *rd.ERROR_KEYS,
+        "must_beat_m_s",
+        "recorded_at",
+        "outcome",
+    }
+
+
+def test_lines_of_older_runs_are_read_and_non_outcomes_refused(run):
+    old = {
+        k: v for k, v in rd.outcome_line(outcome(0.2)).items() if k not in ("must_beat_m_s", "recorded_at")
+    }
+    (run.path / "results.jsonl").write_text(json.dumps(old) + "\n")
+    (read,) = run.results().records
+    assert read.speed_m_s == 0.2 and read.must_beat_m_s is None and read.recorded_at is None
+    (run.path / "results.jsonl").write_text(json.dumps({**old, "outcome": "maybe"}) + "\n")
+    with pytest.raises(ValueError, match="line 1 is not an outcome: its 'outcome' is 'maybe'"):
+        run.results()
+    del old["seed"]
+    (run.path / "results.jsonl").write_text(json.dumps(old) + "\n")
+    with pytest.raises(ValueError, match="line 1 is not an outcome: it lacks seed"):
+        run.results()
 
 
 def test_torn_last_line_is_ignored_then_cut_by_the_next_writer(run):
-    run.append_result({"candidate": "a", "speed_m_s": 0.2})
+    run.append_result(outcome(0.2, candidate_id="a"))
     with open(run.path / "results.jsonl", "ab") as f:
-        f.write(b'{"candidate": "b", "spe')  # crash mid-write
+        f.write(b'{"candidate_id": "b", "spe')  # crash mid-write
     read = RunDir.open(run.path).results()
-    assert read.records == [{"candidate": "a", "speed_m_s": 0.2}]
-    assert read.torn_line == '{"candidate": "b", "spe'
+    assert read.records == [outcome(0.2, candidate_id="a")]
+    assert read.torn_line == '{"candidate_id": "b", "spe'
     writer = RunDir.open(run.path)
-    writer.append_result({"candidate": "b", "speed_m_s": 0.3})
+    writer.append_result(outcome(0.3, candidate_id="b"))
     read = writer.results()
-    assert [r["candidate"] for r in read.records] == ["a", "b"] and read.torn_line is None
+    assert [r.candidate_id for r in read.records] == ["a", "b"] and read.torn_line is None
     assert "cut torn last line of results.jsonl" in (run.path / "events.log").read_text()
 
 
 def test_a_corrupt_middle_line_is_an_error(run):
-    (run.path / "results.jsonl").write_text('{"a": 1}\nnot json\n{"a": 2}\n')
+    line = json.dumps(rd.outcome_line(outcome()))
+    (run.path / "results.jsonl").write_text(f"{line}\nnot json\n{line}\n")
     with pytest.raises(ValueError, match="line 2 is corrupt"):
         run.results()
 
@@ -131,14 +165,21 @@ def test_events_log_appends_timestamped_lines(run):
 def test_summary_and_best_gait(run):
     run.write_summary({"generations": 3, "best_speed_m_s": 0.31})
     assert json.loads((run.path / "summary.json").read_text())["best_speed_m_s"] == 0.31
-    path = run.write_best_gait("locus", LOCUS.defaults, 0.31)
+    trial = TrialSettings(course_m=1.0, time_limit_s=12.0, camera_hz=0.0, fitness="true")
+    path = run.write_best_gait(LOCUS, LOCUS.defaults, 0.31, trial)
     gait = json.loads(path.read_text())
-    assert gait == {"gait_kind": "locus", "params": LOCUS.defaults, "speed_m_s": 0.31}
+    assert gait == {
+        "gait_kind": "locus",
+        "params": LOCUS.defaults,
+        "trial": trial.to_map(),
+        "speed_m_s": 0.31,
+    }
     assert list(gait["params"]) == list(LOCUS.names)
+    assert GaitFile.read(path, "cpg") == GaitFile("locus", LOCUS.defaults, trial, 0.31)  # what a replay reads
     with pytest.raises(ValueError, match="period_s must be in"):
-        run.write_best_gait("locus", dict(LOCUS.defaults, period_s=5.0), 0.3)
+        run.write_best_gait(LOCUS, dict(LOCUS.defaults, period_s=5.0), 0.3, trial)
     with pytest.raises(ValueError, match="speed_m_s must be a finite number"):
-        run.write_best_gait("locus", LOCUS.defaults, float("nan"))
+        run.write_best_gait(LOCUS, LOCUS.defaults, float("nan"), trial)
 
 
 def test_generations_csv(run):
