@@ -135,9 +135,14 @@ def _ask_robot(station: link.StationSession, agents: LocalAgents, name: str, wai
     out.print(f"waiting for an agent that walks {name} ({who}; up to {wait_s:g} s)", highlight=False)
 
     def gone() -> str | None:
-        return (
-            f"every local agent exited; see their logs in {agents.log_dir}" if agents.all_exited() else None
-        )
+        if agents.all_exited():
+            return f"every local agent exited; see their logs in {agents.log_dir}"
+        announced = station.announced()
+        local = [announced[i] for i in agents.ids if i in announced]
+        if agents.ids and len(local) == len(agents.ids) and not any(name in a.robots for a in local):
+            walks = sorted({robot for a in local for robot in a.robots})
+            return f"the local agents do not walk it (they walk {', '.join(walks)})"
+        return None
 
     try:
         return wait_for_spec(

@@ -21,6 +21,7 @@ waited for; that agent's get() times out and it submits again, and the second an
 from __future__ import annotations
 
 import json
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -28,8 +29,10 @@ import zenoh
 
 from basestation.flow_control import Dispatcher, Rejected
 from protocol import (
+    ANY_AGENT_ANNOUNCE,
     ANY_AGENT_TOKEN,
     Ack,
+    Announce,
     Candidate,
     Idle,
     ProtocolError,
@@ -71,13 +74,35 @@ RobotAnswer = tuple[str, RobotSpec | str]  # (who answered, their spec or why it
 
 
 class StationSession:
-    """The base station's Zenoh session (LinkError if it cannot be opened); close() when done."""
+    """The base station's Zenoh session (LinkError if it cannot be opened), which also notes the agents'
+    announcements from then on; close() when done."""
 
     def __init__(self, settings: ZenohSettings) -> None:
         try:
             self.session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
             raise LinkError(f"cannot open the Zenoh session: {exc}") from None
+        self._announced: dict[str, Announce] = {}
+        self._lock = threading.Lock()
+        try:
+            self._announces = self.session.declare_subscriber(ANY_AGENT_ANNOUNCE, self._on_announce)
+        except zenoh.ZError as exc:
+            self.session.close()
+            raise LinkError(f"cannot subscribe to the agents' announcements: {exc}") from None
+
+    def _on_announce(self, sample: zenoh.Sample) -> None:
+        try:
+            announce = decode(sample.payload.to_bytes(), Announce)
+        except ProtocolError:  # not ours to judge here: the dispatcher rejects what agents send it
+            return
+        assert isinstance(announce, Announce)
+        with self._lock:
+            self._announced[announce.agent_id] = announce
+
+    def announced(self) -> dict[str, Announce]:
+        """The Announce of every agent that announced itself since the session opened, by agent id."""
+        with self._lock:
+            return dict(self._announced)
 
     def robot_answers(self, robot: str, timeout_s: float) -> list[RobotAnswer]:
         """The agents' answers to a get() on robot_key(robot) within timeout_s, in arrival order: each
@@ -102,6 +127,7 @@ class StationSession:
         return StationLink(dispatcher, self.session)
 
     def close(self) -> None:
+        self._announces.undeclare()
         self.session.close()
 
 

@@ -1,6 +1,8 @@
 """`basestation evolve` options and `basestation strategies`: clear errors before any run directory exists
 (those that need the robot's description once an agent gave it)."""
 
+import time
+
 import pytest
 from typer.testing import CliRunner
 
@@ -128,3 +130,24 @@ def test_a_profile_robot_measures_by_vision_only_with_a_camera_on_a_pan_tilt_hea
     assert (headless["fitness"], headless["course_m"], headless["camera_hz"]) == ("true", 1.0, 0.0)
     with pytest.raises(ValueError, match="robot 'headless' measures fitness true, got 'vision'"):
         new_config("r", 0, "ga", {}, robot=headless_spec, fitness="vision")
+
+
+def test_a_robot_the_local_agents_do_not_walk_is_given_up_once_they_announced(tmp_path, port):
+    run_dir = tmp_path / "run"
+    argv = [
+        "--robot",
+        "nope",
+        "--agents",
+        "1",
+        "--listen",
+        f"tcp/127.0.0.1:{port}",
+        "--run-dir",
+        str(run_dir),
+    ]
+    started = time.monotonic()
+    result = runner.invoke(app, ["evolve", *argv])
+    assert result.exit_code == 1, result.output
+    said = " ".join(result.output.split())
+    assert "no agent described robot 'nope': the local agents do not walk it (they walk biped, ers7" in said
+    assert "the local agents' logs are in" in said and time.monotonic() - started < 40  # not the 60 s wait
+    assert not run_dir.exists()
