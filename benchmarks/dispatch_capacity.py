@@ -14,7 +14,8 @@ but "walks" a candidate at once: the stub trial's speed is stride_m / period_s +
 gait without those parameters), it completes the course (course_m / speed seconds of walking time) and
 reports wall_s 0. A stub reads the base station's replies with plain msgpack (it trusts them, the base
 station is what is measured) and builds its Result with the protocol package, so every submission is
-validated as usual. The agents share `--agent-processes` client sessions (one per process, threads within).
+validated as usual. The agents share `--agent-processes` client sessions (one per process, threads within);
+each session describes the ERS-7 (its RobotSpec, from robot_agent.simulation.describe), as agents do.
 
 Reported per agent count: the sustained rate (evaluations per second between the 10th and the 90th
 percentile of the results' recorded_at times), the whole run's rate (first to last result), the base
@@ -117,7 +118,18 @@ def agent_process(endpoint: str, ids: list[str], stop, served) -> None:
         ("scouting/multicast/enabled", False),
     ):
         config.insert_json5(path, json.dumps(value))
+    from protocol import ANY_ROBOT, encode, robot_from_key, robot_key
+    from robot_agent.simulation import describe
+
+    spec = describe("ers7")
+
+    def describe_robot(query: zenoh.Query) -> None:  # as real agents do, before the run starts
+        with query:
+            if robot_from_key(str(query.key_expr)) == spec.name:
+                query.reply(robot_key(spec.name), encode(spec))
+
     with zenoh.open(config) as session:
+        session.declare_queryable(ANY_ROBOT, describe_robot)
         counts = [0] * len(ids)
 
         def run(k: int) -> None:
