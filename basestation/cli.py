@@ -129,8 +129,16 @@ def _session(
             station.close()
 
 
-def _ask_robot(station: link.StationSession, agents: LocalAgents, name: str, wait_s: float) -> RobotSpec:
-    """The robot's spec from the agents that walk it (NoRobotSpec if none does within wait_s)."""
+def _ask_robot(
+    station: link.StationSession, agents: LocalAgents, name: str, wait_s: float, notes: list[str]
+) -> RobotSpec:
+    """The robot's spec from the agents that walk it (NoRobotSpec if none does within wait_s); what was
+    wrong with other answers is shown and added to notes (for the run's events.log)."""
+
+    def note(line: str) -> None:
+        err.print(f"[yellow]warning:[/yellow] {line}", highlight=False)
+        notes.append(line)
+
     who = f"{len(agents.ids)} local agents starting" if agents.ids else "remote agents"
     out.print(f"waiting for an agent that walks {name} ({who}; up to {wait_s:g} s)", highlight=False)
 
@@ -149,7 +157,7 @@ def _ask_robot(station: link.StationSession, agents: LocalAgents, name: str, wai
             lambda timeout_s: station.robot_answers(name, timeout_s),
             name,
             wait_s,
-            lambda line: err.print(f"[yellow]warning:[/yellow] {line}", highlight=False),
+            note,
             gone=gone,
         )
     except NoRobotSpec as exc:
@@ -272,7 +280,8 @@ def evolve(
         raise _fail(exc) from None
     try:
         with _session(network, path.with_name(f".{path.name}.agents"), name.profile_dir) as (station, local):
-            spec = _ask_robot(station, local, name.name, robot_wait_s)
+            notes: list[str] = []
+            spec = _ask_robot(station, local, name.name, robot_wait_s, notes)
             try:
                 config = new_config(
                     _run_id(path.name),
@@ -295,6 +304,8 @@ def evolve(
             except ValueError as exc:  # ProtocolError included
                 raise _fail(exc) from None
             local.move_logs(run.path / "agents")
+            for line in notes:
+                run.log(line)
             _drive(run, network, station, local)
     except KeyboardInterrupt:
         err.print("stopped before the run started", highlight=False)

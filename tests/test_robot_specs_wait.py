@@ -1,0 +1,56 @@
+"""How the base station picks a robot's spec among the agents' answers, and reads --robot (no network: the
+answers come from a plain function, as StationSession.robot_answers gives them)."""
+
+import time
+
+import pytest
+
+from basestation.robots import NoRobotSpec, robot_name, wait_for_spec
+from protocol import CPG, LOCUS, RobotSpec
+
+ERS7 = RobotSpec("ers7", (LOCUS, CPG), ("vision", "true"), "distance", 1.0, 2.0, 12.0, 1.0, "the ERS-7")
+
+
+def test_the_first_valid_spec_of_that_name_wins_and_the_rest_is_logged():
+    other = RobotSpec("biped", (LOCUS,), ("true",), "fixed_time", 10.0, 10.0, 31.0, 1.0, "")
+    answers = [
+        ("agent w", "Result.speed_m_s must be finite"),
+        ("agent x", other),
+        ("agent a", ERS7),
+        ("agent b", ERS7.replace(course_m=1.5)),
+        ("agent c", ERS7),
+    ]
+    lines = []
+    assert wait_for_spec(lambda timeout_s: answers, "ers7", 5.0, lines.append) is ERS7
+    assert lines == [
+        "agent w sent a bad description of robot 'ers7' (ignored): Result.speed_m_s must be finite",
+        "agent x described robot 'biped' when asked for 'ers7' (ignored)",
+        "agent b describes robot 'ers7' differently from agent a; using agent a's",
+    ]
+
+
+def test_it_asks_again_until_an_agent_answers_then_gives_up_or_stops_when_told():
+    rounds = []
+
+    def later(timeout_s):
+        rounds.append(timeout_s)
+        return [("agent a", ERS7)] if len(rounds) == 3 else []
+
+    assert wait_for_spec(later, "ers7", 10.0, print) is ERS7 and len(rounds) == 3
+    started = time.monotonic()
+    with pytest.raises(NoRobotSpec, match=r"no agent that walks robot 'nope' answered within 1.5 s"):
+        wait_for_spec(lambda timeout_s: [], "nope", 1.5, print)
+    assert 1.5 <= time.monotonic() - started < 3.0
+    with pytest.raises(NoRobotSpec, match="no agent described robot 'nope': every local agent exited"):
+        wait_for_spec(lambda timeout_s: [], "nope", 60.0, print, gone=lambda: "every local agent exited")
+
+
+def test_robot_names_and_profile_paths(tmp_path):
+    assert robot_name("ers7").name == "ers7" and robot_name("ers7").profile_dir is None
+    (tmp_path / "dog.toml").write_text("")
+    dog = robot_name(str(tmp_path / "dog.toml"))
+    assert (dog.name, dog.profile_dir) == ("dog", str(tmp_path.resolve()))
+    with pytest.raises(ValueError, match=r"robot profile 'missing/robot\.toml' does not exist"):
+        robot_name("missing/robot.toml")
+    with pytest.raises(ValueError, match="--robot must be"):
+        robot_name("two words")
