@@ -132,6 +132,7 @@ def test_a_profile_robot_measures_by_vision_only_with_a_camera_on_a_pan_tilt_hea
         new_config("r", 0, "ga", {}, robot=headless_spec, fitness="vision")
 
 
+@pytest.mark.slow  # a local agent process
 def test_a_robot_the_local_agents_do_not_walk_is_given_up_once_they_announced(tmp_path, port):
     run_dir = tmp_path / "run"
     argv = [

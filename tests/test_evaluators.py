@@ -101,6 +101,7 @@ def walked(run: RunDir) -> list[tuple]:
     return [replace(r, recorded_at=None) for r in records]
 
 
+@pytest.mark.slow  # pool worker processes
 def test_the_loop_runs_inline_and_in_a_pool_to_the_same_run(tmp_path):
     inline, pooled = new_run(tmp_path / "inline"), new_run(tmp_path / "pooled")
     hooks = Counting()

@@ -2,6 +2,7 @@
 the evolution loop)."""
 
 import numpy as np
+import pytest
 
 from basestation import outcomes as oc
 from basestation.evaluators import PoolEvaluator
@@ -26,6 +27,7 @@ def members(evolution: Evolution) -> list[np.ndarray]:
     return [vector for vector, _ in evolution.strategy.survivors()] + evolution.strategy.ask()
 
 
+@pytest.mark.slow
 def test_hopeless_cuts_keep_the_same_survivors_and_save_walking_time(tmp_path):
     plain, cut = evolve(tmp_path, cut=False), evolve(tmp_path, cut=True)
     assert all(np.array_equal(a, b) for a, b in zip(members(plain), members(cut), strict=True))
