@@ -276,6 +276,7 @@ def evolve(
             options["population"] = population
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
+        RunDir.check_new(path)
     except (ValueError, link.LinkError) as exc:  # ProtocolError included
         raise _fail(exc) from None
     try:

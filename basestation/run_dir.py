@@ -166,16 +166,23 @@ class RunDir:
     def create(cls, path: str | os.PathLike[str], config: Mapping[str, Any]) -> RunDir:
         """A new run directory with its config.json; refuses any existing path but an empty directory."""
         path = Path(path)
-        if path.exists() and (not path.is_dir() or any(path.iterdir())):
-            raise ValueError(
-                f"run directory {path} already exists and is not empty; choose a new path or resume that run"
-            )
+        cls.check_new(path)
         data = _json_bytes(dict(config), "run config")
         path.mkdir(parents=True, exist_ok=True)
         _write_atomic(path / CONFIG, data)
         run = cls(path)
         run._append_line(RESULTS, b"")
         return run
+
+    @staticmethod
+    def check_new(path: str | os.PathLike[str]) -> None:
+        """ValueError unless a new run directory can be made at path (nothing there, or an empty
+        directory)."""
+        path = Path(path)
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise ValueError(
+                f"run directory {path} already exists and is not empty; choose a new path or resume that run"
+            )
 
     @classmethod
     def open(cls, path: str | os.PathLike[str]) -> RunDir:

@@ -152,3 +152,11 @@ def test_a_robot_the_local_agents_do_not_walk_is_given_up_once_they_announced(tm
     assert "no agent described robot 'nope': the local agents do not walk it (they walk biped, ers7" in said
     assert "the local agents' logs are in" in said and time.monotonic() - started < 40  # not the 60 s wait
     assert not run_dir.exists()
+
+
+def test_an_existing_run_directory_is_refused_before_any_agent_is_asked(tmp_path):
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "config.json").write_text("{}")
+    result = runner.invoke(app, ["evolve", "--run-dir", str(tmp_path / "run"), "--agents", "0"])
+    assert result.exit_code == 2 and "already exists and is not empty" in " ".join(result.output.split())
+    assert "waiting for" not in result.output
