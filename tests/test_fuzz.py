@@ -215,8 +215,8 @@ def test_the_dispatcher_answers_garbage_only_as_documented(batch):
         assert isinstance(ack, Ack)
         rejected += ack.status == "rejected"
         assert dispatcher.rejected == rejected
-    assert all(r["candidate_id"] in {i.candidate_id for i in ITEMS} for r in records)
-    assert dispatcher.accepted == len(records) == len({r["candidate_id"] for r in records})
+    assert all(r.candidate_id in {i.candidate_id for i in ITEMS} for r in records)
+    assert dispatcher.accepted == len(records) == len({r.candidate_id for r in records})
 
 
 # ----- a flood of malformed requests on a live base station, while an agent works
@@ -280,6 +280,7 @@ def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harm
     run_dir = tmp_path / RUN_ID
     args = [*SMALL_REMOTE_RUN, "--lease-s", "300"]
     station = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
+    procs.robot_specs()  # describes the robot, so that the run starts before the worker comes
     settings_ = agent_settings([procs.endpoint])
     settings_.inserts["connect/timeout_ms"] = 10_000
     with zenoh.open(zenoh_config(settings_)) as session:
