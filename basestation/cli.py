@@ -213,9 +213,11 @@ def _print_results(run: RunDir, summary: dict) -> None:
         if (run.path / name).exists():
             out.print(f"  {what}: {run.path / name}", highlight=False)
     if (run.path / BEST_GAIT).exists():
-        robot, where = run.config["trial"].get("robot", DEFAULT_ROBOT), run.config.get("robots_dir")
-        option = f" --robot {Path(where) / f'{robot}.toml' if where else robot}"
-        command = f"robot-agent trial{'' if robot == DEFAULT_ROBOT else option} --gait {run.path / BEST_GAIT}"
+        # the gait file names the robot and the trial it was measured on; a profile given as a path is
+        # found by its path
+        robot, where = run.config["trial"]["robot"], run.config.get("robots_dir")
+        option = f" --robot {Path(where) / f'{robot}.toml'}" if where else ""
+        command = f"robot-agent trial{option} --gait {run.path / BEST_GAIT}"
         out.print(f"replay the best gait: {command}", highlight=False)
 
 

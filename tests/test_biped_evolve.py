@@ -49,7 +49,8 @@ def test_a_tiny_biped_evolution_runs_end_to_end(tmp_path, procs):
     args += ["--time-limit-s", "4", "--run-dir", str(run_dir), "--listen", procs.endpoint]
     proc = procs.basestation("evolve", *args)
     assert procs.wait(proc, 60) == 0, procs.log("basestation")
-    assert f"robot-agent trial --robot biped --gait {run_dir / 'best_gait.json'}" in procs.log("basestation")
+    replay = f"robot-agent trial --gait {run_dir / 'best_gait.json'}"  # the gait file names robot and trial
+    assert replay in procs.log("basestation")
     config = json.loads((run_dir / "config.json").read_text())
     assert config["gait_kind"] == "biped" and config["trial"]["robot"] == "biped"
     assert config["trial"]["time_limit_s"] == 4.0 and config["trial"]["course_m"] == 10.0
@@ -58,3 +59,8 @@ def test_a_tiny_biped_evolution_runs_end_to_end(tmp_path, procs):
     assert len({r["agent_id"] for r in records}) == 2
     best = json.loads((run_dir / "best_gait.json").read_text())
     assert best["gait_kind"] == "biped" and set(best["params"]) == set(BIPED.names)
+    walked = subprocess.run(
+        [str(BIN / "robot-agent"), *replay.split()[1:], "--json"], capture_output=True, text=True
+    )
+    assert walked.returncode == 0, walked.stderr
+    assert json.loads(walked.stdout)["trial"]["time_limit_s"] == 4.0  # the run's 4 s walk, not the default 31

@@ -49,8 +49,16 @@ def test_a_short_run_evaluates_every_candidate_exactly_once(tmp_path, procs):
         assert (run_dir / name).is_file(), name
     assert len((run_dir / "generations.csv").read_text().splitlines()) == 1 + GENERATIONS
 
-    replay = cli("robot-agent", "trial", "--gait", str(run_dir / "best_gait.json"), "--json")
+    # the replay walks exactly what the run measured: its course, time limit and fitness (from the gait
+    # file), and with the best candidate's own trial seed the very same trial
+    gait = str(run_dir / "best_gait.json")
+    replay = cli("robot-agent", "trial", "--gait", gait, "--seed", str(best["seed"]), "--json")
     assert replay.returncode == 0, replay.stderr
+    walked = json.loads(replay.stdout)
+    assert {k: walked["trial"][k] for k in config["trial"] if k != "must_beat_m_s"} == {
+        k: v for k, v in config["trial"].items() if k != "must_beat_m_s"
+    }
+    assert walked["speed_m_s"] == best["speed_m_s"] and walked["true_speed_m_s"] == best["true_speed_m_s"]
     report = cli("basestation", "report", str(run_dir))
     assert report.returncode == 0, report.stderr
     assert f"{expected} evaluations recorded; complete" in report.stdout
