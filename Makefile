@@ -1,4 +1,5 @@
-# Two entry points for a fresh machine: `make demo` (set up, run the main job) and `make test`.
+# Two entry points for a fresh machine: `make demo` (set up, run the main job) and `make test`;
+# `make test-fast` runs the tests that start no processes (under a minute).
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -10,7 +11,7 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[sim,test]'
 	touch $@
 
-.PHONY: setup demo test lint
+.PHONY: setup demo test test-fast lint
 setup: $(BIN)/.installed
 
 demo: setup
@@ -20,6 +21,9 @@ test: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pytest -q
+
+test-fast: setup
+	$(BIN)/pytest -q -m "not slow"
 
 lint: setup
 	$(BIN)/ruff check --fix .

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
 
@@ -34,6 +35,15 @@ FITNESS_HELP = (
 def _fail(message: object) -> typer.Exit:
     err.print(f"[red]error:[/red] {escape(str(message))}", highlight=False)
     return typer.Exit(2)
+
+
+def _needs_simulator() -> None:
+    """Exit 2 saying how to install it if the simulator (mujoco, the `sim` extra) is missing."""
+    if importlib.util.find_spec("mujoco") is None:
+        raise _fail(
+            "this command needs the simulator, which is not installed: pip install 'gaitevo[sim]' "
+            "(a robot of your own needs none: robot-agent run --evaluator MODULE:CALLABLE)"
+        )
 
 
 def trial_plan(
@@ -106,6 +116,7 @@ def trial(
 ) -> None:
     """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
     a run's best_gait.json is walked on the course, time limit and fitness the run measured it on."""
+    _needs_simulator()
     from robot_agent.trial import Trial
 
     try:
@@ -209,6 +220,7 @@ def run(
             chosen = load_evaluator(evaluator)
             make_evaluator = lambda: chosen  # noqa: E731
         else:
+            _needs_simulator()
             search = tuple(robots_dir or ())
 
             def make_evaluator():
@@ -238,6 +250,7 @@ def describe(
     """Print a robot's spec as JSON, what agents tell a base station of it (PROTOCOL.md's RobotSpec: gait
     spaces, the default first, scaled to the robot; fitnesses; course; trial defaults), with "profile":
     the profile file it was read from (null for the built-in biped)."""
+    _needs_simulator()
     from robot_agent.robots import robot as resolve
 
     try:
@@ -256,6 +269,7 @@ def gait_space_command(
 ) -> None:
     """The old spelling of `describe`, kept for one version: {"robot", "profile", "fitnesses",
     "gait_space"} of one gait kind."""
+    _needs_simulator()
     from robot_agent.robots import robot as resolve
 
     try:
@@ -292,6 +306,7 @@ def biped_figures(
     ),
 ) -> None:
     """Seed 001's Fig. 18 for the biped: Hip x, Foot x and Foot z without and with feedback, in OUTDIR."""
+    _needs_simulator()
     from robot_agent.biped.figures import gains_file, write_figures
 
     try:

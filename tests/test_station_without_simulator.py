@@ -59,3 +59,6 @@ def test_a_station_without_mujoco_evolves_a_profile_robot_with_agents_from_anoth
     records = read_records(run_dir)
     assert {r["agent_id"] for r in records} <= {"far-1", "far-2"}
     assert all(r["outcome"] == "result" for r in records)
+    # and its robot-agent says what is missing instead of a traceback
+    trial = subprocess.run([str(venv / "bin" / "robot-agent"), "trial"], capture_output=True, text=True)
+    assert trial.returncode == 2 and "pip install 'gaitevo[sim]'" in " ".join(trial.stderr.split())
