@@ -1,9 +1,10 @@
 """Walk engines: what turns a gait's parameters into joint targets, one control step at a time.
 
 Every engine offers the trial the same small interface (``WalkEngine``), so a new engine is one class and
-one line in ``ENGINES`` (the quadruped's engines; the biped's is its own, robot_agent.biped.gait). An engine
-is built for a robot (robot_agent.robots: ``Robot.engine(kind, params)``) from parameters that the robot's
-gait space validates; bad parameters raise ProtocolError.
+one line in its robot's table of engines (robot_agent.robots.quadruped.ENGINES for the quadruped's locus
+and CPG engines; the biped's is its own, robot_agent.biped.gait). An engine is built for a robot
+(``Robot.engine(kind, params)``) from parameters that the robot's gait space validates; bad parameters
+raise ProtocolError. A quadruped's engines know their robot only as a ``LegRobot``.
 """
 
 from __future__ import annotations
@@ -12,8 +13,8 @@ from typing import Protocol
 
 import numpy as np
 
-from robot_agent.cpg.quadruped import CpgGait
-from robot_agent.locus_gait import LocusGait
+from protocol import GaitSpace
+from robot_agent.kinematics import Leg
 from sim_field import Sensors
 
 
@@ -37,4 +38,22 @@ class WalkEngine(Protocol):
         """Leg joint targets (legs, joints) for control step ``step``, given what the robot senses now."""
 
 
-ENGINES: dict[str, type] = {"locus": LocusGait, "cpg": CpgGait}  # the quadruped's, by gait kind
+class LegRobot(Protocol):
+    """What a quadruped's walk engines need of their robot (robot_agent.robots.quadruped.Quadruped): its
+    four legs' kinematics (LEGS order) and which are front and which side (+1 left), its size over the
+    ERS-7's, its gait spaces, its leg IK from the standing pose and its stance height. Lengths in m."""
+
+    legs: tuple[Leg, ...]
+    scale: float
+
+    @property
+    def front(self) -> np.ndarray: ...
+
+    @property
+    def side(self) -> np.ndarray: ...
+
+    def gait_space(self, kind: str | None = None) -> GaitSpace: ...
+
+    def inverse(self, feet_m: np.ndarray) -> np.ndarray: ...
+
+    def stance_height_m(self, front_height_m: float, rear_height_m: float) -> float: ...

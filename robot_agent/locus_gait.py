@@ -29,7 +29,7 @@ from protocol import LOCUS
 from sim_field import LEGS, Sensors
 
 if TYPE_CHECKING:
-    from robot_agent.robots.quadruped import Quadruped
+    from robot_agent.engines import LegRobot
 
 PHASE_OFFSET = np.array([{"lf": 0.0, "rh": 0.0, "rf": 0.5, "lh": 0.5}[leg] for leg in LEGS])  # trot
 TABLE_STEPS = 256  # phases of one period at which the IK of the full-amplitude path is solved
@@ -46,7 +46,7 @@ class LocusGait:
 
     kind = LOCUS.kind
 
-    def __init__(self, params: Mapping[str, object], robot: Quadruped) -> None:
+    def __init__(self, params: Mapping[str, object], robot: LegRobot) -> None:
         self.robot = robot
         self.params = robot.gait_space(self.kind).validate(params)
         self._plan = np.empty((0, 4, 3))

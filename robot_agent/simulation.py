@@ -17,9 +17,9 @@ from pathlib import Path
 
 from protocol import Candidate, ErrorReport, ProtocolError, Result, RobotSpec
 from robot_agent import evaluation
-from robot_agent.engines import ENGINES
 from robot_agent.evaluation import Refused, TrialResult
 from robot_agent.robots import BUILTIN, Robot, known_robots, robot
+from robot_agent.robots.quadruped import ENGINES
 from robot_agent.safety import unsafe_targets
 from robot_agent.trial import Trial
 from sim_field import WorldError

@@ -72,8 +72,8 @@ def test_the_agent_and_evaluation_need_no_simulator():
 
 def test_no_robot_is_named_outside_its_own_modules():
     """No branch on a built-in robot's name: 'biped' appears in robot_agent only in the biped's modules and
-    the registry that lists it."""
-    allowed = {"robot_agent/robots/__init__.py"}
+    the registry that lists it (robots/biped.py is the biped's own)."""
+    allowed = {"robot_agent/robots/__init__.py", "robot_agent/robots/biped.py"}
     for path in modules("robot_agent"):
         relative = str(path.relative_to(ROOT))
         if relative.startswith("robot_agent/biped/") or relative in allowed:

@@ -11,10 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from protocol import LOCUS, Candidate, ErrorReport, Result
-from robot_agent import engines
 from robot_agent.evaluation import evaluate
 from robot_agent.locus_gait import LocusGait
-from robot_agent.robots import robot
+from robot_agent.robots import quadruped, robot
 from robot_agent.safety import unsafe_targets
 from robot_agent.simulation import SimEvaluator
 from robot_agent.trial import Trial
@@ -79,7 +78,7 @@ def candidate(cid: str, params: dict[str, float]) -> Candidate:
 
 
 def test_an_unsafe_or_invalid_gait_is_refused_with_an_error_report_and_never_walked(monkeypatch):
-    monkeypatch.setitem(engines.ENGINES, "locus", Overreaching)  # registered for this test only
+    monkeypatch.setitem(quadruped.ENGINES, "locus", Overreaching)  # registered for this test only
     walked = []
     monkeypatch.setattr(Trial, "run", lambda *args, **kwargs: walked.append(args))
     evaluator = SimEvaluator()
@@ -106,7 +105,7 @@ def test_the_trial_walks_the_engine_the_check_planned(monkeypatch):
     monkeypatch.setattr(
         type(ERS7), "inverse", lambda self, feet: solves.append(len(feet)) or inverse(self, feet)
     )
-    monkeypatch.setitem(engines.ENGINES, "locus", Counted)
+    monkeypatch.setitem(quadruped.ENGINES, "locus", Counted)
     outcome = evaluate(SimEvaluator(), candidate("once", LOCUS.defaults), "careful")
     assert isinstance(outcome, Result) and not outcome.fell
     assert len(made) == 1 and len(solves) == 3, solves

@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from protocol import BIPED, GaitFile, ProtocolError
-from robot_agent.biped.robot import make_biped
+from robot_agent.robots import robot
 from robot_agent.trial import Trial
 from sim_field.biped import HIP_WIDTH
 
@@ -56,7 +56,7 @@ def gains_file(path: Path) -> dict[str, float]:
 def write_figures(outdir: Path, gains: Mapping[str, float] | None = None) -> list[Path]:
     """Write fig18_feedback.png into outdir (created if missing); its path in a list."""
     outdir.mkdir(parents=True, exist_ok=True)
-    trial = Trial(make_biped())
+    trial = Trial(robot(BIPED.kind))
     runs = [
         ("no feedback", BIPED.defaults, "tab:red"),
         ("with feedback", BIPED.validate(gains or WALKING), "tab:blue"),

@@ -2,7 +2,7 @@
 
 A closed-loop engine needs inverse kinematics every 8 ms control step, and a call of the IK costs more than
 the whole oscillator bank. Each leg's feet move in a plane of constant sideways offset y, so the engine
-tabulates, for each leg, ``Quadruped.inverse`` (from the standing pose, within the joint limits, the nearest
+tabulates, for each leg, ``LegRobot.inverse`` (from the standing pose, within the joint limits, the nearest
 reachable point for a target out of reach) over a grid of (x, z) covering the gait's box; a step then
 interpolates the four legs' tables bilinearly. Targets outside the box are moved onto its edge.
 Interpolating between in-limit joint targets stays within the joint limits (a convex combination).
@@ -17,7 +17,7 @@ import numpy as np
 from robot_agent.cpg.matsuoka import CpgError
 
 if TYPE_CHECKING:
-    from robot_agent.robots.quadruped import Quadruped
+    from robot_agent.engines import LegRobot
 
 
 class LegTable:
@@ -25,7 +25,7 @@ class LegTable:
 
     def __init__(
         self,
-        robot: Quadruped,
+        robot: LegRobot,
         y_m: np.ndarray,
         x_low_m: np.ndarray,
         z_low_m: np.ndarray,

@@ -40,7 +40,7 @@ from robot_agent.cpg.rules import design
 from sim_field import LEGS, Sensors
 
 if TYPE_CHECKING:
-    from robot_agent.robots.quadruped import Quadruped
+    from robot_agent.engines import LegRobot
 
 TROT_LAG_RAD = np.where(np.isin(LEGS, ("rf", "lh")), math.pi, 0.0)  # the diagonal pair half a cycle behind
 X1, X3, Z = slice(1, 5), slice(5, 9), slice(9, 13)  # oscillator indices; 0 is the main oscillator
@@ -63,7 +63,7 @@ class CpgGait:
 
     kind = CPG.kind
 
-    def __init__(self, params: Mapping[str, object], robot: Quadruped) -> None:
+    def __init__(self, params: Mapping[str, object], robot: LegRobot) -> None:
         self.robot = robot
         self.params = p = robot.gait_space(self.kind).validate(params)
         front, self.side = robot.front, robot.side

@@ -21,7 +21,7 @@ MAX_ROBOTS = 32  # what an Announce carries
 
 
 def _biped() -> Robot:
-    from robot_agent.biped.robot import make_biped  # the biped's modules, loaded only when asked for
+    from robot_agent.robots.biped import make_biped  # the biped's modules, loaded only when asked for
 
     return make_biped()
 

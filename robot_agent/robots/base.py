@@ -8,7 +8,7 @@ its trial is laid out (``Layout``) and measured (its course: robot_agent.courses
 built. ``spec`` is what the base station learns of it over the protocol (protocol.RobotSpec).
 
 The two kinds of robot are robot_agent.robots.quadruped's (any robot profile: the ERS-7, bigdog, a user's)
-and robot_agent.biped.robot's (seed 001's biped); robot_agent.robots resolves a name to one of them.
+and robots.biped's (seed 001's biped); robot_agent.robots resolves a name to one of them.
 """
 
 from __future__ import annotations

@@ -18,8 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from protocol import CPG, LOCUS, ProtocolError
-from robot_agent.engines import ENGINES
+from robot_agent.cpg.quadruped import CpgGait
 from robot_agent.kinematics import Leg
+from robot_agent.locus_gait import LocusGait
 from robot_agent.robots.base import Layout, Robot, TrialDefaults
 from sim_field import LEGS, ProfileError, ProfileWorld, RobotProfile, World, WorldError, build_world, ers7
 
@@ -29,7 +30,8 @@ SPACES = {s.kind: s for s in (LOCUS, CPG)}  # the quadruped engines' kinds (robo
 CONTROL_PERIOD_S = ers7.CONTROL_PERIOD_S  # every profile robot takes joint commands at the ERS-7's rate
 START = (-1.5, 0.0, 0.0)  # where the course starts on the field (x m, y m, yaw rad): 2 m ahead stay clear
 DEFAULTS = TrialDefaults(course_m=1.0, vision_course_m=2.0, time_limit_s=12.0, ramp_s=1.0)
-# vision_course_m: benchmarks/vision_accuracy.py measured a median error of 1.6% over 2 m
+# vision_course_m: benchmarks/vision_accuracy.py measured a median error of 1.5% over 2 m
+ENGINES: dict[str, type] = {"locus": LocusGait, "cpg": CpgGait}  # a quadruped's walk engines, by gait kind
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
