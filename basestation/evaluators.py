@@ -241,7 +241,11 @@ class PoolEvaluator(Evaluator):
         elif self._running:
             done, _ = wait_futures(list(self._running), timeout_s, return_when=FIRST_COMPLETED)
             finished = [(self._running.pop(f), f) for f in list(self._running) if f in done]
-            self._take([(candidate, future.result()) for candidate, future in finished])
+            walked = [(candidate, future) for candidate, future in finished if future.exception() is None]
+            self._take([(candidate, future.result()) for candidate, future in walked])  # recorded first
+            failed = next((future for _, future in finished if future.exception() is not None), None)
+            if failed is not None:  # a worker died or evaluate raised: the others' outcomes are kept
+                raise failed.exception()
         return self._open == 0
 
     def _take(self, outcomes: list[tuple[Candidate, Result | ErrorReport]]) -> None:

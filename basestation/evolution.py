@@ -299,7 +299,7 @@ class Evolution:
         self.run_dir.write_summary(summary)
         best = self._best
         if best is not None:
-            trial = trial_settings(self.config, 0, None)  # what it was measured on (seed 0: a replay's)
+            trial = trial_settings(self.config, best.seed, None)  # the very trial it was measured on
             self.run_dir.write_best_gait(self.space, best.params, best.speed_m_s, trial)
         if self.progress.rows:
             self.run_dir.write_generations_csv(self.progress.rows)

@@ -106,12 +106,24 @@ class StationSession:
 
     def robot_answers(self, robot: str, timeout_s: float) -> list[RobotAnswer]:
         """The agents' answers to a get() on robot_key(robot) within timeout_s, in arrival order: each
-        replier's id with its RobotSpec, or the reason its reply is none (an error reply, a bad message)."""
+        replier's id with its RobotSpec, or the reason its reply is none (an error reply, a bad message).
+        Every agent's reply counts (no consolidation: Zenoh would keep only one reply per key), so that
+        agents that disagree are seen. LinkError if the get() itself fails."""
         answers: list[RobotAnswer] = []
-        for reply in self.session.get(robot_key(robot), timeout=timeout_s):
-            who = f"agent {reply.replier_id}" if reply.replier_id is not None else "an agent"
+        try:
+            replies = list(
+                self.session.get(
+                    robot_key(robot), timeout=timeout_s, consolidation=zenoh.ConsolidationMode.NONE
+                )
+            )
+        except zenoh.ZError as exc:
+            raise LinkError(f"cannot ask agents for robot {robot!r}: {exc}") from None
+        for reply in replies:
+            replier = reply.replier_id
+            who = f"the agent of session {replier.zid}" if replier is not None else "an agent"
             if reply.ok is None:
-                answers.append((who, f"error reply: {reply.err.payload.to_string()[:200]}"))
+                reason = reply.err.payload.to_bytes()[:200].decode(errors="replace")
+                answers.append((who, f"error reply: {reason}"))
                 continue
             try:
                 spec = decode(reply.ok.payload.to_bytes(), RobotSpec)

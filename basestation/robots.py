@@ -60,18 +60,25 @@ def wait_for_spec(
     up to timeout_s; the other answers of that round that disagree are logged. NoRobotSpec after the
     timeout, or as soon as ``gone()`` gives a reason to stop waiting (e.g. every local agent exited)."""
     deadline = time.monotonic() + timeout_s
+    said: set[str] = set()
+
+    def once(line: str) -> None:  # the same answer comes every round: say it once
+        if line not in said:
+            said.add(line)
+            log(line)
+
     while True:
         started = time.monotonic()
         chosen: tuple[str, RobotSpec] | None = None
         for who, answer in answers(max(0.1, min(ASK_EVERY_S, deadline - started))):
             if isinstance(answer, str):
-                log(f"{who} sent a bad description of robot {name!r} (ignored): {answer}")
+                once(f"{who} sent a bad description of robot {name!r} (ignored): {answer}")
             elif answer.name != name:
-                log(f"{who} described robot {answer.name!r} when asked for {name!r} (ignored)")
+                once(f"{who} described robot {answer.name!r} when asked for {name!r} (ignored)")
             elif chosen is None:
                 chosen = (who, answer)
             elif answer.to_map() != chosen[1].to_map():
-                log(f"{who} describes robot {name!r} differently from {chosen[0]}; using {chosen[0]}'s")
+                once(f"{who} describes robot {name!r} differently from {chosen[0]}; using {chosen[0]}'s")
         if chosen is not None:
             return chosen[1]
         reason = gone()

@@ -15,6 +15,7 @@ from typing import Any
 
 from basestation.evaluators import PoolEvaluator
 from basestation.evolution import Evolution
+from basestation.outcomes import Outcome
 from basestation.run_config import new_config
 from basestation.run_dir import RunDir
 from protocol import DEFAULT_ROBOT
@@ -29,9 +30,9 @@ def evolve(
     robot: str = DEFAULT_ROBOT,
     workers: int = 1,
     **config: Any,
-) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """One run's records (in ask order) and summary. config: new_config's keyword arguments (budget,
-    fitness, course_m, hopeless_cut, gait_kind, reevaluate, ...)."""
+) -> tuple[list[Outcome], dict[str, Any]]:
+    """One run's outcomes, in the order they were recorded (ask order with workers=1), and its summary.
+    config: new_config's keyword arguments (budget, fitness, course_m, hopeless_cut, gait_kind, ...)."""
     with tempfile.TemporaryDirectory(prefix="evolve-") as tmp:
         settings = new_config("in-process", seed, strategy, options, robot=describe(robot), **config)
         run = RunDir.create(Path(tmp) / "run", settings)

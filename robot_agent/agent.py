@@ -233,7 +233,10 @@ class Agent:
                 name = robot_from_key(query.key_expr)
                 if name in self.evaluator.robots():
                     query.reply(str(query.key_expr), encode(self.evaluator.describe(name)))
-            except (ProtocolError, Refused) as exc:
+            except Refused as exc:  # a robot it knows by name but cannot walk (a broken or ambiguous profile)
+                log.warning("cannot describe robot for %s: %s", query.key_expr, exc.message)
+                query.reply_err(exc.message[:1000].encode())
+            except ProtocolError as exc:
                 log.warning("cannot describe robot for %s: %s", query.key_expr, exc)
             except Exception:  # a callback must never raise into Zenoh
                 log.exception("describing a robot for %s failed", query.key_expr)
@@ -326,23 +329,26 @@ def run_agent(
     thread = threading.Thread(target=opener, name="zenoh-open", daemon=True)
     thread.start()
     evaluator = make_evaluator()  # load robots while the session connects
-    while thread.is_alive() and not stop.wait(0.05):
-        pass
-    if not box:
-        log.info("stopped before the session opened")
-        return
-    if isinstance(box[0], zenoh.ZError):
-        raise AgentError(f"cannot open the Zenoh session: {box[0]}")
-    session = box[0]
     try:
-        agent = Agent(session, agent_id, stop, evaluator, pace=pace)
-        describer = session.declare_queryable(ANY_ROBOT, agent.describe)
+        while thread.is_alive() and not stop.wait(0.05):
+            pass
+        if not box:  # the opener may still open a session: it is a daemon, gone with the process
+            log.info("stopped before the session opened")
+            return
+        if isinstance(box[0], zenoh.ZError):
+            raise AgentError(f"cannot open the Zenoh session: {box[0]}")
+        session = box[0]
         try:
-            with session.liveliness().declare_token(agent_token_key(agent_id)):
-                log.info("agent %s connected", agent_id)
-                agent.serve()
+            agent = Agent(session, agent_id, stop, evaluator, pace=pace)
+            describer = session.declare_queryable(ANY_ROBOT, agent.describe)
+            try:
+                with session.liveliness().declare_token(agent_token_key(agent_id)):
+                    log.info("agent %s connected", agent_id)
+                    agent.serve()
+            finally:
+                describer.undeclare()
         finally:
-            describer.undeclare()
+            session.close()
     finally:
-        session.close()
+        evaluator.close()
         log.info("agent %s stopped", agent_id)

@@ -96,7 +96,9 @@ def trial(
     ),
     robot: str | None = typer.Option(None, help=ROBOT_HELP),
     robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
-    seed: int = typer.Option(0, min=0, help="Seed of the placement and sensor noise."),
+    seed: int | None = typer.Option(
+        None, min=0, help="Seed of the placement and sensor noise (default: the gait file's trial's, else 0)."
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
     video: Path | None = typer.Option(None, help="Write a video of the walk (.mp4 or .gif)."),
     camera_video: Path | None = typer.Option(
@@ -153,7 +155,12 @@ def trial(
         for hook in hooks:
             hook(world, walk_time_s)
 
-    result = runner.run(engine, settings, on_control_step=every_hook, keep_frames=camera_video is not None)
+    try:
+        result = runner.run(
+            engine, settings, on_control_step=every_hook, keep_frames=camera_video is not None
+        )
+    finally:
+        runner.close()
     for hook in hooks:
         if isinstance(hook, VideoRecorder):
             hook.save(video)

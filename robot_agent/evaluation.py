@@ -56,7 +56,12 @@ class Refused(Exception):
 @runtime_checkable
 class Evaluator(Protocol):
     """What serves trials: the robots it walks (their names, at most 32), the gait kinds their engines
-    run, a robot's RobotSpec, and one walk of a candidate."""
+    run, a robot's RobotSpec, one walk of a candidate, and close() when the agent stops.
+
+    Threads: the agent walks one candidate at a time on its main thread, but answers base stations'
+    questions about its robots (``robots``, ``describe``) on Zenoh's callback thread, also while a walk
+    is under way, so those two must be safe to call then (and quick: a base station asks with a 1 s
+    timeout, and asks again)."""
 
     def robots(self) -> tuple[str, ...]:
         """Every robot name it can walk (announced to base stations)."""
@@ -72,6 +77,10 @@ class Evaluator(Protocol):
 
     def walk(self, candidate: Candidate) -> TrialResult:
         """Walk the candidate's trial and say what it measured; Refused for what it cannot run."""
+        ...
+
+    def close(self) -> None:
+        """Release what it holds (a robot's connection, a renderer); called once, when the agent stops."""
         ...
 
 
@@ -123,8 +132,9 @@ def load_evaluator(reference: str) -> Evaluator:
         )
     try:
         module = _import(module_name)
-    except (ImportError, OSError, SyntaxError) as exc:
-        raise ValueError(f"cannot import evaluator module {module_name!r}: {exc}") from None
+    except Exception as exc:  # the user's module, whatever it raises on import (a missing serial port, ...)
+        detail = str(exc) if isinstance(exc, ImportError) else f"{type(exc).__name__}: {exc}"
+        raise ValueError(f"cannot import evaluator module {module_name!r}: {detail}") from None
     factory: Callable[[], object] | None = getattr(module, attribute, None)
     if not callable(factory):
         raise ValueError(f"module {module_name!r} has no callable {attribute!r}")

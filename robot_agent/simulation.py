@@ -12,6 +12,7 @@ functions, so a process pool (the base station's in-process evaluator, benchmark
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -35,6 +36,7 @@ class SimEvaluator:
         self.search = tuple(search)
         self._names = known_robots(self.search)
         self._trials: dict[str, Trial] = {}  # by robot name
+        self._resolving = threading.Lock()  # describe() runs on the network's thread, beside walk()
 
     def robots(self) -> tuple[str, ...]:
         return self._names
@@ -48,7 +50,8 @@ class SimEvaluator:
         if name not in self._names:
             raise Refused("unknown_robot", f"this agent walks {', '.join(self._names)}, not {name!r}")
         try:
-            return robot(name, self.search)
+            with self._resolving:  # one build of a robot's model, whichever thread asks first
+                return robot(name, self.search)
         except WorldError as exc:  # ProfileError included: a profile that cannot be used
             raise Refused("unknown_robot", str(exc)) from None
 
@@ -60,6 +63,11 @@ class SimEvaluator:
         if name not in self._trials:
             self._trials[name] = Trial(self.robot(name))
         return self._trials[name]
+
+    def close(self) -> None:
+        """Release the trials' camera renderers."""
+        for trial in self._trials.values():
+            trial.close()
 
     def walk(self, candidate: Candidate) -> TrialResult:
         settings = candidate.trial

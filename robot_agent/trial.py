@@ -39,7 +39,7 @@ from sim_field import Sensors, World
 from sim_field.camera import HeadCamera
 
 START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
-DIVERGENCE_CHECK_EVERY = 5  # control steps between checks that the simulation is still sound (40 ms)
+DIVERGENCE_CHECK_EVERY = 5  # control steps between checks that the simulation is still sound
 
 
 def placement(layout: Layout, rng: np.random.Generator) -> tuple[float, float, float]:

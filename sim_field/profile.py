@@ -82,7 +82,8 @@ def search_dirs(search: Sequence[Path | str] = ()) -> list[Path]:
 
 
 def robot_names(search: Sequence[Path | str] = ()) -> tuple[str, ...]:
-    """Names of the profiles on the search path (the first of each name wins), at most 32."""
+    """Names of the profiles on the search path (each once; a name two files have is refused when it is
+    resolved, profile_path), at most 32."""
     names: dict[str, None] = {}
     for directory in search_dirs(search):
         if directory.is_dir():
@@ -101,10 +102,16 @@ def profile_path(robot: str, search: Sequence[Path | str] = (), builtin: Sequenc
             raise ProfileError(f"robot profile {robot!r} does not exist")
         return path.resolve()
     dirs = search_dirs(search)
-    for directory in dirs:
-        path = directory / f"{robot}.toml"
-        if path.is_file():
-            return path.resolve()
+    found = list(
+        dict.fromkeys(d.joinpath(f"{robot}.toml").resolve() for d in dirs if (d / f"{robot}.toml").is_file())
+    )
+    if len(found) > 1:  # a name travels alone in messages: every agent must resolve it to one robot
+        raise ProfileError(
+            f"robot name {robot!r} is ambiguous: {' and '.join(map(str, found))} both have it; rename one "
+            "(a profile's name is its file's stem)"
+        )
+    if found:
+        return found[0]
     known = ", ".join([*builtin, *robot_names(search)]) or "none"
     raise ProfileError(
         f"unknown robot {robot!r}: no {robot}.toml in {', '.join(map(str, dirs))} (known: {known}); "

@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import wait_until
 
 from basestation.evaluators import PoolEvaluator
 from basestation.evolution import Evolution
@@ -121,7 +122,8 @@ def test_the_loop_runs_inline_and_in_a_pool_to_the_same_run(tmp_path):
     assert "session ended" in (inline.path / "events.log").read_text()
     best = GaitFile.read(inline.path / "best_gait.json", "locus")
     assert best.speed_m_s == summary["best_speed_m_s"] and best.trial.robot == "analytic"
-    assert (best.trial.seed, best.trial.must_beat_m_s, best.trial.fitness) == (0, None, "true")
+    measured = next(r for r in records if r.candidate_id == summary["best_candidate_id"])
+    assert (best.trial.seed, best.trial.must_beat_m_s, best.trial.fitness) == (measured.seed, None, "true")
 
 
 @pytest.mark.parametrize("strategy", ["ga", "cmaes"])
@@ -144,3 +146,28 @@ def test_an_outcome_of_another_candidate_is_refused(tmp_path):
         Evolution(new_run(tmp_path / "run")).run(PoolEvaluator(wrong))
     with pytest.raises(ValueError, match="workers must be"):
         PoolEvaluator(analytic_walk, workers=0)
+
+
+def walk_or_die(candidate: Candidate) -> Result | ErrorReport:
+    """analytic_walk, except that the fourth candidate's worker raises (a crashed driver, a dead process)."""
+    if candidate.candidate_id == "g000-c03":
+        raise RuntimeError("the worker died")
+    return analytic_walk(candidate)
+
+
+def test_a_pool_worker_that_raises_loses_none_of_the_other_outcomes():
+    """Outcomes that finished together with a failed one are recorded before the failure is raised."""
+    from basestation.flow_control import Pending
+
+    recorded = []
+    pool = PoolEvaluator(walk_or_die, workers=2)
+    pool.start("run", recorded.extend, lambda kind, payload: None)
+    try:
+        trial = ANALYTIC.trial_settings()
+        pool.add([Pending(f"g000-c0{k}", 0, "locus", LOCUS.defaults, trial) for k in (2, 3)], {})
+        wait_until(lambda: all(f.done() for f in pool._running), 60, "both walks")
+        with pytest.raises(RuntimeError, match="the worker died"):
+            pool.wait(1.0)
+        assert [r.candidate_id for r in recorded] == ["g000-c02"]  # walked beside the failure: kept
+    finally:
+        pool.close()

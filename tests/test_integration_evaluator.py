@@ -54,3 +54,11 @@ def test_a_bad_evaluator_reference_exits_2_saying_why(reference, message):
     result = CliRunner().invoke(app, ["run", "--evaluator", reference])
     assert result.exit_code == 2
     assert message in " ".join(result.output.split())
+
+
+def test_an_evaluator_module_that_raises_on_import_is_a_clear_error(tmp_path):
+    driver = tmp_path / "driver.py"
+    driver.write_text("raise RuntimeError('no robot on /dev/ttyUSB0')\n")
+    result = CliRunner().invoke(app, ["run", "--evaluator", f"{driver}:make"])
+    assert result.exit_code == 2
+    assert "RuntimeError: no robot on /dev/ttyUSB0" in " ".join(result.output.split())

@@ -49,10 +49,9 @@ def test_a_short_run_evaluates_every_candidate_exactly_once(tmp_path, procs):
         assert (run_dir / name).is_file(), name
     assert len((run_dir / "generations.csv").read_text().splitlines()) == 1 + GENERATIONS
 
-    # the replay walks exactly what the run measured: its course, time limit and fitness (from the gait
-    # file), and with the best candidate's own trial seed the very same trial
-    gait = str(run_dir / "best_gait.json")
-    replay = cli("robot-agent", "trial", "--gait", gait, "--seed", str(best["seed"]), "--json")
+    # the replay walks exactly what the run measured: the gait file names its robot, course, time limit,
+    # fitness and the best candidate's own trial seed, so the printed command walks the very same trial
+    replay = cli("robot-agent", "trial", "--gait", str(run_dir / "best_gait.json"), "--json")
     assert replay.returncode == 0, replay.stderr
     walked = json.loads(replay.stdout)
     assert {k: walked["trial"][k] for k in config["trial"] if k != "must_beat_m_s"} == {

@@ -91,3 +91,17 @@ def test_profiles_naming_what_the_model_lacks_are_refused(tmp_path, old, new, me
     path = _write(tmp_path, _ers7_variant(old, new))
     with pytest.raises(ProfileError, match=f"robot profile '{path}'.*{message}"):
         build_world(path, field=False)
+
+
+def test_a_name_two_profile_files_share_is_refused_as_ambiguous(tmp_path, monkeypatch):
+    """A name travels alone in messages: a user's ers7.toml beside the built-in one cannot silently lose
+    (or win) against it; every agent must resolve a name to one robot."""
+    import shutil
+
+    from sim_field.profile import BUILTIN_DIR, profile_path
+
+    shutil.copy(BUILTIN_DIR / "ers7.toml", tmp_path / "ers7.toml")
+    monkeypatch.setenv("GAITEVO_ROBOTS", str(tmp_path))
+    with pytest.raises(ProfileError, match=r"robot name 'ers7' is ambiguous: .*ers7.toml and .*ers7.toml"):
+        profile_path("ers7")
+    assert profile_path(str(tmp_path / "ers7.toml")) == (tmp_path / "ers7.toml").resolve()  # a path is one

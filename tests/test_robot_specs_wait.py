@@ -54,3 +54,38 @@ def test_robot_names_and_profile_paths(tmp_path):
         robot_name("missing/robot.toml")
     with pytest.raises(ValueError, match="--robot must be"):
         robot_name("two words")
+
+
+def test_every_agents_description_arrives_over_zenoh_so_disagreements_are_seen(port):
+    """Two agents' queryables answer one get() on the robot key: the base station sees both replies (Zenoh
+    consolidates replies of one key to one unless told not to), and the second's difference is logged."""
+    import zenoh
+
+    from basestation.link import StationSession, zenoh_config
+    from protocol import encode, robot_key
+    from protocol.transport import agent_settings, basestation_settings
+
+    endpoint = f"tcp/127.0.0.1:{port}"
+    station = StationSession(basestation_settings([endpoint]))
+    try:
+        agents = [zenoh.open(zenoh_config(agent_settings([endpoint]))) for _ in range(2)]
+        queryables = []
+        for session, spec in zip(agents, (ERS7, ERS7.replace(course_m=1.5)), strict=True):
+
+            def answer(query, spec=spec):
+                with query:
+                    query.reply(robot_key("ers7"), encode(spec))
+
+            queryables.append(session.declare_queryable(robot_key("ers7"), answer))
+        time.sleep(0.5)  # the agents' queryables reach the station's routing
+        answers = station.robot_answers("ers7", 2.0)
+        assert sorted(spec.course_m for _, spec in answers) == [1.0, 1.5]
+        lines = []
+        wait_for_spec(lambda timeout_s: answers, "ers7", 5.0, lines.append)
+        assert len(lines) == 1 and "describes robot 'ers7' differently" in lines[0]
+        for queryable in queryables:
+            queryable.undeclare()
+        for session in agents:
+            session.close()
+    finally:
+        station.close()

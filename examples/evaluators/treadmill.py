@@ -72,6 +72,9 @@ class Treadmill:
             return TrialResult(measured, true_speed, False, "time", settings.time_limit_s)
         return TrialResult(measured, true_speed, False, None, settings.ramp_s + walk_s)
 
+    def close(self) -> None:
+        """Nothing to release; a driver would close its connection to the robot here."""
+
 
 def speed_m_s(p: dict[str, float]) -> float:
     """The treadmill's speed of a locus gait, m/s: stride over stance time, scaled down the further the gait
