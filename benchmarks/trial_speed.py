@@ -1,17 +1,19 @@
-"""Real-time factor of a speed trial on one core: no camera, the head camera at 30 Hz, and vision at 30 Hz.
+"""Real-time factor of a speed trial on one core, beside the physics-only factor of the same world.
 
 Usage: python benchmarks/trial_speed.py [--repeats N] [--walk-s S]
 
 The process pins itself to one CPU (Mesa's llvmpipe renders in the calling thread: sim_field's default
-LP_NUM_THREADS=0), so the figure is what one robot agent costs on one core. The real-time factor is
-simulated walking time over wall time of the whole trial (placement, settling, gait computation and
-stepping included). "camera 30 Hz" renders the
-noisy head-camera frames only (the cost of seeing); "vision 30 Hz" also runs the robot's vision and
-self-localisation on every frame and measures the speed with them (measure="vision"), as in an evolution.
+LP_NUM_THREADS=0), so the figures are what one robot agent costs on one core. Modes: the ERS-7's default
+locus gait with no camera, with the head camera at 30 Hz (the noisy frames only: the cost of seeing), and
+with vision at 30 Hz (vision and self-localisation on every frame, measuring the speed, as in an
+evolution); the default CPG gait without a camera; the biped's walking gains.
 
-Besides the wall-clock factor, the factor per CPU second of the process (all its threads) is printed: on a
-machine that is busy with other work the wall-clock figure drops, while the CPU figure stays close to what
-a core of its own would give (a little pessimistic: caches are shared).
+Each trial's factor is simulated time (settling and walk) over the process's CPU time. Alternated with
+each trial, the same compiled world replays the physics alone: the state the trial started from and the
+controls it applied at every step, stepped by bare ``mj_step`` with nothing else in the loop. Its factor
+is what the trial would reach if the robot's mind cost nothing; the fraction says how much of a trial's
+CPU is physics. Wall-clock factors are printed too: on a busy machine they drop while the CPU figures
+stay close to what a core of its own gives.
 """
 
 from __future__ import annotations
@@ -21,18 +23,18 @@ import dataclasses
 import os
 import statistics
 import time
+from collections.abc import Callable
 
-from protocol import LOCUS
+import mujoco
+import numpy as np
+
+from protocol import LOCUS, TrialSettings, gait_space
 from robot_agent.robots import robot
 from robot_agent.trial import Trial
+from sim_field import World
 from sim_field.camera import HeadCamera
 
-# (label, camera Hz, the robot's vision on, real-time factor the issues ask for)
-MODES = (
-    ("no camera", 0.0, False, 50.0),
-    ("camera 30 Hz", 30.0, False, 15.0),
-    ("vision 30 Hz", 30.0, True, 15.0),
-)
+WALKING_BIPED = {**gait_space("biped").defaults, "roll_hip_y": 2.5}  # robot_agent.biped.figures' WALKING
 
 
 class _CameraOnly:
@@ -43,29 +45,85 @@ class _CameraOnly:
         self.every = max(1, round(1.0 / (hz * trial.control_period_s)))
         self.step = 0
 
-    def __call__(self, world, walk_time_s) -> None:
+    def __call__(self, world: World, walk_time_s: float) -> None:
         if self.step % self.every == 0:
             self.camera.frame()
         self.step += 1
 
 
-def real_time_factor(camera_hz: float, vision: bool, repeats: int, walk_s: float) -> dict[str, float]:
-    """Median and worst real-time factor (wall clock) and the median per CPU second, over ``repeats``
-    trials of the default gait walking ``walk_s``."""
-    ers7 = robot("ers7")
-    settings = ers7.settings("vision" if vision else "true", course_m=10.0, time_limit_s=walk_s)
-    trial = Trial(ers7, layout=dataclasses.replace(ers7.layout, half_width_m=5.0 * ers7.scale))
-    hook = _CameraOnly(trial, camera_hz) if camera_hz > 0 and not vision else None
-    trial.walk("locus", LOCUS.defaults, settings, on_control_step=hook)  # warm up (renderer, caches)
-    factors, per_cpu = [], []
+class _Recorder:
+    """Wraps a world's step() to keep the state before the first step and every step's controls."""
+
+    def __init__(self, world: World) -> None:
+        self.world, self.step = world, world.step
+        self.start: tuple[np.ndarray, np.ndarray, float] | None = None
+        self.steps: list[tuple[np.ndarray, int]] = []
+        world.step = self  # type: ignore[method-assign]
+
+    def __call__(self, n: int = 1) -> None:
+        d = self.world.data
+        if self.start is None:
+            self.start = (d.qpos.copy(), d.qvel.copy(), float(d.time))
+        self.steps.append((d.ctrl.copy(), n))
+        self.step(n)
+
+    def replay_cpu_s(self) -> float:
+        """CPU seconds to step the recorded controls from the recorded state with bare mj_step."""
+        m, d = self.world.model, self.world.data
+        qpos, qvel, t = self.start
+        d.qpos[:], d.qvel[:], d.time = qpos, qvel, t
+        mujoco.mj_forward(m, d)
+        started = time.process_time()
+        for ctrl, n in self.steps:
+            d.ctrl[:] = ctrl
+            mujoco.mj_step(m, d, nstep=n)
+        return time.process_time() - started
+
+
+@dataclasses.dataclass(frozen=True)
+class Mode:
+    label: str
+    robot: str
+    kind: str
+    params: dict[str, float]
+    fitness: str
+    camera_only: bool = False  # a hook renders the head camera at 30 Hz; the trial does not use it
+
+    def settings(self, walk_s: float) -> TrialSettings:
+        """A 10 m course (nothing but the time limit ends the walk) of walk_s, s."""
+        return robot(self.robot).settings(self.fitness, course_m=10.0, time_limit_s=walk_s)
+
+
+MODES = (
+    Mode("no camera", "ers7", "locus", LOCUS.defaults, "true"),
+    Mode("camera 30 Hz", "ers7", "locus", LOCUS.defaults, "true", camera_only=True),
+    Mode("vision 30 Hz", "ers7", "locus", LOCUS.defaults, "vision"),
+    Mode("cpg, no camera", "ers7", "cpg", gait_space("cpg").defaults, "true"),
+    Mode("biped", "biped", "biped", WALKING_BIPED, "true"),
+)
+
+
+def factors(mode: Mode, repeats: int, walk_s: float) -> dict[str, float]:
+    """Medians over ``repeats`` trials of the mode: wall-clock factor, factor per CPU second, and the
+    physics-only factor per CPU second of the same steps (alternated with the trials)."""
+    chosen = robot(mode.robot)
+    wide = dataclasses.replace(chosen.layout, half_width_m=10 * chosen.layout.half_width_m)  # never left
+    trial = Trial(chosen, layout=wide)
+    hook: Callable[[World, float], None] | None = _CameraOnly(trial, 30.0) if mode.camera_only else None
+    settings = mode.settings(walk_s)
+    trial.walk(mode.kind, mode.params, settings, on_control_step=hook)  # warm up (renderer, caches)
+    wall, cpu, physics = [], [], []
     for seed in range(repeats):
+        recorder = _Recorder(trial.world)
         cpu_s = time.process_time()
-        result = trial.walk("locus", LOCUS.defaults, settings.replace(seed=seed), on_control_step=hook)
+        result = trial.walk(mode.kind, mode.params, settings.replace(seed=seed), on_control_step=hook)
         cpu_s = time.process_time() - cpu_s
+        trial.world.step = recorder.step  # type: ignore[method-assign]
         simulated_s = result.duration_s + trial.layout.settle_s
-        factors.append(simulated_s / result.wall_s)
-        per_cpu.append(simulated_s / cpu_s)
-    return {"median": statistics.median(factors), "worst": min(factors), "cpu": statistics.median(per_cpu)}
+        wall.append(simulated_s / result.wall_s)
+        cpu.append(simulated_s / cpu_s)
+        physics.append(simulated_s / recorder.replay_cpu_s())
+    return {key: statistics.median(v) for key, v in (("wall", wall), ("cpu", cpu), ("physics", physics))}
 
 
 def main() -> None:
@@ -75,15 +133,13 @@ def main() -> None:
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    print(f"trial real-time factor on one core ({args.repeats} trials of {args.walk_s:.0f} s, default gait)")
+    print(f"trial real-time factor on one core ({args.repeats} trials of {args.walk_s:.0f} s each)")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'mode':>15} {'median':>8} {'worst':>8} {'per CPU s':>10} {'target':>8}")
-    for label, hz, vision, target in MODES:
-        f = real_time_factor(hz, vision, args.repeats, args.walk_s)
-        verdict = "ok" if f["median"] >= target else "MISSED"
-        print(
-            f"{label:>15} {f['median']:7.1f}x {f['worst']:7.1f}x {f['cpu']:9.1f}x {target:7.0f}x  {verdict}"
-        )
+    print(f"{'mode':>15} {'wall':>8} {'per CPU s':>10} {'physics only':>13} {'fraction':>9}")
+    for mode in MODES:
+        f = factors(mode, args.repeats, args.walk_s)
+        fraction = f["cpu"] / f["physics"]
+        print(f"{mode.label:>15} {f['wall']:7.1f}x {f['cpu']:9.1f}x {f['physics']:12.1f}x {fraction:9.2f}")
 
 
 if __name__ == "__main__":
