@@ -25,11 +25,12 @@ import numpy as np
 from protocol import TrialSettings
 
 
-def along_across(position, mark, heading: np.ndarray) -> tuple[float, float]:
+def along_across(position, mark, heading) -> tuple[float, float]:
     """(along, across) from ``mark`` to ``position`` (x, y), m, for a course along the unit ``heading``
-    (across: positive to the left)."""
-    d = np.asarray(position) - mark
-    return float(d @ heading), float(d[1] * heading[0] - d[0] * heading[1])
+    (across: positive to the left). Plain floats: it runs at every control step."""
+    dx, dy = float(position[0]) - float(mark[0]), float(position[1]) - float(mark[1])
+    hx, hy = float(heading[0]), float(heading[1])
+    return dx * hx + dy * hy, dy * hx - dx * hy
 
 
 class Course(ABC):

@@ -80,8 +80,9 @@ class FallDetector:
         else:
             alpha = dt_s / (self.time_constant_s + dt_s)
             self._gravity += alpha * (a - self._gravity)
-        norm = float(np.linalg.norm(self._gravity))
-        upright = norm > 1e-6 and self._gravity[2] / norm > self.cos_tilt
+        gx, gy, gz = self._gravity.tolist()
+        norm = math.sqrt(gx * gx + gy * gy + gz * gz)  # np.linalg.norm's value, without its overhead
+        upright = norm > 1e-6 and gz / norm > self.cos_tilt
         self._tilted_s = 0.0 if upright else self._tilted_s + dt_s
         return self._tilted_s >= self.hold_s
 

@@ -71,12 +71,6 @@ def stop_reason(
     return None
 
 
-def true_position(world: World) -> tuple[float, float]:
-    """The torso's ground-truth (x, y), m."""
-    pose = world.true_pose()
-    return pose.x_m, pose.y_m
-
-
 class Trial:
     """Runs trials of one robot in one world (its own, or ``world``), reused between trials (building a
     world costs more than resetting it); ``layout`` replaces the robot's (a benchmark's wider lane)."""
@@ -145,7 +139,6 @@ class Trial:
             odometry_m = amplitude * engine.nominal_speed_m_s() * dt  # what the engine believes it walks
         self.perception = perception
         vision = perception is not None and settings.fitness == "vision"
-        believed = perception.position if vision else (lambda: true_position(world))
         lost_sd_m = layout.lost_sd_m if vision else math.inf
         falls = FallDetector()
         heading = np.array([math.cos(layout.start[2]), math.sin(layout.start[2])])
@@ -169,11 +162,13 @@ class Trial:
             if lost_sd_m < math.inf and (sd_m := perception.filter.position_sd_m) > lost_sd_m:
                 cut, detail = "lost", f"position estimate's sd {sd_m:.2f} m"
                 break
+            true_xy = world.true_xy()
+            believed = perception.position() if vision else true_xy
             if not course.started:
                 if t >= settings.ramp_s - 1e-9:
-                    course.start(t, believed(), true_position(world))
+                    course.start(t, believed, true_xy)
                 continue
-            verdict = course.update(t, believed(), true_position(world))
+            verdict = course.update(t, believed, true_xy)
             if verdict is not None:
                 cut = None if verdict == "finished" else verdict
                 break

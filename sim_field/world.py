@@ -27,6 +27,8 @@ from sim_field.profile import LEGS, RobotProfile, load_profile, robot_names
 BUILTIN = {"biped": biped}  # robots built from a sim_field module, looked up before the profiles
 ACCEL_NOISE_M_S2 = 0.05  # standard deviation of accelerometer noise, m/s^2
 GYRO_NOISE_RAD_S = 0.005  # standard deviation of gyro noise, rad/s
+# one draw a reading: the accelerometer's three, then the gyro's three (the order two draws had)
+IMU_NOISE_SD = np.array([ACCEL_NOISE_M_S2] * 3 + [GYRO_NOISE_RAD_S] * 3)
 
 
 def known_robots(search: Sequence[str] = ()) -> tuple[str, ...]:
@@ -196,15 +198,22 @@ class World:
 
     def sensors(self) -> Sensors:
         """What the robot senses now, with seeded IMU noise."""
-        sd = self.data.sensordata
+        data, sd = self.data, self.data.sensordata
+        noise = self.rng.standard_normal(6) * IMU_NOISE_SD  # = rng.normal(0, sd) draw for draw, 5x cheaper
+        qpos = data.qpos
         return Sensors(
-            time_s=self.time_s,
-            leg_joints_rad=self.data.qpos[self._leg_qpos].reshape(self.leg_shape),
-            head_joints_rad=self.data.qpos[self._head_qpos].copy(),
-            accelerometer_m_s2=sd[self._accel] + self.rng.normal(0.0, ACCEL_NOISE_M_S2, 3),
-            gyro_rad_s=sd[self._gyro] + self.rng.normal(0.0, GYRO_NOISE_RAD_S, 3),
+            time_s=float(data.time),
+            leg_joints_rad=qpos[self._leg_qpos].reshape(self.leg_shape),
+            head_joints_rad=qpos[self._head_qpos],  # fancy indexing copies
+            accelerometer_m_s2=sd[self._accel] + noise[:3],
+            gyro_rad_s=sd[self._gyro] + noise[3:],
             foot_contact=sd[self._touch] > 0.0,
         )
+
+    def true_xy(self) -> tuple[float, float]:
+        """The torso's ground-truth position (x, y) in field coordinates, m (true_pose's, cheaply)."""
+        r = self._root_qpos
+        return float(self.data.qpos[r]), float(self.data.qpos[r + 1])
 
     def true_pose(self) -> TruePose:
         """The torso's ground-truth pose in field coordinates."""
