@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
@@ -73,7 +73,7 @@ class Robot(ABC):
     doc: str
     profile_file: Path | None = None  # the robot profile it was read from (None for a built-in robot)
     completed: str = "completed the course"  # what a walk that was not cut did, in words
-    gains: tuple[float, float] | None = field(default=None)  # PD gains of torque-motor legs (kp, kd)
+    gains: tuple[float, float] | None = None  # PD gains of torque-motor legs (kp N m/rad, kd N m s/rad)
 
     @property
     def default_kind(self) -> str:
