@@ -52,20 +52,36 @@ class _CameraOnly:
 
 
 class _Recorder:
-    """Wraps a world's step() to keep the state before the first step and every step's controls."""
+    """Wraps a world's step() and roll() to keep the state before the first step and every control
+    period's controls, whichever way the trial stepped the physics."""
 
     def __init__(self, world: World) -> None:
-        self.world, self.step = world, world.step
+        self.world, self.step, self.roll = world, world.step, world.roll
         self.start: tuple[np.ndarray, np.ndarray, float] | None = None
         self.steps: list[tuple[np.ndarray, int]] = []
-        world.step = self  # type: ignore[method-assign]
+        world.step, world.roll = self._step, self._roll  # type: ignore[method-assign]
 
-    def __call__(self, n: int = 1) -> None:
+    def _begin(self) -> None:
         d = self.world.data
         if self.start is None:
             self.start = (d.qpos.copy(), d.qvel.copy(), float(d.time))
-        self.steps.append((d.ctrl.copy(), n))
+
+    def _step(self, n: int = 1) -> None:
+        self._begin()
+        self.steps.append((self.world.data.ctrl.copy(), n))
         self.step(n)
+
+    def _roll(self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray, substeps: int):
+        self._begin()
+        world, ctrl = self.world, self.world.data.ctrl.copy()
+        for targets in leg_targets_rad:  # the controls roll() holds for each period
+            world.set_joint_targets(targets, head_targets_rad)
+            self.steps.append((world.data.ctrl.copy(), substeps))
+        world.data.ctrl[:] = ctrl
+        return self.roll(leg_targets_rad, head_targets_rad, substeps)
+
+    def detach(self) -> None:
+        self.world.step, self.world.roll = self.step, self.roll  # type: ignore[method-assign]
 
     def replay_cpu_s(self) -> float:
         """CPU seconds to step the recorded controls from the recorded state with bare mj_step."""
@@ -118,7 +134,7 @@ def factors(mode: Mode, repeats: int, walk_s: float) -> dict[str, float]:
         cpu_s = time.process_time()
         result = trial.walk(mode.kind, mode.params, settings.replace(seed=seed), on_control_step=hook)
         cpu_s = time.process_time() - cpu_s
-        trial.world.step = recorder.step  # type: ignore[method-assign]
+        recorder.detach()
         simulated_s = result.duration_s + trial.layout.settle_s
         wall.append(simulated_s / result.wall_s)
         cpu.append(simulated_s / cpu_s)

@@ -19,7 +19,12 @@ from sim_field import Sensors
 
 
 class WalkEngine(Protocol):
-    """What the trial needs of a walk engine. Angles in rad, lengths in m, times in s."""
+    """What the trial needs of a walk engine. Angles in rad, lengths in m, times in s.
+
+    ``open_loop``: the targets are a function of time alone, and after start() ``plan`` holds them all
+    (steps, legs, joints); the trial may then hand the whole plan to the physics (robot_agent.trial)."""
+
+    open_loop: bool
 
     def standing_joints(self) -> np.ndarray:
         """Leg joint angles (legs, joints) of the stance the robot is placed in before walking."""

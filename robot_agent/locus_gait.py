@@ -45,6 +45,7 @@ class LocusGait:
     validates; ProtocolError on bad ones."""
 
     kind = LOCUS.kind
+    open_loop = True  # targets from time alone: ``plan``
 
     def __init__(self, params: Mapping[str, object], robot: LegRobot) -> None:
         self.robot = robot
@@ -145,6 +146,11 @@ class LocusGait:
     def start(self, times_s: np.ndarray, amplitudes: np.ndarray) -> None:
         """Plan a trial: the joint targets at every control step's time and ramp amplitude."""
         self._plan = self.joint_targets(times_s, amplitudes)
+
+    @property
+    def plan(self) -> np.ndarray:
+        """The planned trial's joint targets (steps, 4, 3), rad (read-only)."""
+        return self._plan
 
     def targets(self, step: int, sensors: Sensors) -> np.ndarray:
         """Joint targets (4, 3), rad, for control step ``step`` of the planned trial (open loop: the

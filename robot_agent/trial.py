@@ -16,6 +16,11 @@ must_beat_m_s, course length). Shape of a trial:
    and odometry alone would carry the estimate across the finish at the gait's nominal speed whatever the
    feet do. A lost robot cannot tell how far it walked, so its measured speed is 0.
 
+How the physics is stepped does not change the walk: an open-loop gait (the locus gait's plan) with no
+camera and no hook is handed to MuJoCo's C rollout ROLL_STEPS control steps at a time and judged step by
+step afterwards (``Trial._roll``), bit for bit the walk of the step-by-step loop at a fraction of its cost
+(tests/test_trial.py checks both ways agree).
+
 "Believes" is the point: with fitness "vision" the positions come from the robot's own head camera and
 self-localisation (robot_agent.perception), as in the paper; with "true" from the ground truth. The
 ground-truth speed over the same interval is always recorded beside it, as ``true_speed_m_s``.
@@ -23,23 +28,27 @@ ground-truth speed over the same interval is always recorded beside it, as ``tru
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Callable, Mapping
 
+import mujoco
 import numpy as np
 
 from protocol import TrialSettings
-from robot_agent.courses import COURSES
+from robot_agent.courses import COURSES, Course
 from robot_agent.engines import WalkEngine
 from robot_agent.evaluation import TrialResult
 from robot_agent.perception import FallDetector, Perception
 from robot_agent.robots import Layout, Robot
-from sim_field import Sensors, World
+from sim_field import World
 from sim_field.camera import HeadCamera
+from sim_field.world import IMU_NOISE_SD
 
 START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
 DIVERGENCE_CHECK_EVERY = 5  # control steps between checks that the simulation is still sound
+ROLL_STEPS = 32  # control steps an open-loop walk hands MuJoCo's rollout at once
 
 
 def placement(layout: Layout, rng: np.random.Generator) -> tuple[float, float, float]:
@@ -57,18 +66,51 @@ def walk_schedule(settings: TrialSettings, dt: float) -> tuple[np.ndarray, np.nd
     return t_walk, amplitude
 
 
-def stop_reason(
-    world: World, falls: FallDetector, sensors: Sensors, step: int, dt: float
-) -> tuple[str, str] | None:
-    """Why a walk must end after control step ``step`` whatever it measures: ("diverged", why) if the
-    simulation is no longer sound (checked every DIVERGENCE_CHECK_EVERY steps), ("fall", "") if the robot's
-    accelerometer says it fell; else None."""
-    reason = world.diverged() if step % DIVERGENCE_CHECK_EVERY == 0 else None
-    if reason:
-        return "diverged", reason
-    if falls.update(sensors.accelerometer_m_s2, dt):
-        return "fall", ""
-    return None
+def _sound() -> None:
+    """A rolled step's state was finite (and MuJoCo did not warn, or the roll would be undone)."""
+
+
+def _non_finite() -> str:
+    return "non-finite state"
+
+
+class _Judge:
+    """What ends a walk, step by step, whichever way the physics was stepped: a diverging simulation
+    (checked every DIVERGENCE_CHECK_EVERY steps), a fall (the accelerometer), a lost robot (measuring by
+    vision: ``perception``'s position sd over lost_sd_m), then the course (started at the end of the
+    ramp). ``step`` gives None to walk on, else (cut reason or None for a finished walk, fell, detail)."""
+
+    def __init__(
+        self,
+        settings: TrialSettings,
+        dt: float,
+        course: Course,
+        perception: Perception | None,
+        lost_sd_m: float,
+    ) -> None:
+        self.settings, self.dt, self.course, self.perception = settings, dt, course, perception
+        self.lost_sd_m = lost_sd_m if perception is not None else math.inf
+        self.falls = FallDetector()
+
+    def step(
+        self, k: int, t: float, accelerometer_m_s2, diverged: Callable[[], str | None], believed, true_xy
+    ) -> tuple[str | None, bool, str] | None:
+        """After control step k at walk time t (s): the walk's end, or None."""
+        if k % DIVERGENCE_CHECK_EVERY == 0 and (reason := diverged()):
+            return "diverged", False, reason
+        if self.falls.update(accelerometer_m_s2, self.dt):
+            return "fall", True, ""
+        if self.lost_sd_m < math.inf and (sd_m := self.perception.filter.position_sd_m) > self.lost_sd_m:
+            return "lost", False, f"position estimate's sd {sd_m:.2f} m"
+        course = self.course
+        if not course.started:
+            if t >= self.settings.ramp_s - 1e-9:
+                course.start(t, believed, true_xy)
+            return None
+        verdict = course.update(t, believed, true_xy)
+        if verdict is None:
+            return None
+        return (None if verdict == "finished" else verdict), False, ""
 
 
 class Trial:
@@ -93,6 +135,38 @@ class Trial:
     def schedule(self, settings: TrialSettings) -> tuple[np.ndarray, np.ndarray]:
         """The trial's control-step times (s) and ramp-in amplitudes: what the engine is started with."""
         return walk_schedule(settings, self.control_period_s)
+
+    def _roll(
+        self, engine: WalkEngine, t_walk: np.ndarray, head: np.ndarray, judge: _Judge
+    ) -> tuple[tuple[str | None, bool, str] | None, int, _Judge]:
+        """Walk an open-loop engine's plan (no camera, no hook, servos) ROLL_STEPS control steps at a time
+        in MuJoCo's C rollout (sim_field.World.roll), judging each step as the step-by-step loop does,
+        with the same noise draws: the same walk, bit for bit, at nearly the physics' own cost.
+        (end, k of the end, judge), or (None, k, judge) to walk on step by step from k: MuJoCo warned
+        during a roll (its warnings are known only after one, so that roll is undone) or the plan is over
+        (k = its length)."""
+        world, n = self.world, t_walk.size
+        warnings = world.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        k0 = 0
+        while k0 < n and warnings.number == 0:
+            k1 = min(n, k0 + ROLL_STEPS)
+            saved = world.save_state(), copy.deepcopy(judge), world.rng.bit_generator.state
+            rolled = world.roll(engine.plan[k0:k1], head, self.drive.substeps)
+            if warnings.number > 0:  # undo the roll: the step-by-step loop finds the step it happened at
+                world.load_state(saved[0])
+                warnings.number, world.rng.bit_generator.state = 0, saved[2]
+                return None, k0, saved[1]
+            noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
+            finite = rolled.finite()
+            for i, k in enumerate(range(k0, k1)):
+                xy = rolled.true_xy(i)
+                accelerometer = rolled.accelerometer(i) + noise[i, :3]
+                end = judge.step(k, t_walk[k], accelerometer, _sound if finite[i] else _non_finite, xy, xy)
+                if end is not None:
+                    world.restore(rolled.states[i])
+                    return end, k, judge
+            k0 = k1
+        return None, k0, judge
 
     def walk(self, kind: str, params: Mapping[str, object], settings: TrialSettings, **hooks) -> TrialResult:
         """Walk a gait of a kind (ProtocolError if the robot does not walk it or the parameters are bad);
@@ -139,39 +213,32 @@ class Trial:
             odometry_m = amplitude * engine.nominal_speed_m_s() * dt  # what the engine believes it walks
         self.perception = perception
         vision = perception is not None and settings.fitness == "vision"
-        lost_sd_m = layout.lost_sd_m if vision else math.inf
-        falls = FallDetector()
         heading = np.array([math.cos(layout.start[2]), math.sin(layout.start[2])])
         course = COURSES[robot.defaults.course](settings, heading, layout.half_width_m)
+        judge = _Judge(settings, dt, course, perception if vision else None, layout.lost_sd_m)
 
-        cut, fell, detail = course.timeout_cut, False, ""
         sensors = world.sensors()
-        k = 0
-        for k in range(walk_steps):
-            self.drive.step(engine.targets(k, sensors), head)
-            t = t_walk[k]
-            sensors = world.sensors()
-            if perception is not None:
-                head = perception.step(odometry_m[k], dt, t, sensors)
-            if on_control_step is not None:
-                on_control_step(world, t)
-            stop = stop_reason(world, falls, sensors, k, dt)
-            if stop:
-                (cut, detail), fell = stop, stop[0] == "fall"
-                break
-            if lost_sd_m < math.inf and (sd_m := perception.filter.position_sd_m) > lost_sd_m:
-                cut, detail = "lost", f"position estimate's sd {sd_m:.2f} m"
-                break
-            true_xy = world.true_xy()
-            believed = perception.position() if vision else true_xy
-            if not course.started:
-                if t >= settings.ramp_s - 1e-9:
-                    course.start(t, believed, true_xy)
-                continue
-            verdict = course.update(t, believed, true_xy)
-            if verdict is not None:
-                cut = None if verdict == "finished" else verdict
-                break
+        end, resume_at = None, 0
+        if perception is None and on_control_step is None and not self.drive.motor and engine.open_loop:
+            end, resume_at, judge = self._roll(engine, t_walk, head, judge)  # then step by step from there
+        k = resume_at
+        if end is None and resume_at < walk_steps:
+            for k in range(resume_at, walk_steps):
+                self.drive.step(engine.targets(k, sensors), head)
+                t = t_walk[k]
+                sensors = world.sensors()
+                if perception is not None:
+                    head = perception.step(odometry_m[k], dt, t, sensors)
+                if on_control_step is not None:
+                    on_control_step(world, t)
+                true_xy = world.true_xy()
+                believed = perception.position() if vision else true_xy
+                end = judge.step(k, t, sensors.accelerometer_m_s2, world.diverged, believed, true_xy)
+                if end is not None:
+                    break
+        course = judge.course  # the one the walk was judged on (a roll undone gives back its copy)
+        cut, fell, detail = end if end is not None else (course.timeout_cut, False, "")
+        k = min(k, walk_steps - 1)
 
         speed, true_speed = course.speeds(cut)
         if cut == "diverged":
@@ -183,7 +250,7 @@ class Trial:
             true_speed_m_s=float(true_speed),
             fell=fell,
             cut_reason=cut,
-            duration_s=float(t_walk[min(k, walk_steps - 1)]),
+            duration_s=float(t_walk[k]),
             wall_s=time.perf_counter() - started,
             detail=detail,
         )

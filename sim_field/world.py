@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from sim_field import biped
 from sim_field.compose import compose, compose_module
@@ -49,6 +50,35 @@ class Sensors:
     accelerometer_m_s2: np.ndarray  # (3,) in the body frame, gravity included (reads +9.81 z standing)
     gyro_rad_s: np.ndarray  # (3,) in the body frame
     foot_contact: np.ndarray  # (feet,) bool
+
+
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS  # time, qpos, qvel, act, history, plugins
+
+
+@dataclass(frozen=True)
+class Rolled:
+    """What a roll (World.roll) went through, one row per control period's end: the physics states
+    (mjSTATE_FULLPHYSICS, to restore), and the sensor readings without their noise."""
+
+    states: np.ndarray
+    sensordata: np.ndarray
+    root_qpos: int
+    nq: int
+    nv: int
+    accel: slice  # the accelerometer's readings in sensordata
+
+    def true_xy(self, k: int) -> tuple[float, float]:
+        """The torso's ground-truth (x, y), m, at the end of period k (World.true_xy's)."""
+        q = 1 + self.root_qpos  # FULLPHYSICS starts with the time
+        return float(self.states[k, q]), float(self.states[k, q + 1])
+
+    def accelerometer(self, k: int) -> np.ndarray:
+        """The accelerometer's reading at the end of period k, m/s^2, without noise (World.sensors')."""
+        return self.sensordata[k, self.accel]
+
+    def finite(self) -> np.ndarray:
+        """(n,) bool: qpos and qvel are finite at the end of each period (World.diverged's first check)."""
+        return np.isfinite(self.states[:, 1 : 1 + self.nq + self.nv]).all(axis=1)
 
 
 @dataclass(frozen=True)
@@ -187,6 +217,47 @@ class World:
     def step(self, n: int = 1) -> None:
         """Advance the physics by n timesteps."""
         mujoco.mj_step(self.model, self.data, nstep=n)
+
+    def roll(self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray, substeps: int) -> Rolled:
+        """Hold each of n servo targets (n, legs, joints) for ``substeps`` physics steps, in MuJoCo's C
+        rollout: bit for bit what set_joint_targets and step(substeps) would do n times, without Python in
+        between. The world is left where the last step ends; MuJoCo's warnings count as in step()."""
+        m, d = self.model, self.data
+        state = np.empty(mujoco.mj_stateSize(m, _STATE))
+        mujoco.mj_getState(m, d, state, _STATE)
+        controls = np.repeat(d.ctrl[None], len(leg_targets_rad), axis=0)
+        controls[:, self._leg_act] = np.asarray(leg_targets_rad).reshape(len(leg_targets_rad), -1)
+        if self._head_act.size:
+            controls[:, self._head_act] = head_targets_rad
+        states, sensordata = rollout.rollout(
+            m,
+            d,
+            state[None],
+            np.repeat(controls, substeps, axis=0)[None],
+            initial_warmstart=d.qacc_warmstart[None],
+        )
+        ends = states[0, substeps - 1 :: substeps]
+        mujoco.mj_setState(m, d, ends[-1], _STATE)
+        d.ctrl[:] = controls[-1]
+        return Rolled(ends, sensordata[0, substeps - 1 :: substeps], self._root_qpos, m.nq, m.nv, self._accel)
+
+    def save_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The physics state with MuJoCo's warmstart and the controls, for load_state: stepping on from it
+        goes exactly as stepping on from here."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _STATE))
+        mujoco.mj_getState(self.model, self.data, state, _STATE)
+        return state, self.data.qacc_warmstart.copy(), self.data.ctrl.copy()
+
+    def load_state(self, saved: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """Return to a save_state()."""
+        state, warmstart, ctrl = saved
+        self.restore(state)
+        self.data.qacc_warmstart[:], self.data.ctrl[:] = warmstart, ctrl
+
+    def restore(self, state: np.ndarray) -> None:
+        """Return to a state a roll passed through (Rolled.states[k]), e.g. where a walk ended."""
+        mujoco.mj_setState(self.model, self.data, state, _STATE)
+        mujoco.mj_forward(self.model, self.data)
 
     def diverged(self) -> str | None:
         """Why the simulation can no longer be trusted (non-finite state, MuJoCo instability), or None."""

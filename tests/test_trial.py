@@ -122,3 +122,42 @@ def test_a_trial_with_a_camera_the_robot_lacks_is_refused():
     biped = robot("biped")
     with pytest.raises(ValueError, match="robot 'biped' has no camera on a pan-tilt head"):
         Trial(biped).walk("biped", biped.gait_space().defaults, biped.settings().replace(camera_hz=30.0))
+
+
+def test_an_open_loop_walk_rolled_in_mujoco_is_the_step_by_step_walk_bit_for_bit(trial):
+    """No camera, no hook: the locus gait's plan goes to MuJoCo's rollout a chunk at a time. A hook that
+    does nothing forces the step-by-step loop; every way a walk ends must come out the same."""
+    rng = np.random.default_rng(4)
+    gaits = [LOCUS.defaults, dict(LOCUS.defaults, stride_m=0.0), SKY_GAZER]
+    gaits += [LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs)) for _ in range(12)]
+    ends = set()
+    for k, params in enumerate(gaits):
+        must_beat = 0.3 if k % 3 == 1 else None
+        settings = ERS7.settings("true", seed=k, must_beat_m_s=must_beat, time_limit_s=6.0)
+        rolled = trial.walk("locus", params, settings)
+        stepped = trial.walk("locus", params, settings, on_control_step=lambda world, t: None)
+        assert _same(rolled, stepped), (k, rolled, stepped)
+        ends.add(rolled.cut_reason)
+    assert {None, "fall", "time", "hopeless"} <= ends  # the gaits end in every usual way
+
+
+def test_a_roll_during_which_mujoco_warns_is_undone_and_walked_step_by_step(monkeypatch):
+    """MuJoCo's warnings are known only after a roll: the trial undoes that roll (state, noise generator,
+    fall detector and course) and walks on step by step, so it ends on the very step it would have."""
+    import mujoco
+
+    trial = Trial(ERS7)
+    settings = ERS7.settings("true", seed=3)
+    stepped = trial.walk("locus", LOCUS.defaults, settings, on_control_step=lambda world, t: None)
+    roll, rolls = trial.world.roll, []
+
+    def warning_roll(*args):  # the third roll "warns" (as a bad acceleration would)
+        rolled = roll(*args)
+        rolls.append(len(rolls))
+        if len(rolls) == 3:
+            trial.world.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 1
+        return rolled
+
+    monkeypatch.setattr(trial.world, "roll", warning_roll)
+    undone = trial.walk("locus", LOCUS.defaults, settings)
+    assert len(rolls) == 3 and _same(undone, stepped)
