@@ -69,19 +69,21 @@ class FallDetector:
         self.cos_tilt = math.cos(math.radians(tilt_deg))
         self.hold_s = hold_s
         self.time_constant_s = time_constant_s
-        self._gravity: np.ndarray | None = None
+        self._gravity: tuple[float, float, float] | None = None  # m/s^2, in the body frame
         self._tilted_s = 0.0
 
     def update(self, accelerometer_m_s2: np.ndarray, dt_s: float) -> bool:
-        """Feed one reading; True once the robot has been tilted over for hold_s."""
-        a = np.asarray(accelerometer_m_s2, dtype=float)
+        """Feed one reading; True once the robot has been tilted over for hold_s. (Plain floats: it runs at
+        every control step; the same arithmetic as numpy's, element by element.)"""
+        ax, ay, az = (float(v) for v in accelerometer_m_s2)
         if self._gravity is None:
-            self._gravity = a.copy()
+            gx, gy, gz = ax, ay, az
         else:
             alpha = dt_s / (self.time_constant_s + dt_s)
-            self._gravity += alpha * (a - self._gravity)
-        gx, gy, gz = self._gravity.tolist()
-        norm = math.sqrt(gx * gx + gy * gy + gz * gz)  # np.linalg.norm's value, without its overhead
+            gx, gy, gz = self._gravity
+            gx, gy, gz = gx + alpha * (ax - gx), gy + alpha * (ay - gy), gz + alpha * (az - gz)
+        self._gravity = (gx, gy, gz)
+        norm = math.sqrt(gx * gx + gy * gy + gz * gz)
         upright = norm > 1e-6 and gz / norm > self.cos_tilt
         self._tilted_s = 0.0 if upright else self._tilted_s + dt_s
         return self._tilted_s >= self.hold_s

@@ -92,6 +92,13 @@ class _Judge:
         self.lost_sd_m = lost_sd_m if perception is not None else math.inf
         self.falls = FallDetector()
 
+    def copy(self) -> _Judge:
+        """A judge that goes on from where this one is, independently (the fall detector and the course
+        are copied; their fields are numbers, tuples and arrays never changed in place)."""
+        twin = copy.copy(self)
+        twin.falls, twin.course = copy.copy(self.falls), copy.copy(self.course)
+        return twin
+
     def step(
         self, k: int, t: float, accelerometer_m_s2, diverged: Callable[[], str | None], believed, true_xy
     ) -> tuple[str | None, bool, str] | None:
@@ -150,7 +157,7 @@ class Trial:
         k0 = 0
         while k0 < n and warnings.number == 0:
             k1 = min(n, k0 + ROLL_STEPS)
-            saved = world.save_state(), copy.deepcopy(judge), world.rng.bit_generator.state
+            saved = world.save_state(), judge.copy(), world.rng.bit_generator.state
             rolled = world.roll(engine.plan[k0:k1], head, self.drive.substeps)
             if warnings.number > 0:  # undo the roll: the step-by-step loop finds the step it happened at
                 world.load_state(saved[0])
