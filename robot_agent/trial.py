@@ -33,7 +33,6 @@ import math
 import time
 from collections.abc import Callable, Mapping
 
-import mujoco
 import numpy as np
 
 from protocol import TrialSettings
@@ -153,15 +152,14 @@ class Trial:
         during a roll (its warnings are known only after one, so that roll is undone) or the plan is over
         (k = its length)."""
         world, n = self.world, t_walk.size
-        warnings = world.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         k0 = 0
-        while k0 < n and warnings.number == 0:
+        while k0 < n and world.instability_warnings == 0:
             k1 = min(n, k0 + ROLL_STEPS)
             saved = world.save_state(), judge.copy(), world.rng.bit_generator.state
             rolled = world.roll(engine.plan[k0:k1], head, self.drive.substeps)
-            if warnings.number > 0:  # undo the roll: the step-by-step loop finds the step it happened at
+            if world.instability_warnings > 0:  # undo the roll: stepping finds the step it happened at
                 world.load_state(saved[0])
-                warnings.number, world.rng.bit_generator.state = 0, saved[2]
+                world.instability_warnings, world.rng.bit_generator.state = 0, saved[2]
                 return None, k0, saved[1]
             noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
             finite = rolled.finite()

@@ -259,11 +259,21 @@ class World:
         mujoco.mj_setState(self.model, self.data, state, _STATE)
         mujoco.mj_forward(self.model, self.data)
 
+    @property
+    def instability_warnings(self) -> int:
+        """How often MuJoCo warned of bad accelerations since the robot was placed (the simulation is then
+        unstable: diverged()); settable, so that an undone roll can undo its warnings too."""
+        return self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+
+    @instability_warnings.setter
+    def instability_warnings(self, number: int) -> None:
+        self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = number
+
     def diverged(self) -> str | None:
         """Why the simulation can no longer be trusted (non-finite state, MuJoCo instability), or None."""
         if not np.all(np.isfinite(self.data.qpos)) or not np.all(np.isfinite(self.data.qvel)):
             return "non-finite state"
-        if self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        if self.instability_warnings > 0:
             return "MuJoCo reported bad accelerations (simulation unstable)"
         return None
 

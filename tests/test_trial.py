@@ -144,8 +144,6 @@ def test_an_open_loop_walk_rolled_in_mujoco_is_the_step_by_step_walk_bit_for_bit
 def test_a_roll_during_which_mujoco_warns_is_undone_and_walked_step_by_step(monkeypatch):
     """MuJoCo's warnings are known only after a roll: the trial undoes that roll (state, noise generator,
     fall detector and course) and walks on step by step, so it ends on the very step it would have."""
-    import mujoco
-
     trial = Trial(ERS7)
     settings = ERS7.settings("true", seed=3)
     stepped = trial.walk("locus", LOCUS.defaults, settings, on_control_step=lambda world, t: None)
@@ -155,7 +153,7 @@ def test_a_roll_during_which_mujoco_warns_is_undone_and_walked_step_by_step(monk
         rolled = roll(*args)
         rolls.append(len(rolls))
         if len(rolls) == 3:
-            trial.world.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 1
+            trial.world.instability_warnings += 1
         return rolled
 
     monkeypatch.setattr(trial.world, "roll", warning_roll)
