@@ -212,8 +212,9 @@ class Agent:
         started = time.monotonic()
         outcome = evaluate(self.evaluator, candidate, self.agent_id)
         if isinstance(outcome, Result):
-            paced_s = outcome.duration_s / self.pace - (time.monotonic() - started) if self.pace > 0 else 0.0
-            if self.pace > 0 and self.stop.wait(max(0.0, paced_s)):
+            if self.pace > 0 and self.stop.wait(
+                max(0.0, outcome.duration_s / self.pace - (time.monotonic() - started))
+            ):
                 log.info("stopped while pacing %s; abandoning it", candidate.candidate_id)
                 return None
             fell = " (fell)" if outcome.fell else ""

@@ -25,12 +25,11 @@ import numpy as np
 from protocol import TrialSettings
 
 
-def along_across(position, mark, heading) -> tuple[float, float]:
+def along_across(position, mark: tuple[float, float], heading: tuple[float, float]) -> tuple[float, float]:
     """(along, across) from ``mark`` to ``position`` (x, y), m, for a course along the unit ``heading``
     (across: positive to the left). Plain floats: it runs at every control step."""
-    dx, dy = float(position[0]) - float(mark[0]), float(position[1]) - float(mark[1])
-    hx, hy = float(heading[0]), float(heading[1])
-    return dx * hx + dy * hy, dy * hx - dx * hy
+    dx, dy = float(position[0]) - mark[0], float(position[1]) - mark[1]
+    return dx * heading[0] + dy * heading[1], dy * heading[0] - dx * heading[1]
 
 
 class Course(ABC):
@@ -39,9 +38,10 @@ class Course(ABC):
     timeout_cut: str | None = "time"  # the cut reason of a walk the time limit ends
 
     def __init__(self, settings: TrialSettings, heading: np.ndarray, half_width_m: float) -> None:
-        self.settings, self.heading, self.half_width_m = settings, heading, half_width_m
-        self.mark: np.ndarray | None = None  # believed start position
-        self.true_mark: np.ndarray | None = None
+        self.settings, self.half_width_m = settings, half_width_m
+        self.heading = float(heading[0]), float(heading[1])
+        self.mark: tuple[float, float] | None = None  # believed start position, m
+        self.true_mark: tuple[float, float] | None = None
         self.t_mark = 0.0
         self.previous = (0.0, 0.0, 0.0)  # the last step's (time s, believed progress m, true progress m)
 
@@ -51,7 +51,8 @@ class Course(ABC):
 
     def start(self, t: float, believed, true) -> None:
         """Mark the start at walk time t (s)."""
-        self.mark, self.true_mark = np.asarray(believed), np.asarray(true)
+        self.mark = float(believed[0]), float(believed[1])
+        self.true_mark = float(true[0]), float(true[1])
         self.t_mark, self.previous = t, (t, 0.0, 0.0)
 
     def update(self, t: float, believed, true) -> str | None:
