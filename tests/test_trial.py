@@ -124,9 +124,11 @@ def test_a_trial_with_a_camera_the_robot_lacks_is_refused():
         Trial(biped).walk("biped", biped.gait_space().defaults, biped.settings().replace(camera_hz=30.0))
 
 
-def test_an_open_loop_walk_rolled_in_mujoco_is_the_step_by_step_walk_bit_for_bit(trial):
+def test_an_open_loop_walk_rolled_in_mujoco_is_the_step_by_step_walk_bit_for_bit(trial, monkeypatch):
     """No camera, no hook: the locus gait's plan goes to MuJoCo's rollout a chunk at a time. A hook that
     does nothing forces the step-by-step loop; every way a walk ends must come out the same."""
+    roll, rolls = trial.world.roll, []
+    monkeypatch.setattr(trial.world, "roll", lambda *args: rolls.append(1) or roll(*args))
     rng = np.random.default_rng(4)
     gaits = [LOCUS.defaults, dict(LOCUS.defaults, stride_m=0.0), SKY_GAZER]
     gaits += [LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs)) for _ in range(12)]
@@ -134,8 +136,11 @@ def test_an_open_loop_walk_rolled_in_mujoco_is_the_step_by_step_walk_bit_for_bit
     for k, params in enumerate(gaits):
         must_beat = 0.3 if k % 3 == 1 else None
         settings = ERS7.settings("true", seed=k, must_beat_m_s=must_beat, time_limit_s=6.0)
+        before = len(rolls)
         rolled = trial.walk("locus", params, settings)
+        after = len(rolls)
         stepped = trial.walk("locus", params, settings, on_control_step=lambda world, t: None)
+        assert after > before and len(rolls) == after  # the first walk rolled, the second stepped
         assert _same(rolled, stepped), (k, rolled, stepped)
         ends.add(rolled.cut_reason)
     assert {None, "fall", "time", "hopeless"} <= ends  # the gaits end in every usual way
