@@ -6,9 +6,8 @@ FROM python:3.11-slim-bookworm
 
 # Mesa's EGL and OpenGL on the CPU: MuJoCo renders the head camera offscreen with MUJOCO_GL=egl, no GPU,
 # no display. (For OSMesa instead: add libosmesa6 and set MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa.)
-RUN apt-get update \
-    && apt-get install -y --no-install-recommends libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 \
-    && rm -rf /var/lib/apt/lists/*
+COPY deploy/system-packages.sh /tmp/system-packages.sh
+RUN sh /tmp/system-packages.sh && rm -rf /var/lib/apt/lists/* /tmp/system-packages.sh
 
 ENV MUJOCO_GL=egl \
     PYOPENGL_PLATFORM=egl \

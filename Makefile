@@ -11,8 +11,12 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[sim,test]'
 	touch $@
 
-.PHONY: setup demo test test-fast lint
-setup: $(BIN)/.installed
+.PHONY: setup system-packages demo test test-fast lint
+setup: system-packages $(BIN)/.installed
+
+# the Debian packages offscreen rendering needs, installed if missing (as root; else it says what to run)
+system-packages:
+	sh deploy/system-packages.sh
 
 demo: setup
 	$(BIN)/basestation evolve --agents 2 --generations 8

@@ -1,11 +1,11 @@
-"""The ``basestation`` command: evolve gaits with robot agents over Zenoh, resume a run, report on one."""
+"""The basestation command: evolve gaits with robot agents over Zenoh, resume a run, report on one."""
 
 from __future__ import annotations
 
 import json
 import re
 import signal
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime
@@ -26,31 +26,32 @@ from basestation.run_config import check_choices, new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
+from protocol.cli import App, check_trial_options
 from protocol.transport import DEFAULT_ENDPOINT, ZenohSettings, basestation_settings, local_connect_endpoint
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+app = App(__doc__)
+AS_STARTED = "as the run was started"
 out = Console(soft_wrap=True)
 err = Console(stderr=True, soft_wrap=True)
 
-LISTEN_HELP = f"Zenoh endpoint to listen on (repeatable); default {DEFAULT_ENDPOINT}."
+LISTEN_HELP = "Zenoh endpoint to listen on (repeatable)."
 CONFIG_HELP = (
     "Zenoh JSON5 configuration file, used as is (TLS, authentication, ...); --listen adds endpoints."
 )
 AGENTS_HELP = "Local robot-agent processes to start (0: wait for remote agents)."
 LEASE_HELP = "Seconds an agent may hold a candidate before it is handed to another agent."
-STRATEGY_HELP = f"Search strategy: {', '.join(STRATEGIES)} (see `basestation strategies`)."
+STRATEGY_HELP = f"Search strategy: {', '.join(STRATEGIES)} (see: basestation strategies)."
 OPTION_HELP = (
-    "A strategy option KEY=VALUE (repeatable), VALUE as JSON or a plain word, e.g. sigma0=0.2, "
-    "selection=rank; `basestation strategies` lists them."
+    "A strategy option (repeatable), VALUE as JSON or a plain word, e.g. sigma0=0.2, selection=rank; "
+    "basestation strategies lists them."
 )
 EVALUATIONS_HELP = (
     "Stop once this many evaluations are recorded; the generation that reaches it is truncated (only its "
-    "first candidates are walked, the strategy is not told). Without --generations there is no generation "
-    "limit."
+    "first candidates are walked, the strategy is not told)."
 )
 REEVALUATE_HELP = (
     "Each generation re-measures the K best survivors and averages their fitness (noise handling; "
-    "strategies that keep survivors, i.e. ga). 0: off. Hopeless cuts are off while it is on."
+    "strategies that keep survivors, i.e. ga); 0: off. Hopeless cuts are off while it is on."
 )
 ROBOT_HELP = (
     "The robot: a name the agents know (ers7, biped, a profile on their search path) or a profile path "
@@ -63,7 +64,7 @@ ROBOT_WAIT_HELP = (
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
-    "a trial that can no longer beat it (cut 'hopeless'); selection is unchanged, walking time is saved."
+    "a trial that can no longer beat it (cut hopeless); selection is unchanged, walking time is saved."
 )
 
 
@@ -81,6 +82,23 @@ class Network:
 @app.callback()
 def main() -> None:
     """The base station of gaitevo: runs the evolution and hands candidate gaits to robot agents."""
+
+
+def _within(low: float, high: float | None = None) -> Callable[[float | None], float | None]:
+    """An option callback: the value if in [low, high], else a usage error (click names the option) that
+    says what is allowed and echoes the value."""
+
+    def check(value: float | None) -> float | None:
+        if value is not None and (value < low or (high is not None and value > high)):
+            allowed = f"at least {low:g}" if high is None else f"in [{low:g}, {high:g}]"
+            raise typer.BadParameter(f"must be {allowed}, got {value:g}")
+        return value
+
+    return check
+
+
+def _plural(count: int, noun: str) -> str:
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
 
 
 def _fail(message: object, code: int = 2) -> typer.Exit:
@@ -224,41 +242,73 @@ def _print_results(run: RunDir, summary: dict) -> None:
 @app.command()
 def evolve(
     generations: int | None = typer.Option(
-        None, min=1, help="Generations to evolve (default 24, or no limit with --evaluations)."
+        None,
+        metavar="N",
+        callback=_within(1),
+        help="Generations to evolve.",
+        show_default="24, or no limit with --evaluations",
     ),
-    evaluations: int | None = typer.Option(None, min=1, help=EVALUATIONS_HELP),
-    strategy: str = typer.Option("ga", help=STRATEGY_HELP),
-    strategy_option: list[str] | None = typer.Option(None, "--strategy-option", help=OPTION_HELP),
+    evaluations: int | None = typer.Option(
+        None, metavar="N", callback=_within(1), help=EVALUATIONS_HELP, show_default="no limit"
+    ),
+    strategy: str = typer.Option("ga", metavar="NAME", help=STRATEGY_HELP),
+    strategy_option: list[str] | None = typer.Option(
+        None, "--strategy-option", metavar="KEY=VALUE", help=OPTION_HELP, show_default=False
+    ),
     population: int | None = typer.Option(
-        None, min=1, help="The strategy's population option (candidates per generation; the GA's N)."
+        None,
+        metavar="N",
+        callback=_within(1),
+        help="The strategy's population option (candidates per generation; the GA's N).",
+        show_default="the strategy's",
     ),
-    reevaluate: int = typer.Option(0, min=0, help=REEVALUATE_HELP),
-    robot: str = typer.Option(DEFAULT_ROBOT, help=ROBOT_HELP),
+    reevaluate: int = typer.Option(0, metavar="K", callback=_within(0), help=REEVALUATE_HELP),
+    robot: str = typer.Option(DEFAULT_ROBOT, metavar="NAME|PATH", help=ROBOT_HELP),
     gait: str | None = typer.Option(
-        None, help=f"Gait kind to evolve: {', '.join(GAIT_SPACES)} (default: the robot's first kind)."
+        None,
+        metavar="KIND",
+        help=f"Gait kind to evolve: {', '.join(GAIT_SPACES)}.",
+        show_default="the robot's first kind",
     ),
     fitness: str | None = typer.Option(
         None,
-        help="The fitness: 'vision' (the robot's own measurement, 30 Hz head camera; the default for a "
-        "robot with a camera) or 'true' (ground-truth speed, no camera; the default for one without).",
+        metavar="vision|true",
+        help="The fitness: vision (the robot's own measurement, 30 Hz head camera) or true (ground-truth "
+        "speed, no camera).",
+        show_default="vision for a robot with a camera, else true",
     ),
     course_m: float | None = typer.Option(
-        None, help="Length of the measured course, m (default: the robot's; ers7: 2 m with vision, 1 m true)."
+        None,
+        metavar="M",
+        help="Length of the measured course, m.",
+        show_default="the robot's; ers7: 2 with vision, 1 true",
     ),
     time_limit_s: float | None = typer.Option(
-        None, help="Walking time allowed, s (default: the robot's, 12 s for ers7, 31 s for biped)."
+        None, metavar="S", help="Walking time allowed, s.", show_default="the robot's; ers7 12, biped 31"
     ),
     hopeless_cut: bool = typer.Option(True, "--hopeless-cut/--no-hopeless-cut", help=HOPELESS_HELP),
-    seed: int = typer.Option(0, min=0, help="Seed of the run: the strategy's and every trial's randomness."),
-    run_dir: Path | None = typer.Option(None, help="New run directory (default runs/<time>-seed<S>)."),
-    agents: int = typer.Option(2, min=0, help=AGENTS_HELP),
-    listen: list[str] | None = typer.Option(None, help=LISTEN_HELP),
-    zenoh_config: Path | None = typer.Option(None, help=CONFIG_HELP),
-    lease_s: float = typer.Option(30.0, min=0.1, max=86400.0, help=LEASE_HELP),
-    agent_pace: float = typer.Option(
-        0.0, min=0.0, help="Local agents walk at most this many times faster than real time (0: unpaced)."
+    seed: int = typer.Option(
+        0,
+        metavar="N",
+        callback=_within(0),
+        help="Seed of the run: the strategy's and every trial's randomness.",
     ),
-    robot_wait_s: float = typer.Option(WAIT_S, min=0.1, help=ROBOT_WAIT_HELP),
+    run_dir: Path | None = typer.Option(
+        None, metavar="DIR", help="New run directory.", show_default="runs/<time>-seed<SEED>"
+    ),
+    agents: int = typer.Option(2, metavar="N", callback=_within(0), help=AGENTS_HELP),
+    listen: list[str] | None = typer.Option(
+        None, metavar="ENDPOINT", help=LISTEN_HELP, show_default=DEFAULT_ENDPOINT
+    ),
+    zenoh_config: Path | None = typer.Option(None, metavar="FILE", help=CONFIG_HELP, show_default="none"),
+    lease_s: float = typer.Option(30.0, metavar="S", callback=_within(0.1, 86400.0), help=LEASE_HELP),
+    agent_pace: float = typer.Option(
+        0.0,
+        metavar="X",
+        callback=_within(0.0),
+        help="Local agents walk at most this many times faster than real time (0: unpaced).",
+    ),
+    robot_wait_s: float = typer.Option(WAIT_S, metavar="S", callback=_within(0.1), help=ROBOT_WAIT_HELP),
 ) -> None:
     """Evolve gaits from the default gait, with local agents unless --agents 0, into a new run directory."""
     path = run_dir or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
@@ -276,6 +326,7 @@ def evolve(
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
             options["population"] = population
+        check_trial_options({"--course-m": course_m, "--time-limit-s": time_limit_s})
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
         RunDir.check_new(path)
@@ -329,11 +380,17 @@ def strategies() -> None:
 
 @app.command()
 def resume(
-    run_dir: Path = typer.Argument(..., help="The run directory to continue."),
-    agents: int | None = typer.Option(None, min=0, help=AGENTS_HELP + " Default: as the run was started."),
-    listen: list[str] | None = typer.Option(None, help=LISTEN_HELP + " Default: as the run was started."),
-    zenoh_config: Path | None = typer.Option(None, help=CONFIG_HELP),
-    lease_s: float | None = typer.Option(None, min=0.1, max=86400.0, help=LEASE_HELP),
+    run_dir: Path = typer.Argument(..., metavar="RUN_DIR", help="The run directory to continue."),
+    agents: int | None = typer.Option(
+        None, metavar="N", callback=_within(0), help=AGENTS_HELP, show_default=AS_STARTED
+    ),
+    listen: list[str] | None = typer.Option(
+        None, metavar="ENDPOINT", help=LISTEN_HELP, show_default=AS_STARTED
+    ),
+    zenoh_config: Path | None = typer.Option(None, metavar="FILE", help=CONFIG_HELP, show_default=AS_STARTED),
+    lease_s: float | None = typer.Option(
+        None, metavar="S", callback=_within(0.1, 86400.0), help=LEASE_HELP, show_default=AS_STARTED
+    ),
 ) -> None:
     """Continue a stopped or crashed run: same seed stream, same population, nothing acknowledged lost."""
     try:
@@ -364,7 +421,9 @@ def resume(
 
 
 @app.command()
-def report(run_dir: Path = typer.Argument(..., help="A finished or running run directory.")) -> None:
+def report(
+    run_dir: Path = typer.Argument(..., metavar="RUN_DIR", help="A finished or running run directory."),
+) -> None:
     """Print the per-generation table of a run and write (or refresh) its fitness.png."""
     try:
         run = RunDir.open(run_dir)

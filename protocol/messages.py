@@ -330,6 +330,12 @@ class _Record:
         return cls._of_valid(values)
 
     @classmethod
+    def check_field(cls, name: str, value: Any, where: str) -> Any:
+        """One field's value validated and normalised by the field's own check, a ProtocolError naming
+        ``where`` (e.g. the command-line option the value came from) if it is out of bounds."""
+        return dict(_checks(cls))[name](where, value)
+
+    @classmethod
     def _of_valid(cls, values: Mapping[str, Any]) -> Any:
         """The record of already validated field values (skipping __post_init__'s second pass)."""
         record = object.__new__(cls)

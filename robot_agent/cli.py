@@ -1,4 +1,4 @@
-"""The ``robot-agent`` command: run a trial locally, or serve a base station's trials over Zenoh."""
+"""The robot-agent command: run a trial locally, or serve a base station's trials over Zenoh."""
 
 from __future__ import annotations
 
@@ -11,8 +11,9 @@ from rich.console import Console
 from rich.markup import escape
 
 from protocol import DEFAULT_ROBOT, VISION_CAMERA_HZ, GaitFile, ProtocolError
+from protocol.cli import App, check_trial_options
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+app = App(__doc__)
 err = Console(stderr=True, soft_wrap=True)  # error lines stay whole, for people and scripts
 
 
@@ -23,13 +24,14 @@ def main() -> None:
 
 ROBOT_HELP = (
     "Robot: biped (built in), or a profile name (built-in profiles such as ers7, $GAITEVO_ROBOTS, "
-    f"--robots-dir) or a profile path (default: the gait file's robot, else {DEFAULT_ROBOT})."
+    "--robots-dir) or a profile path."
 )
 ROBOTS_DIR_HELP = "Directory of robot profiles to look names up in (repeatable), after $GAITEVO_ROBOTS."
 FITNESS_HELP = (
-    "What the robot measures its speed by: vision (its own head camera) or true (ground truth); default: "
-    "the gait file's trial, else vision if the robot can see. --measure is the old spelling."
+    "What the robot measures its speed by: vision (its own head camera) or true (ground truth); --measure "
+    "is the old spelling."
 )
+FROM_FILE = "the gait file's, else the robot's"
 
 
 def _fail(message: object) -> typer.Exit:
@@ -86,34 +88,58 @@ def trial_plan(
 def trial(
     gait: Path | None = typer.Option(
         None,
+        metavar="FILE",
         help="Gait JSON file (best_gait.json, which also names the trial it was measured on, or flat "
         "parameters).",
+        show_default="the robot's default gait",
     ),
     kind: str | None = typer.Option(
         None,
-        help="Gait kind: locus or cpg for a quadruped, biped for the biped (default: the gait file's "
-        "gait_kind, else the robot's first kind).",
+        metavar="KIND",
+        help="Gait kind: locus or cpg for a quadruped, biped for the biped.",
+        show_default="the gait file's, else the robot's first kind",
     ),
-    robot: str | None = typer.Option(None, help=ROBOT_HELP),
-    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
+    robot: str | None = typer.Option(
+        None, metavar="NAME|PATH", help=ROBOT_HELP, show_default=f"the gait file's, else {DEFAULT_ROBOT}"
+    ),
+    robots_dir: list[Path] | None = typer.Option(
+        None, metavar="DIR", help=ROBOTS_DIR_HELP, show_default=False
+    ),
     seed: int | None = typer.Option(
-        None, min=0, help="Seed of the placement and sensor noise (default: the gait file's trial's, else 0)."
+        None,
+        metavar="N",
+        help="Seed of the placement and sensor noise.",
+        show_default="the gait file's trial's, else 0",
     ),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
-    video: Path | None = typer.Option(None, help="Write a video of the walk (.mp4 or .gif)."),
+    as_json: bool = typer.Option(
+        False, "--json", help="Print the result and its trial settings as one JSON object, not a sentence."
+    ),
+    video: Path | None = typer.Option(
+        None, metavar="FILE", help="Write a video of the walk (.mp4 or .gif).", show_default="none"
+    ),
     camera_video: Path | None = typer.Option(
         None,
+        metavar="FILE",
         help="Write the head camera's view with the recognised landmarks and a map of the estimated "
         "and the true path (.mp4 or .gif).",
+        show_default="none",
     ),
-    fitness: str | None = typer.Option(None, "--fitness", "--measure", help=FITNESS_HELP),
+    fitness: str | None = typer.Option(
+        None,
+        "--fitness",
+        "--measure",
+        metavar="vision|true",
+        help=FITNESS_HELP,
+        show_default="the gait file's, else vision if the robot can see",
+    ),
     course_m: float | None = typer.Option(
-        None, help="Length of the measured course, m (default: the gait file's, else the robot's)."
+        None, metavar="M", help="Length of the measured course, m.", show_default=FROM_FILE
     ),
     time_limit_s: float | None = typer.Option(
         None,
-        help="Longest walk before the trial is cut, s (default: the gait file's, else the robot's); the "
-        "biped's fixed walk, ramp included.",
+        metavar="S",
+        help="Longest walk before the trial is cut, s; the biped's fixed walk, ramp included.",
+        show_default=f"{FROM_FILE}: ers7 12, biped 31",
     ),
 ) -> None:
     """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
@@ -122,6 +148,7 @@ def trial(
     from robot_agent.trial import Trial
 
     try:
+        check_trial_options({"--course-m": course_m, "--time-limit-s": time_limit_s, "--seed": seed})
         walker, kind, params, settings = trial_plan(
             gait,
             kind,
@@ -190,21 +217,29 @@ def trial(
 @app.command()
 def run(
     connect: list[str] | None = typer.Option(
-        None, help="Base station endpoint to connect to (repeatable); default tcp/127.0.0.1:7447."
+        None,
+        metavar="ENDPOINT",
+        help="Base station endpoint to connect to (repeatable).",
+        show_default="tcp/127.0.0.1:7447",
     ),
     agent_id: str | None = typer.Option(
-        None, "--id", help="Agent id, unique on the network (default host-pid)."
+        None, "--id", metavar="ID", help="Agent id, unique on the network.", show_default="HOST-PID"
     ),
-    zenoh_config: Path | None = typer.Option(None, help="Zenoh JSON5 configuration file, used as is."),
+    zenoh_config: Path | None = typer.Option(
+        None, metavar="FILE", help="Zenoh JSON5 configuration file, used as is.", show_default="none"
+    ),
     pace: float = typer.Option(
-        0.0, min=0.0, help="Walk at most this many times faster than real time (0: as fast as possible)."
+        0.0, metavar="X", help="Walk at most this many times faster than real time (0: as fast as possible)."
     ),
-    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
+    robots_dir: list[Path] | None = typer.Option(
+        None, metavar="DIR", help=ROBOTS_DIR_HELP, show_default=False
+    ),
     evaluator: str | None = typer.Option(
         None,
-        help="Serve trials with your own evaluator instead of the simulator: MODULE:CALLABLE, where "
-        "CALLABLE() returns a robot_agent.evaluation.Evaluator (e.g. a driver for a physical robot; see "
-        "examples/evaluators/).",
+        metavar="MODULE:CALLABLE",
+        show_default="the simulator",
+        help="Serve trials with your own evaluator instead of the simulator: CALLABLE() returns a "
+        "robot_agent.evaluation.Evaluator (e.g. a driver for a physical robot; see examples/evaluators/).",
     ),
     parent_pid: int | None = typer.Option(None, hidden=True, help="Exit when this parent process dies."),
 ) -> None:
@@ -219,6 +254,8 @@ def run(
     from robot_agent.evaluation import load_evaluator
 
     try:
+        if pace < 0:
+            raise ValueError(f"--pace must be at least 0, got {pace:g}")
         settings = agent_settings(connect, zenoh_config)
         agent_id = check_id("--id", agent_id if agent_id is not None else default_agent_id())
         if evaluator is not None:
@@ -251,8 +288,10 @@ def run(
 
 @app.command()
 def describe(
-    robot: str = typer.Option(DEFAULT_ROBOT, help=ROBOT_HELP),
-    robots_dir: list[Path] | None = typer.Option(None, help=ROBOTS_DIR_HELP),
+    robot: str = typer.Option(DEFAULT_ROBOT, metavar="NAME|PATH", help=ROBOT_HELP),
+    robots_dir: list[Path] | None = typer.Option(
+        None, metavar="DIR", help=ROBOTS_DIR_HELP, show_default=False
+    ),
 ) -> None:
     """Print a robot's spec as JSON, what agents tell a base station of it (PROTOCOL.md's RobotSpec: gait
     spaces, the default first, scaled to the robot; fitnesses; course; trial defaults), with "profile":
@@ -291,9 +330,11 @@ def gait_space_command(
 
 @app.command("cpg-figures")
 def cpg_figures(
-    outdir: Path = typer.Argument(..., help="Directory to write the PNGs into (created if missing)."),
+    outdir: Path = typer.Argument(
+        ..., metavar="OUTDIR", help="Directory to write the PNGs into (created if missing)."
+    ),
 ) -> None:
-    """Reproduce seed 001's CPG figures (Figs. 2, 4, 5, 7, 8, 10, 11) as PNGs in OUTDIR."""
+    """Draw the CPG figures of seed 001 (the CPG paper: Figs 2, 4, 5, 7, 8, 10, 11) as PNGs in OUTDIR."""
     from robot_agent.cpg.figures import write_figures
 
     try:
@@ -307,12 +348,18 @@ def cpg_figures(
 
 @app.command("biped-figures")
 def biped_figures(
-    outdir: Path = typer.Argument(..., help="Directory to write the PNG into (created if missing)."),
+    outdir: Path = typer.Argument(
+        ..., metavar="OUTDIR", help="Directory to write the PNG into (created if missing)."
+    ),
     gait: Path | None = typer.Option(
-        None, help="Biped gait file (e.g. an evolved best_gait.json) for the run with feedback."
+        None,
+        metavar="FILE",
+        help="Biped gait file (e.g. an evolved best_gait.json) for the walk with feedback.",
+        show_default="a hand-found walking gain, roll_hip_y 2.5",
     ),
 ) -> None:
-    """Seed 001's Fig. 18 for the biped: Hip x, Foot x and Foot z without and with feedback, in OUTDIR."""
+    """Draw Fig 18 of seed 001 (the CPG paper) for the biped: hip x, foot x and foot z without and with
+    feedback, in OUTDIR."""
     _needs_simulator()
     from robot_agent.biped.figures import gains_file, write_figures
 

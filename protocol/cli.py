@@ -1,0 +1,52 @@
+"""What the two command lines (basestation, robot-agent) share: help that reads at 80 columns.
+
+Typer's rich panels give an 18-character description column at 80 columns and cut long option names, so
+both apps use click's plain layout (``rich_markup_mode=None``); its usage line would still show a required
+argument as ``{RUN_DIR}`` and the Arguments section its Python type (``RUN_DIR <path>``). ``Command`` shows
+both as the metavar alone, and every default one way, ``[default: ...]`` (``show_default="..."`` for one
+that is not a plain value, shown as written rather than in parentheses). Only the CLIs import this module
+(it needs typer).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import typer
+from typer.core import TyperArgument, TyperCommand, TyperOption
+
+from protocol.messages import TrialSettings
+
+
+class Command(TyperCommand):
+    """A command whose usage line and Arguments section show each argument by its metavar alone."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            if isinstance(param, TyperArgument):
+                param.display_type_rich = lambda ctx: None  # type: ignore[method-assign]
+            if isinstance(param, TyperOption) and isinstance(param.show_default, str):
+                shown = param.show_default
+                param._get_default_string = lambda shown=shown, **_: shown  # type: ignore[method-assign]
+
+    def collect_usage_pieces(self, ctx: typer.Context) -> list[str]:
+        return [piece.strip("{}") for piece in super().collect_usage_pieces(ctx)]
+
+
+class App(typer.Typer):
+    """A Typer app with plain help whose commands are Commands; ``App(__doc__)``."""
+
+    def __init__(self, doc: str | None) -> None:
+        super().__init__(add_completion=False, no_args_is_help=True, help=doc, rich_markup_mode=None)
+
+    def command(self, *args, cls: type[TyperCommand] = Command, **kwargs):
+        return super().command(*args, cls=cls, **kwargs)
+
+
+def check_trial_options(values: Mapping[str, object]) -> None:
+    """Trial settings given as options (``{"--course-m": 2.0}``, None: not given) checked against their
+    TrialSettings field's bounds, so that a ProtocolError names the option the user typed."""
+    for option, value in values.items():
+        if value is not None:
+            TrialSettings.check_field(option.removeprefix("--").replace("-", "_"), value, option)
