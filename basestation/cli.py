@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import re
 import signal
+from collections import Counter
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -20,10 +21,19 @@ from basestation.display import make_display
 from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
 from basestation.evolution import Evolution
 from basestation.hooks import DisplayHooks, RunLog
-from basestation.local_agents import LocalAgents
+from basestation.local_agents import LocalAgents, typed_command
+from basestation.outcomes import Outcome, cut_reasons
 from basestation.robots import WAIT_S, NoRobotSpec, robot_name, wait_for_spec
 from basestation.run_config import check_choices, new_config
-from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
+from basestation.run_dir import (
+    BEST_GAIT,
+    FITNESS_PNG,
+    GENERATIONS_CSV,
+    RESULTS,
+    SUMMARY,
+    RunDir,
+    generations_table,
+)
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
 from protocol.cli import App, check_trial_options
@@ -101,6 +111,10 @@ def _plural(count: int, noun: str) -> str:
     return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
 
 
+def _resumable(run: RunDir) -> str:
+    return f"the run is resumable: {typed_command('basestation')} resume {run.path}"
+
+
 def _fail(message: object, code: int = 2) -> typer.Exit:
     err.print(f"[red]error:[/red] {message}", highlight=False)
     return typer.Exit(code)
@@ -157,7 +171,7 @@ def _ask_robot(
         err.print(f"[yellow]warning:[/yellow] {line}", highlight=False)
         notes.append(line)
 
-    who = f"{len(agents.ids)} local agents starting" if agents.ids else "remote agents"
+    who = f"{_plural(len(agents.ids), 'local agent')} starting" if agents.ids else "remote agents"
     out.print(f"waiting for an agent that walks {name} ({who}; up to {wait_s:g} s)", highlight=False)
 
     def gone() -> str | None:
@@ -189,26 +203,26 @@ def _drive(run: RunDir, network: Network, station: link.StationSession, agents: 
     evolution = Evolution(run)
     start = evolution.status(evolution.progress.generation, 0, 0)
     config = run.config
-    with make_display(out, start) as display:
-        budget = [f"{config['generations']} generations"] if config.get("generations") else []
-        budget += [f"{config['evaluations']} evaluations"] if config.get("evaluations") else []
-        display.message(
-            f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} gait "
-            f"of {config['trial']['robot']}, fitness {config['trial']['fitness']}, "
-            f"budget {' or '.join(budget)}, from generation {start.generation + 1}, "
-            f"{network.agents} local agents, listening on {', '.join(_endpoints(network))}"
-        )
-        evaluator = ZenohEvaluator(station, agents, lease_s=network.lease_s)
-        hooks = [RunLog(run), DisplayHooks(display), EventPublisher(evaluator)]
-        try:
+    budget = [_plural(config["generations"], "generation")] if config.get("generations") else []
+    budget += [_plural(config["evaluations"], "evaluation")] if config.get("evaluations") else []
+    try:
+        with make_display(out, start) as display:
+            display.message(
+                f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} "
+                f"gait of {config['trial']['robot']}, fitness {config['trial']['fitness']}, budget "
+                f"{' or '.join(budget)}, from generation {start.generation}, "
+                f"{_plural(network.agents, 'local agent')}, listening on {', '.join(_endpoints(network))}"
+            )
+            evaluator = ZenohEvaluator(station, agents, lease_s=network.lease_s)
+            hooks = [RunLog(run), DisplayHooks(display), EventPublisher(evaluator)]
             summary = evolution.run(evaluator, hooks)
-        except KeyboardInterrupt:
-            display.message(f"stopped; the run is resumable: basestation resume {run.path}")
-            raise typer.Exit(130) from None
-        except (link.LinkError, FileNotFoundError, AgentsLost) as exc:
-            raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
-        except ValueError as exc:  # a run directory whose checkpoint and results disagree
-            raise _fail(f"cannot continue {run.path}: {exc}") from None
+    except KeyboardInterrupt:  # said after the live view has gone, so that it is the last line on screen
+        out.print(f"stopped; {_resumable(run)}", highlight=False)
+        raise typer.Exit(130) from None
+    except (link.LinkError, FileNotFoundError, AgentsLost) as exc:
+        raise _fail(f"{exc}; {_resumable(run)}", 1) from None
+    except ValueError as exc:  # a run directory whose checkpoint and results disagree
+        raise _fail(f"cannot continue {run.path}: {exc}") from None
     _print_results(run, summary)
 
 
@@ -220,8 +234,11 @@ def _print_results(run: RunDir, summary: dict) -> None:
     def cm(speed: float | None) -> str:
         return "-" if speed is None else f"{100 * speed:.1f} cm/s"
 
+    rows = len((run.load_checkpoint() or {}).get("rows", []))
+    truncated = " and one cut short by the evaluation budget" if rows > summary["generations"] else ""
     out.print(
-        f"done: {summary['generations']} generations, {summary['evaluations']} evaluations in "
+        f"done: {_plural(summary['generations'], 'generation')}{truncated}, "
+        f"{_plural(summary['evaluations'], 'evaluation')} in "
         f"{summary['wall_time_s']:.1f} s; initial {cm(summary['initial_speed_m_s'])}, "
         f"best [bold]{cm(summary['best_speed_m_s'])}[/bold]",
         highlight=False,
@@ -235,7 +252,7 @@ def _print_results(run: RunDir, summary: dict) -> None:
         # found by its path
         robot, where = run.config["trial"]["robot"], run.config.get("robots_dir")
         option = f" --robot {Path(where) / f'{robot}.toml'}" if where else ""
-        command = f"robot-agent trial{option} --gait {run.path / BEST_GAIT}"
+        command = f"{typed_command('robot-agent')} trial{option} --gait {run.path / BEST_GAIT}"
         out.print(f"replay the best gait: {command}", highlight=False)
 
 
@@ -326,7 +343,7 @@ def evolve(
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
             options["population"] = population
-        check_trial_options({"--course-m": course_m, "--time-limit-s": time_limit_s})
+        check_trial_options({"--fitness": fitness, "--course-m": course_m, "--time-limit-s": time_limit_s})
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
         RunDir.check_new(path)
@@ -397,7 +414,8 @@ def resume(
         run = RunDir.open(run_dir)
         config = run.config
         if Evolution(run).finished:
-            out.print(f"run {run.path} is already complete; see basestation report {run.path}")
+            report = f"{typed_command('basestation')} report {run.path}"
+            out.print(f"run {run.path} is already complete; see {report}", highlight=False)
             return
         if zenoh_config is None and not listen and config.get("zenoh_config"):
             zenoh_config = Path(config["zenoh_config"])
@@ -414,10 +432,37 @@ def resume(
         with _session(network, run.path / "agents", config.get("robots_dir")) as (station, local):
             _drive(run, network, station, local)
     except KeyboardInterrupt:
-        err.print(f"stopped; the run is resumable: basestation resume {run.path}", highlight=False)
+        err.print(f"stopped; {_resumable(run)}", highlight=False)
         raise typer.Exit(130) from None
     except (link.LinkError, FileNotFoundError) as exc:
-        raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
+        raise _fail(f"{exc}; {_resumable(run)}", 1) from None
+
+
+ERRORS_SHOWN = 10  # error reports a report lists one by one
+
+
+def _print_endings(records: list[Outcome]) -> None:
+    """How the recorded trials ended (completed or their cut reason) and the error reports, the first
+    ERRORS_SHOWN of them with their message."""
+    endings = cut_reasons(records)
+    if endings:
+        completed = endings.pop("completed", 0)
+        cuts = ", ".join(f"{count} {ending}" for ending, count in endings.items())
+        out.print(
+            f"how trials ended: {completed} completed" + (f"; cut: {cuts}" if cuts else ""), highlight=False
+        )
+    errors = [r for r in records if not r.is_result]
+    if errors:
+        codes = Counter(r.error_code for r in errors)
+        by_code = ", ".join(f"{count} {code}" for code, count in sorted(codes.items()))
+        out.print(f"{_plural(len(errors), 'error report')}: {by_code}", highlight=False)
+        for record in errors[:ERRORS_SHOWN]:
+            out.print(
+                f"  {record.candidate_id} on {record.agent_id}: {record.error_code}: {record.error_message}",
+                highlight=False,
+            )
+        if len(errors) > ERRORS_SHOWN:
+            out.print(f"  ... and {len(errors) - ERRORS_SHOWN} more in {RESULTS}", highlight=False)
 
 
 @app.command()
@@ -443,9 +488,10 @@ def report(
     ):
         state = "complete"
     else:
-        of = f" of {generations}" if generations is not None else ""
-        state = f"generation {generation + 1}{of}: {recorded}/{len(ids)} candidates evaluated"
-    out.print(f"{len(records)} evaluations recorded; {state}", highlight=False)
+        of = f" ({generation + 1} of {generations})" if generations is not None else ""
+        state = f"generation {generation}{of}: {recorded}/{len(ids)} candidates evaluated"
+    out.print(f"{_plural(len(records), 'evaluation')} recorded; {state}", highlight=False)
+    _print_endings(records)
     if rows:
         run.write_generations_csv(rows)
         out.print(f"plot: {run.plot_fitness(rows)}", highlight=False)

@@ -17,12 +17,16 @@ from rich.progress import (
 )
 from rich.table import Table
 
+# the ETA from the session's whole rate, not the last 30 s (rich's default): a generation's first results
+# come in a burst as the agents start, and a short window made early ETAs jump (0:36 -> 2:37 -> 1:27)
+SPEED_ESTIMATE_S = 24 * 3600.0
+
 
 @dataclass(frozen=True)
 class Status:
     """The state of a run at one moment. Speeds in m/s (None before there is one)."""
 
-    generation: int  # the generation being evaluated, from 0
+    generation: int  # the generation being evaluated (or just done), numbered from 0 as everywhere
     generations: int | None  # generations planned (None: no limit)
     budget: int | None  # evaluations planned (None: no limit)
     done: int  # outcomes recorded in this generation
@@ -44,6 +48,15 @@ def _of(count: int, total: int | None) -> str:
     return f"{count}" if total is None else f"{count}/{total}"
 
 
+def _generation(status: Status) -> str:
+    """ "generation 2 (3 of 8)": its number (from 0, as in candidate ids, the report, CSV and plot) and
+    which one of the planned it is."""
+    if status.generations is None:
+        return f"generation {status.generation}"
+    number = min(status.generation, status.generations - 1)
+    return f"generation {number} ({number + 1} of {status.generations})"
+
+
 class PlainDisplay:
     """One line per completed generation and plain messages: for logs, pipes and CI."""
 
@@ -60,11 +73,10 @@ class PlainDisplay:
         """Nothing between generations."""
 
     def generation_done(self, status: Status) -> None:
-        generation = _of(status.generation + 1, status.generations)
         self.console.print(
-            f"generation {generation}: best {_cm_s(status.best_speed_m_s)}, "
+            f"{_generation(status)} done: best {_cm_s(status.best_speed_m_s)}, "
             f"mean {_cm_s(status.mean_speed_m_s)}, {_of(status.evaluations, status.budget)} evaluations, "
-            f"{status.agents_alive} agents, {status.evaluations_per_s:.1f} evaluations/s",
+            f"agents alive {status.agents_alive}, {status.evaluations_per_s:.1f} evaluations/s",
             highlight=False,
         )
 
@@ -88,6 +100,7 @@ class LiveDisplay(PlainDisplay):
             TextColumn("ETA"),
             TimeRemainingColumn(),
             console=console,
+            speed_estimate_period=SPEED_ESTIMATE_S,
         )
         self._task = self._progress.add_task("evolve", total=total)
         self._show(start)
@@ -111,14 +124,11 @@ class LiveDisplay(PlainDisplay):
 
     def update(self, status: Status) -> None:
         self._show(status)
-        generation = status.generation + 1
-        if status.generations is not None:
-            generation = min(generation, status.generations)
         grid = Table.grid(padding=(0, 3))
         for _ in range(4):
             grid.add_column()
         grid.add_row(
-            f"generation [bold]{_of(generation, status.generations)}[/]",
+            f"[bold]{_generation(status)}[/]",
             f"candidates {status.done}/{status.size}",
             f"best [bold green]{_cm_s(status.best_speed_m_s)}[/]",
             f"mean {_cm_s(status.mean_speed_m_s)}",

@@ -122,12 +122,13 @@ class Evolution:
                 if time.monotonic() - self._outputs_at >= OUTPUTS_EVERY_S:
                     self._write_outputs(final=False)  # the last generation's, while agents walk this one
                 outcomes = self._wait(evaluator, batch, known)
+                generation = self.progress.generation  # _tell moves on to the next
                 self._record(batch, outcomes, known)
                 if len(batch) == len(items):
                     self._tell(vectors, items, outcomes)
                 else:  # truncated by the evaluation budget: recorded, not told
                     self.progress.rows.append(self._row(batch, outcomes))
-                done = self.status(self.progress.generation - 1, len(batch), len(batch))
+                done = self.status(generation, len(batch), len(batch))
                 for hook in self._hooks:
                     hook.after_generation(done)
             evaluator.finish()

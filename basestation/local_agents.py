@@ -32,6 +32,22 @@ def robot_agent_command() -> str:
     return found
 
 
+def typed_command(name: str) -> str:
+    """How a person at this shell runs this installation's console script ``name`` (for printed hints):
+    its bare name if PATH finds this one, else its path, relative to the working directory when inside it
+    (``.venv/bin/robot-agent`` after ``make demo``)."""
+    beside = Path(sys.executable).parent / name
+    if not beside.is_file():
+        return name
+    found = shutil.which(name)
+    if found is not None and Path(found).resolve() == beside.resolve():
+        return name
+    try:
+        return str(beside.relative_to(Path.cwd()))
+    except ValueError:
+        return str(beside)
+
+
 class LocalAgents:
     """``count`` agents connecting to ``connect``, each logging to ``log_dir/<agent_id>.log``; with
     ``robots_dir`` (a profile's directory) they look robot names up there first."""

@@ -157,17 +157,17 @@ def generation_row(generation: int, population: Iterable[Outcome], evaluations: 
     """One generations.csv row over the population's outcomes at the end of a generation.
 
     best_speed_m_s is the speed of the best walk that did not fail (best_walk; of the fastest Result if all
-    failed, 0 if there is none); mean and worst are over every Result in the population (error reports have
-    no speed).
+    failed); mean and worst are over every Result in the population (error reports have no speed). A
+    population without any Result (only error reports) has no speeds: all three are None.
     """
     outcomes = list(population)
     speeds = [float(o.speed_m_s) for o in outcomes if o.is_result]  # type: ignore[arg-type]
     best = best_walk(outcomes)
     return {
         "generation": generation,
-        "best_speed_m_s": float(best.speed_m_s) if best else max(speeds or [0.0]),  # type: ignore[arg-type]
-        "mean_speed_m_s": float(np.mean(speeds)) if speeds else 0.0,
-        "worst_speed_m_s": min(speeds or [0.0]),
+        "best_speed_m_s": float(best.speed_m_s) if best else max(speeds, default=None),  # type: ignore[arg-type]
+        "mean_speed_m_s": float(np.mean(speeds)) if speeds else None,
+        "worst_speed_m_s": min(speeds, default=None),
         "evaluations": evaluations,
     }
 

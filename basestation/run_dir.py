@@ -297,7 +297,8 @@ class RunDir:
         return target
 
     def write_generations_csv(self, rows: Iterable[Mapping[str, Any]]) -> Path:
-        """generations.csv with GENERATION_COLUMNS (speeds in m/s); each row must have them all."""
+        """generations.csv with GENERATION_COLUMNS (speeds in m/s, empty for a generation of only error
+        reports); each row must have them all. Generations are numbered from 0, as everywhere."""
         rows = _check_rows(rows)
         buffer = io.StringIO()
         writer = csv.DictWriter(buffer, GENERATION_COLUMNS, extrasaction="ignore", lineterminator="\n")
@@ -308,7 +309,8 @@ class RunDir:
         return target
 
     def plot_fitness(self, rows: Iterable[Mapping[str, Any]]) -> Path:
-        """fitness.png: best and mean speed per generation, in cm/s for the reader."""
+        """fitness.png: best and mean speed per generation (from 0), in cm/s for the reader; a generation
+        of only error reports has no point."""
         from matplotlib.figure import Figure  # Figure without pyplot: Agg canvas, no global state
         from matplotlib.ticker import MaxNLocator
 
@@ -318,8 +320,8 @@ class RunDir:
         generations = [r["generation"] for r in rows]
         fig = Figure(figsize=(7, 4), layout="constrained")
         ax = fig.add_subplot()
-        ax.plot(generations, [100 * r["best_speed_m_s"] for r in rows], "o-", label="best")
-        ax.plot(generations, [100 * r["mean_speed_m_s"] for r in rows], "s--", label="population mean")
+        ax.plot(generations, [_cm(r["best_speed_m_s"]) for r in rows], "o-", label="best")
+        ax.plot(generations, [_cm(r["mean_speed_m_s"]) for r in rows], "s--", label="population mean")
         ax.set_xlabel("generation")
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel("walking speed (cm/s)")
@@ -331,6 +333,10 @@ class RunDir:
         target = self.path / FITNESS_PNG
         _write_atomic(target, buffer.getvalue())
         return target
+
+
+def _cm(speed_m_s: float | None) -> float:
+    return math.nan if speed_m_s is None else 100 * speed_m_s
 
 
 def _check_rows(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
@@ -345,21 +351,26 @@ def _check_rows(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
 
 
 def generations_table(rows: Iterable[Mapping[str, Any]], title: str = "Generations") -> Table:
-    """A rich Table of the per-generation rows (speeds in cm/s), new bests marked with *."""
+    """A rich Table of the per-generation rows (generations from 0, speeds in cm/s, "-" for a generation of
+    only error reports), new bests marked with *."""
     table = Table(title=title)
     table.add_column("generation", justify="right")
     for name in ("best cm/s", "mean cm/s", "worst cm/s", "evaluations"):
         table.add_column(name, justify="right")
+
+    def cm(speed: float | None) -> str:
+        return "-" if speed is None else f"{100 * speed:.1f}"
+
     record = -math.inf
     for row in _check_rows(rows):
         best = row["best_speed_m_s"]
-        mark = " *" if best > record else "  "
-        record = max(record, best)
+        mark = " *" if best is not None and best > record else "  "
+        record = max(record, best if best is not None else -math.inf)
         table.add_row(
             str(row["generation"]),
-            f"{100 * best:.1f}{mark}",
-            f"{100 * row['mean_speed_m_s']:.1f}  ",
-            f"{100 * row['worst_speed_m_s']:.1f}  ",
+            f"{cm(best)}{mark}",
+            f"{cm(row['mean_speed_m_s'])}  ",
+            f"{cm(row['worst_speed_m_s'])}  ",
             str(row["evaluations"]),
         )
     return table

@@ -148,7 +148,9 @@ def trial(
     from robot_agent.trial import Trial
 
     try:
-        check_trial_options({"--course-m": course_m, "--time-limit-s": time_limit_s, "--seed": seed})
+        check_trial_options(
+            {"--fitness": fitness, "--course-m": course_m, "--time-limit-s": time_limit_s, "--seed": seed}
+        )
         walker, kind, params, settings = trial_plan(
             gait,
             kind,

@@ -92,3 +92,18 @@ def test_the_summary_line_says_how_a_walk_that_was_not_cut_ended(args, says):
     proc = _run(*args)
     assert proc.returncode == 0, proc.stderr
     assert says in proc.stdout and "fell" not in proc.stdout, proc.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--course-m", "-1"], "--course-m must be finite and in (0, 10] m, got -1.0"),
+        (["--time-limit-s", "0"], "--time-limit-s must be finite and in (0, 600] s, got 0.0"),
+        (["--seed", "-1"], "--seed must be an integer in [0, 9223372036854775807], got -1"),
+        (["--fitness", "sight"], "--fitness must be one of 'vision', 'true', got 'sight'"),
+    ],
+)
+def test_a_bad_trial_option_exits_2_naming_the_option_and_its_value(args, says):
+    proc = _run(*args)
+    assert proc.returncode == 2
+    assert says in " ".join(proc.stderr.split())
