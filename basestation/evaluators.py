@@ -4,7 +4,8 @@ The evolution loop (basestation.evolution) hands an evaluator a generation's can
 until each has an outcome (``wait``, ``poll`` between waits) and reads them back (``outcomes``). Every
 outcome is recorded durably (``record``, e.g. RunDir.append_results) before it counts. What happens on the
 way is told to ``emit(kind, payload)``: ("candidate", Candidate) when one is handed out, ("result", Result)
-once one is recorded, ("log", str) for the run's log; the loop passes them on to its hooks.
+or ("error", ErrorReport) once one is recorded, ("log", str) for the run's log; the loop passes them on to
+its hooks.
 
 - ``ZenohEvaluator``: robot agents over Zenoh: flow control's Dispatcher (leases, re-dispatch, rejections,
   group commit) served on the session's run keys (a StationLink), with the local robot-agent processes of
@@ -31,7 +32,7 @@ from basestation.outcomes import Outcome
 from protocol import Candidate, ErrorReport, Result
 
 Record = Callable[[list[Outcome]], None]  # stores outcomes durably (all or raise)
-Emit = Callable[[str, Any], None]  # ("candidate", Candidate) | ("result", Result) | ("log", str)
+Emit = Callable[[str, Any], None]  # ("candidate" | "result" | "error", message) | ("log", str)
 Evaluate = Callable[[Candidate], Result | ErrorReport]
 DEFAULT_LEASE_S = 30.0
 
@@ -168,14 +169,15 @@ class ZenohEvaluator(Evaluator):
                         self._emit("log", line)
 
     def publish(self, kind: str, message: object) -> None:
-        """Put a Candidate ("candidate") or Result ("result") on the run's event key (while the link is
-        open)."""
+        """Put a Candidate ("candidate"), Result ("result") or ErrorReport ("error") on the run's event key
+        (while the link is open)."""
         if self.link is not None:
             self.link.publish(kind, message)
 
 
 class EventPublisher(Hooks):
-    """Publishes every dispatched Candidate and recorded Result on the run's Zenoh event keys (monitors)."""
+    """Publishes every dispatched Candidate and recorded Result and ErrorReport on the run's Zenoh event
+    keys (monitors)."""
 
     def __init__(self, evaluator: ZenohEvaluator) -> None:
         self.evaluator = evaluator
@@ -185,6 +187,9 @@ class EventPublisher(Hooks):
 
     def after_result(self, result: Result) -> None:
         self.evaluator.publish("result", result)
+
+    def after_error(self, report: ErrorReport) -> None:
+        self.evaluator.publish("error", report)
 
 
 class PoolEvaluator(Evaluator):
@@ -270,6 +275,7 @@ class PoolEvaluator(Evaluator):
             else:
                 cid, agent = candidate.candidate_id, outcome.agent_id
                 self._emit("log", f"{cid} failed on {agent}: {outcome.code}: {outcome.message}")
+                self._emit("error", outcome)
 
     def poll(self) -> None:
         """Nothing to keep going: outcomes are taken in wait()."""

@@ -140,13 +140,15 @@ class Evolution:
         return self._write_outputs()
 
     def _emit(self, kind: str, payload: Any) -> None:
-        """Pass an evaluator's event to every hook: ("log", str), ("candidate", Candidate) or ("result",
-        Result)."""
+        """Pass an evaluator's event to every hook: ("log", str), ("candidate", Candidate), ("result",
+        Result) or ("error", ErrorReport)."""
         for hook in self._hooks:
             if kind == "log":
                 hook.on_log(payload)
             elif kind == "candidate":
                 hook.after_dispatch(payload)
+            elif kind == "error":
+                hook.after_error(payload)
             else:
                 hook.after_result(payload)
 

@@ -248,7 +248,8 @@ class Dispatcher:
             self._log(line)
 
     def drain(self) -> list[tuple[str, Any]]:
-        """Queued events, oldest first: ("candidate", Candidate), ("result", Result) or ("log", str)."""
+        """Queued events, oldest first: ("candidate", Candidate), ("result", Result), ("error",
+        ErrorReport) or ("log", str)."""
         with self._lock:
             events = list(self._events)
             self._events.clear()
@@ -480,6 +481,7 @@ class Dispatcher:
                 self._events.append(("result", outcome))
             else:
                 self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
+                self._events.append(("error", outcome))
             reply = Ack(candidate_id=cid, status="accepted", reason="")
         answers = [(commit.answer, reply)]
         for again, answer in waiting:

@@ -6,6 +6,7 @@ the methods it needs (each does nothing by default) and must return quickly (the
 - ``on_log(line)``: a line for the run's log (session start and end, a lost agent, an expired lease, ...);
 - ``after_dispatch(candidate)``: a candidate was handed to an evaluator (an agent, a pool worker);
 - ``after_result(result)``: a Result was recorded durably;
+- ``after_error(report)``: an ErrorReport was recorded durably as a candidate's outcome;
 - ``while_waiting(status)``: every tick (about 20 a second) while a generation is being evaluated;
 - ``after_generation(status)``: every outcome of a generation is recorded (and the strategy told).
 
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 from basestation.display import PlainDisplay, Status
 from basestation.run_dir import RunDir
-from protocol import Candidate, Result
+from protocol import Candidate, ErrorReport, Result
 
 
 class Hooks:
@@ -31,6 +32,9 @@ class Hooks:
 
     def after_result(self, result: Result) -> None:
         """A Result was recorded."""
+
+    def after_error(self, report: ErrorReport) -> None:
+        """An ErrorReport was recorded as a candidate's outcome."""
 
     def while_waiting(self, status: Status) -> None:
         """A tick while a generation is being evaluated."""

@@ -31,6 +31,7 @@ from basestation.flow_control import Dispatcher, Rejected
 from protocol import (
     ANY_AGENT_ANNOUNCE,
     ANY_AGENT_TOKEN,
+    EVENT_KINDS,
     Ack,
     Announce,
     Candidate,
@@ -150,7 +151,7 @@ class StationLink:
         self.dispatcher, self.session = dispatcher, session
         run_id = dispatcher.run_id
         self._work_key, self._result_key = work_key(run_id), result_key(run_id)
-        self._event_keys = {kind: event_key(run_id, kind) for kind in ("candidate", "result")}
+        self._event_keys = {kind: event_key(run_id, kind) for kind in EVENT_KINDS}
         self._parked = ThreadPoolExecutor(PARK_THREADS, thread_name_prefix="park")
         try:
             self._declared = [
@@ -222,7 +223,8 @@ class StationLink:
             self.dispatcher.agent_down(agent_id)
 
     def publish(self, kind: str, message: object) -> None:
-        """Put a dispatched Candidate ("candidate") or accepted Result ("result") on its event key."""
+        """Put a dispatched Candidate ("candidate"), recorded Result ("result") or recorded ErrorReport
+        ("error") on its event key."""
         self._publishers[kind].put(encode(message))
 
     def close(self) -> None:

@@ -24,7 +24,7 @@ PREFIX = "gaitevo"
 ID_PATTERN = r"[A-Za-z0-9_.-]{1,64}"
 ID_RE = re.compile(ID_PATTERN)
 ID_ALLOWED = "1-64 characters from A-Z a-z 0-9 _ . -"
-EVENT_KINDS = ("candidate", "result")
+EVENT_KINDS = ("candidate", "result", "error")
 
 ANY_RUN_WORK = f"{PREFIX}/runs/*/work"
 ANY_RUN_EVENTS = f"{PREFIX}/runs/*/events/*"
@@ -55,7 +55,8 @@ def result_key(run_id: str) -> str:
 
 
 def event_key(run_id: str, kind: str) -> str:
-    """Where the base station puts every dispatched Candidate ("candidate") or accepted Result ("result")."""
+    """Where the base station puts every dispatched Candidate ("candidate"), recorded Result ("result") or
+    recorded ErrorReport ("error")."""
     if kind not in EVENT_KINDS:
         raise ProtocolError(f"event kind must be one of {', '.join(EVENT_KINDS)}, got {show(kind)}")
     return f"{PREFIX}/runs/{check_id('run_id', run_id)}/events/{kind}"

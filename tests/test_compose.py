@@ -143,8 +143,7 @@ def test_the_secure_compose_demo_runs_with_mutual_tls_and_access_control(procs, 
 def test_the_image_installs_every_package_and_renders_headless():
     dockerfile = (ROOT / "Dockerfile").read_text()
     assert re.search(r"^ENV MUJOCO_GL=egl", dockerfile, re.M)
-    for package in ("libegl1", "libegl-mesa0", "libgl1", "libgl1-mesa-dri"):
-        assert package in dockerfile
+    assert "COPY deploy/system-packages.sh" in dockerfile and "RUN sh /tmp/system-packages.sh" in dockerfile
     assert "WORKDIR /data" in dockerfile and f"WORKDIR {IMAGE_SOURCE}" in dockerfile
     include = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
     packages = [
@@ -169,3 +168,17 @@ def test_compose_files_name_only_what_exists(name):
         for arg in spec["command"]:
             for path in re.findall(rf"{IMAGE_SOURCE}/[^\s\"']+", str(arg)):
                 assert (ROOT / PurePosixPath(path).relative_to(IMAGE_SOURCE)).is_file(), path
+
+
+def test_the_rendering_packages_are_listed_once_installed_by_make_setup_and_named_in_the_readme():
+    script = ROOT / "deploy" / "system-packages.sh"
+    packages = re.search(r'^PACKAGES="([^"]+)"', script.read_text(), re.M).group(1).split()
+    assert {"libegl1", "libegl-mesa0", "libgl1", "libgl1-mesa-dri", "libgles2"} <= set(packages)
+    makefile = (ROOT / "Makefile").read_text()
+    assert re.search(r"^setup: system-packages ", makefile, re.M)
+    assert "\tsh deploy/system-packages.sh" in makefile
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert " ".join(packages) in readme
+    # on this machine they are installed: the step finds nothing to do, says nothing and succeeds
+    done = subprocess.run(["sh", str(script)], capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 0 and done.stdout == "", done.stdout + done.stderr

@@ -12,10 +12,12 @@ from protocol import (
     Ack,
     Announce,
     Candidate,
+    ErrorReport,
     Result,
     WorkRequest,
     decode,
     encode,
+    event_key,
     result_key,
     work_key,
 )
@@ -118,3 +120,36 @@ def check_rejections_and_events(session, procs, station, run_dir):
     agent.terminate()
     assert agent.wait(10) == 0  # SIGTERM: a clean exit
     assert "agent honest stopped" in procs.log("honest")
+
+
+def test_a_recorded_error_report_is_published_on_the_runs_error_event_key(tmp_path, procs):
+    """A monitor subscribed to events/error sees the ErrorReport the base station recorded for a candidate
+    (here one refused as bad_gait by an agent written by hand), byte for byte as submitted."""
+    run_dir = tmp_path / RUN_ID
+    station = procs.basestation(
+        "evolve", *SMALL_REMOTE_RUN, "--run-dir", str(run_dir), "--listen", procs.endpoint
+    )
+    procs.robot_specs()
+    announce = Announce(
+        agent_id="refuser", gait_kinds=["locus"], robots=["ers7"], host="", pid=0, software_version=""
+    )
+    request = encode(WorkRequest(agent_id="refuser", announce=announce))
+    with open_session(procs.endpoint) as session:
+        seen = []
+        session.declare_subscriber(event_key(RUN_ID, "error"), lambda s: seen.append(s.payload.to_bytes()))
+        wait_until(
+            lambda: list(session.get(work_key(RUN_ID), payload=PROBE, timeout=1.0)), 15, "the queryable"
+        )
+        candidate = decode(ask(session, work_key(RUN_ID), request).ok.payload.to_bytes(), Candidate)
+        report = encode(
+            ErrorReport(RUN_ID, candidate.candidate_id, "refuser", "bad_gait", "stride_m out of range")
+        )
+        ack = decode(ask(session, result_key(RUN_ID), report).ok.payload.to_bytes(), Ack)
+        assert (ack.status, ack.candidate_id) == ("accepted", candidate.candidate_id)
+        wait_until(lambda: seen, 5, "the error event")
+        assert seen == [report]
+        procs.agent("honest")
+        assert procs.wait(station, 25) == 0, procs.log("basestation")
+    records = [json.loads(line) for line in (run_dir / "results.jsonl").read_text().splitlines()]
+    refused = next(r for r in records if r["candidate_id"] == candidate.candidate_id)
+    assert refused["outcome"] == "error" and refused["error_code"] == "bad_gait"
