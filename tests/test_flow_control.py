@@ -119,6 +119,25 @@ def test_an_expired_lease_is_redispatched_and_the_first_outcome_wins(setup):
     assert len(recorded) == 1 and recorded[0].attempt == 1 and dispatcher.rejected == 0
 
 
+def test_a_given_up_attempt_wins_if_first_then_late_and_duplicate_as_protocol_md_defines(setup):
+    """PROTOCOL.md's Ack statuses: the first valid outcome wins whichever attempt it is of (here one the agent
+    gave up by asking for work without naming it in holding); another attempt's outcome afterwards is
+    "late", the same outcome again "duplicate"; neither is recorded."""
+    dispatcher, _, recorded = setup
+    dispatcher.add([pending(0)])
+    first = dispatcher.handle_work(request("a"))
+    assert isinstance(dispatcher.handle_work(request("a", kinds=("cpg",))), Idle)  # gave first up: re-queued
+    again = dispatcher.handle_work(request("b"))
+    assert (again.candidate_id, again.attempt) == (first.candidate_id, 2)
+    assert dispatcher.handle_submission(result(first, "a")).status == "accepted"
+    ack = dispatcher.handle_submission(result(again, "b"))
+    assert (ack.status, ack.candidate_id) == ("late", first.candidate_id)
+    assert "already has the outcome of attempt 1 by a" in ack.reason
+    assert dispatcher.handle_submission(result(first, "a")).status == "duplicate"
+    assert dispatcher.handle_submission(result(again, "b")).status == "late"  # still another attempt's
+    assert [(r.candidate_id, r.attempt, r.agent_id) for r in recorded] == [(first.candidate_id, 1, "a")]
+
+
 def test_a_lost_agent_gives_its_lease_back_at_once(setup):
     dispatcher, _, _ = setup
     dispatcher.add([pending(0), pending(1)])

@@ -73,7 +73,9 @@ def test_bad_ids_are_refused(bad: object) -> None:
 
 
 def test_bad_event_kind_is_refused() -> None:
-    with pytest.raises(ProtocolError, match="event kind must be one of candidate, result, error, got 'dispatch'"):
+    with pytest.raises(
+        ProtocolError, match="event kind must be one of candidate, result, error, got 'dispatch'"
+    ):
         event_key("r1", "dispatch")
 
 
