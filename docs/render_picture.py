@@ -28,7 +28,7 @@ def main() -> None:
 
     def grab(world, t):
         if "follow" not in shots and t >= 1.8:
-            with FollowCamera(world, 640, 400, distance_m=1.1, azimuth_deg=20, elevation_deg=-15) as cam:
+            with FollowCamera(world, 640, 400, distance_m=1.0, azimuth_deg=170, elevation_deg=-16) as cam:
                 shots["follow"] = cam.frame()
             with HeadCamera(world) as cam:
                 shots["head"] = cam.frame()

@@ -1,5 +1,12 @@
 """Offscreen rendering tuned for the CPU: the robot's head camera and a following camera for videos.
 
+Two looks of one model. The head camera's is calibrated (the vision pipeline's colour table reads its
+pixels): flat headlight, no shadows, no sky, the model's own colours and shapes. The follow camera only
+makes pictures for people, so it dresses its own scene after MuJoCo builds it (``FollowCamera._dress``): the
+robot drawn white and rounded (boxes as ellipsoids, a dark visor over its camera), a sun that casts a soft
+shadow, and the model's gradient sky; none of it touches the model's geoms, the physics or the head
+camera's frames (tests/test_follow_camera.py).
+
 With shadows, reflections and skybox off and the model's ``<quality shadowsize="0" offsamples="0"/>``, a
 208 x 160 head-camera frame costs about 1.5 ms on Mesa's CPU renderer instead of about 55 ms
 (docs/facts.md, "Simulating the robot in MuJoCo").
@@ -34,17 +41,18 @@ HEAD_CAMERA_PX = (ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)  # every robot's head c
 
 
 class _Renderer:
-    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update; ``slices_stacks``, if
-    given, is the tessellation its context builds primitives with (the model's own is kept for others)."""
+    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update; ``quality``, if given,
+    overrides the model's ``visual/quality`` settings its context is made with (numslices, numstacks,
+    shadowsize, offsamples; the model's own are kept for others)."""
 
-    def __init__(
-        self, world: World, width: int, height: int, slices_stacks: tuple[int, int] | None = None
-    ) -> None:
+    flags_on: tuple[mujoco.mjtRndFlag, ...] = ()  # of _FLAGS_OFF, those this renderer keeps on
+
+    def __init__(self, world: World, width: int, height: int, quality: dict[str, int] | None = None) -> None:
         self.world = world
-        quality = world.model.vis.quality
-        kept = quality.numslices, quality.numstacks
-        if slices_stacks is not None:
-            quality.numslices, quality.numstacks = slices_stacks  # read when the context is made
+        settings = world.model.vis.quality
+        kept = {name: getattr(settings, name) for name in quality or {}}
+        for name, value in (quality or {}).items():
+            setattr(settings, name, value)  # read when the context is made
         try:
             self._renderer = mujoco.Renderer(world.model, height=height, width=width)
         except Exception as exc:  # mujoco raises bare Exception/RuntimeError types from the GL layer
@@ -52,14 +60,20 @@ class _Renderer:
                 f"offscreen rendering failed ({exc}); set MUJOCO_GL=egl (or osmesa) and install Mesa"
             ) from exc
         finally:
-            quality.numslices, quality.numstacks = kept
+            for name, value in kept.items():
+                setattr(settings, name, value)
         self._option = mujoco.MjvOption()
 
     def _render(self, camera: int | str | mujoco.MjvCamera) -> np.ndarray:
         self._renderer.update_scene(self.world.data, camera=camera, scene_option=self._option)
+        scene = self._renderer.scene
         for flag in _FLAGS_OFF:
-            self._renderer.scene.flags[flag] = False
+            scene.flags[flag] = flag in self.flags_on
+        self._dress(scene)
         return self._renderer.render()
+
+    def _dress(self, scene: mujoco.MjvScene) -> None:
+        """Change the scene MuJoCo built before it is drawn; nothing by default."""
 
     def close(self) -> None:
         self._renderer.close()
@@ -90,7 +104,8 @@ class HeadCamera(_Renderer):
         if world.camera is None:
             raise RenderError(f"robot {world.name!r} has no head camera")
         self.width_px, self.height_px = HEAD_CAMERA_PX
-        super().__init__(world, self.width_px, self.height_px, HEAD_CAMERA_SLICES_STACKS)
+        slices, stacks = HEAD_CAMERA_SLICES_STACKS
+        super().__init__(world, self.width_px, self.height_px, {"numslices": slices, "numstacks": stacks})
         shape = (self.NOISE_BANK, self.height_px, self.width_px, 3)
         bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
         self._noise = None if bank is None else np.round(bank).astype(np.int16)
@@ -112,7 +127,15 @@ class HeadCamera(_Renderer):
 
 
 class FollowCamera(_Renderer):
-    """A camera that follows the robot's torso from behind and above, for videos."""
+    """A camera that follows the robot's torso from behind and above, for videos and pictures: the robot
+    white and rounded under a sun with a soft shadow, against a sky (the module docstring)."""
+
+    flags_on = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_SKYBOX)
+    SHELL_RGBA = (0.93, 0.93, 0.91, 1.0)  # the ERS-7's white plastic
+    DARK_RGBA = (0.13, 0.13, 0.14, 1.0)  # rubber paws and dark parts stay dark
+    VISOR_RGBA = (0.05, 0.05, 0.07, 1.0)  # the smoked face plate over the camera
+    SUN_DIR = (-0.45, 0.5, -0.74)  # from above and to one side, so the shadow falls beside the robot
+    BOX_ROUNDING = 1.15  # a box is drawn as the ellipsoid of its half sizes times this: rounded, as big
 
     def __init__(
         self,
@@ -123,14 +146,62 @@ class FollowCamera(_Renderer):
         azimuth_deg: float = 140.0,
         elevation_deg: float = -22.0,
     ) -> None:
-        super().__init__(world, width, height)
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self._camera.trackbodyid = world.root_body
-        self._camera.distance = distance_m
-        self._camera.azimuth = azimuth_deg
-        self._camera.elevation = elevation_deg
+        super().__init__(world, width, height, {"shadowsize": 2048, "offsamples": 0})
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        self.camera.trackbodyid = world.root_body
+        self.camera.distance = distance_m
+        self.camera.azimuth = azimuth_deg
+        self.camera.elevation = elevation_deg
+        model = world.model
+        root = model.body_rootid[world.root_body]
+        self._robot_geoms = {g for g in range(model.ngeom) if model.body_rootid[model.geom_bodyid[g]] == root}
 
     def frame(self) -> np.ndarray:
         """The current view, (height, width, 3) uint8 RGB."""
-        return self._render(self._camera)
+        return self._render(self.camera)
+
+    def _dress(self, scene: mujoco.MjvScene) -> None:
+        for i in range(scene.ngeom):
+            geom = scene.geoms[i]
+            if geom.objtype != mujoco.mjtObj.mjOBJ_GEOM or geom.objid not in self._robot_geoms:
+                continue
+            dark = float(np.mean(geom.rgba[:3])) < 0.2
+            geom.rgba[:] = self.DARK_RGBA if dark else self.SHELL_RGBA
+            geom.specular, geom.shininess = (0.2, 0.3) if dark else (0.55, 0.7)
+            geom.castshadow = 1
+            if geom.type == mujoco.mjtGeom.mjGEOM_BOX:
+                geom.type = mujoco.mjtGeom.mjGEOM_ELLIPSOID
+                geom.size[:] = np.asarray(geom.size) * self.BOX_ROUNDING
+        if self.world.camera is not None and scene.ngeom < scene.maxgeom:
+            data, camera = self.world.data, self.world.model.camera(self.world.camera).id
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+                np.array([0.028, 0.02, 0.006]),  # across, up, depth of the face plate, m
+                data.cam_xpos[camera],
+                data.cam_xmat[camera],
+                np.array(self.VISOR_RGBA, dtype=np.float32),
+            )
+            scene.geoms[scene.ngeom].specular = 0.9
+            scene.geoms[scene.ngeom].shininess = 0.9
+            scene.ngeom += 1
+        headlight = scene.lights[0]
+        headlight.ambient[:] = (0.42, 0.42, 0.44)
+        headlight.diffuse[:] = (0.25, 0.25, 0.25)
+        headlight.specular[:] = (0.1, 0.1, 0.1)
+        if scene.nlight < len(scene.lights):
+            sun = scene.lights[scene.nlight]
+            sun.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+            sun.headlight = 0
+            sun.dir[:] = self.SUN_DIR
+            sun.pos[:] = np.asarray(self.world.data.xpos[self.world.root_body]) - 3.0 * np.asarray(
+                self.SUN_DIR
+            )
+            sun.ambient[:] = (0.0, 0.0, 0.0)
+            sun.diffuse[:] = (0.55, 0.54, 0.5)
+            sun.specular[:] = (0.35, 0.35, 0.33)
+            sun.castshadow = 1
+            sun.bulbradius = 0.08  # a wide sun: soft shadow edges
+            sun.softness = 1.0
+            scene.nlight += 1

@@ -46,7 +46,12 @@ def _field_mjcf(timestep: float, with_field: bool, ball: bool, robot: dict[str, 
     <global offwidth="640" offheight="480"/>
     <map znear="0.01" zfar="40"/>
   </visual>
-  <asset>{field_mjcf.field_assets()}</asset>
+  <asset>
+    {field_mjcf.field_assets()}
+    <!-- drawn by the follow camera only: the head camera renders with the skybox off (sim_field.camera) -->
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.45 0.62 0.86" rgb2="0.93 0.95 0.98"
+             width="256" height="256"/>
+  </asset>
   <default>
     <geom solref="{CONTACT_SOLREF[0]} {CONTACT_SOLREF[1]}"/>
     {robot["defaults"]}
