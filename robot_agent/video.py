@@ -11,7 +11,7 @@ from PIL import Image, ImageDraw
 
 from robot_agent.perception import Sighting
 from sim_field import World, field
-from sim_field.camera import FollowCamera
+from sim_field.camera import HEAD_CAMERA_PX, FollowCamera
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -54,11 +54,13 @@ def write_video(path: str | Path, frames: list[np.ndarray], fps: float) -> Path:
 
 class CameraVideo:
     """The robot's own view, for a trial run with ``keep_frames``: each head-camera frame (twice its size)
-    with the recognised landmarks boxed and named, beside a top-down map of the field with the estimated
-    path (red) and the true path (white) so far."""
+    with the recognised landmarks boxed and named, beside a top-down map of the field as tall as the view
+    (with a legend below it) with the estimated path (red) and the true path (white) so far."""
 
     SCALE = 2
-    MAP_PX_PER_M = 52
+    LEGEND_PX = 32  # the band under the map that names the two paths
+    MAP_PX_PER_M = (HEAD_CAMERA_PX[1] * SCALE - LEGEND_PX) / field.CARPET_Y  # the map fills the view's height
+    ESTIMATED_RGB, TRUE_RGB = (255, 40, 40), (255, 255, 255)
 
     def __init__(self) -> None:
         self.true_path: list[tuple[float, float, float]] = []  # (time s, x m, y m)
@@ -74,7 +76,7 @@ class CameraVideo:
 
     @property
     def _map_size(self) -> tuple[int, int]:
-        return int(field.CARPET_X * self.MAP_PX_PER_M), int(field.CARPET_Y * self.MAP_PX_PER_M)
+        return round(field.CARPET_X * self.MAP_PX_PER_M), round(field.CARPET_Y * self.MAP_PX_PER_M)
 
     def _base_map(self) -> Image.Image:
         image = Image.new("RGB", self._map_size, tuple(int(255 * c) for c in field.CARPET_RGB))
@@ -99,9 +101,20 @@ class CameraVideo:
             )
         return image
 
+    def _legend(self, width: int) -> Image.Image:
+        band = Image.new("RGB", (width, self.LEGEND_PX), (0, 0, 0))
+        draw = ImageDraw.Draw(band)
+        x, y = 8, self.LEGEND_PX // 2
+        for colour, text in ((self.ESTIMATED_RGB, "estimated path"), (self.TRUE_RGB, "true path")):
+            draw.line([(x, y), (x + 24, y)], fill=colour, width=3)
+            draw.text((x + 30, y - 6), text, fill=(230, 230, 230))
+            x += 30 + int(draw.textlength(text)) + 24
+        return band
+
     def frames(self, sightings: list[Sighting]) -> list[np.ndarray]:
         """One composed video frame per sighting."""
         base = self._base_map()
+        legend = self._legend(base.width)
         out = []
         estimated: list[tuple[float, float]] = []
         for s in sightings:
@@ -119,7 +132,9 @@ class CameraVideo:
                 ]
                 draw.rectangle(box, outline=(255, 0, 0), width=2)
                 label = o.landmark.replace("beacon_", "").replace("goal_", "goal ")
-                draw.text((box[0], max(0, box[1] - 12)), f"{label} {o.distance_m:.2f} m", fill=(255, 255, 0))
+                text = f"{label} {o.distance_m:.2f} m"
+                left = min(box[0], view.width - draw.textlength(text) - 2)  # whole, even at the right edge
+                draw.text((max(0, left), max(0, box[1] - 12)), text, fill=(255, 255, 0))
             x, y, heading = s.estimate
             draw.text(
                 (4, 4),
@@ -131,18 +146,20 @@ class CameraVideo:
             pen = ImageDraw.Draw(chart)
             truth = [self._map_xy(px, py) for t, px, py in self.true_path if t <= s.time_s + 1e-9]
             if len(truth) > 1:
-                pen.line(truth, fill=(255, 255, 255), width=2)
+                pen.line(truth, fill=self.TRUE_RGB, width=2)
             if len(estimated) > 1:
-                pen.line(estimated, fill=(255, 40, 40), width=2)
+                pen.line(estimated, fill=self.ESTIMATED_RGB, width=2)
             ex, ey = estimated[-1]
             pen.line(
                 [(ex, ey), (ex + 14 * math.cos(heading), ey - 14 * math.sin(heading))],
-                fill=(255, 40, 40),
+                fill=self.ESTIMATED_RGB,
                 width=2,
             )
-            canvas = Image.new("RGB", (view.width + chart.width, max(view.height, chart.height)), (0, 0, 0))
+            height = max(view.height, chart.height + legend.height)
+            canvas = Image.new("RGB", (view.width + chart.width, height), (0, 0, 0))
             canvas.paste(view, (0, 0))
             canvas.paste(chart, (view.width, 0))
+            canvas.paste(legend, (view.width, chart.height))
             out.append(np.asarray(canvas))
         return out
 

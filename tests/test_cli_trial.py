@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import imageio.v3 as iio
+import numpy as np
 import pytest
 
 from protocol import LOCUS
@@ -40,7 +41,12 @@ def test_camera_video_shows_the_robots_view_and_its_map(tmp_path):
     proc = _run("--camera-video", str(video), "--json", "--time-limit-s", "1.5")
     assert proc.returncode == 0, proc.stderr
     frames = iio.imread(video)
-    assert frames.shape[0] >= 40 and frames.shape[1:] == (320, 2 * 208 + 312, 3)  # view x2 beside the map
+    assert frames.shape[0] >= 40 and frames.shape[1:] == (320, 2 * 208 + 432, 3)  # view x2 beside the map
+    chart = frames[-1][:, 2 * 208 :]
+    assert np.mean(chart[:288].sum(axis=2) == 0) < 0.01  # the map fills its side: no empty quarter
+    legend = chart[288:]
+    assert (np.abs(legend.astype(int) - (255, 40, 40)).sum(axis=2) < 30).sum() > 40  # the estimated path's
+    assert (legend.min(axis=2) > 240).sum() > 40  # and the true path's line in the legend
     assert json.loads(proc.stdout)["duration_s"] == pytest.approx(1.5, abs=0.01)
 
 
