@@ -94,7 +94,7 @@ def _shade(ax, span: tuple[float, float], label: str) -> None:
 
 def fig02(path: Path) -> None:
     osc = design(1.0, 1.0)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True)
     f_in = 1.3
     t, y = driven(osc, lambda ti, _: 0.5 * math.sin(2 * math.pi * f_in * ti), 12.0)
     free_t, free_y = driven(osc, lambda *_: 0.0, 12.0)
@@ -104,13 +104,13 @@ def fig02(path: Path) -> None:
     top.set_title("Entrainment: the output locks onto a sinusoidal input")
     big = 3.0 * osc.c
     t, y = driven(osc, lambda ti, _: big if 4.0 <= ti < 8.0 else 0.0, 12.0)
-    _shade(bottom, (4.0, 8.0), f"constant input {big:.1f} (3 c)")
+    _shade(bottom, (4.0, 8.0), f"constant input {big:.1f}, 4-8 s\n(3 times the tonic drive c)")
     bottom.plot(t, y, "C0", label="output")
     bottom.set_title("Suppression: a large constant input stops the oscillation")
     bottom.set_xlabel("time (s)")
     for ax in (top, bottom):
         ax.set_ylabel("Y")
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)  # beside the traces, not on them
     _save(fig, path)
 
 
