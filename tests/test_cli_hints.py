@@ -1,6 +1,6 @@
 """The commands basestation prints for a person to run next work as printed, with the console scripts only
-in the venv's bin directory (as after `make demo`: not on PATH); after Ctrl-C in a terminal the resume
-hint is the last thing on screen, below the live view."""
+in the venv's bin directory (as after `make demo`: not on PATH); piped output keeps long lines whole; after
+Ctrl-C in a terminal the resume hint is the last thing on screen, below the live view."""
 
 from __future__ import annotations
 
@@ -54,6 +54,10 @@ def test_the_replay_and_report_hints_run_as_printed(procs, tmp_path):
     )
     assert procs.wait(proc, 90) == 0, procs.log("basestation")
     output = procs.log("basestation")
+    started = [line for line in output.splitlines() if line.startswith("run demo in runs/demo: ")]
+    assert (
+        len(started) == 1 and len(started[0]) > 80 and "listening on tcp/" in started[0]
+    )  # piped: unwrapped
     replay = printed(output, "replay the best gait: ")
     assert shlex.split(replay)[0] != "robot-agent"  # not on this PATH: the hint gives the script's path
     walked = run_as_printed(replay + " --json", tmp_path, env)
