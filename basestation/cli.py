@@ -194,6 +194,23 @@ def _drive(run: RunDir, network: Network, station: link.StationSession, agents: 
     _print_results(run, summary)
 
 
+def _trial_share_line(run: RunDir) -> str | None:
+    """How much of the agents' time went into trials, from summary.json (None before it has a figure)."""
+    try:
+        summary = run.load_summary() or {}
+    except ValueError:
+        return None
+    share, cpu_s, core_s = (summary.get(k) for k in ("trial_share", "trial_cpu_s", "agent_core_s"))
+    if not all(isinstance(v, int | float) for v in (share, cpu_s, core_s)):
+        return None
+    wall_s = summary.get("wall_time_s") or 0.0
+    cores = f" ({core_s / wall_s:.1f} cores on average)" if wall_s > 0 else ""
+    return (
+        f"trials used {share:.0%} of the agents' time: {cpu_s:.1f} s of trial CPU in {core_s:.1f} "
+        f"core-seconds{cores}"
+    )
+
+
 def _endpoints(network: Network) -> list[str]:
     return list(network.settings.inserts.get("listen/endpoints", ["(from the Zenoh configuration)"]))
 
@@ -208,6 +225,8 @@ def _print_results(run: RunDir, summary: dict) -> None:
         f"best [bold]{cm(summary['best_speed_m_s'])}[/bold]",
         highlight=False,
     )
+    if line := _trial_share_line(run):
+        out.print(line, highlight=False)
     out.print(f"results in {run.path}/", highlight=False)
     for name, what in ((SUMMARY, "summary"), (BEST_GAIT, "best gait"), (FITNESS_PNG, "plot")):
         if (run.path / name).exists():
@@ -387,6 +406,8 @@ def report(run_dir: Path = typer.Argument(..., help="A finished or running run d
         of = f" of {generations}" if generations is not None else ""
         state = f"generation {generation + 1}{of}: {recorded}/{len(ids)} candidates evaluated"
     out.print(f"{len(records)} evaluations recorded; {state}", highlight=False)
+    if line := _trial_share_line(run):
+        out.print(line, highlight=False)
     if rows:
         run.write_generations_csv(rows)
         out.print(f"plot: {run.plot_fitness(rows)}", highlight=False)

@@ -17,6 +17,7 @@ once one is recorded, ("log", str) for the run's log; the loop passes them on to
 from __future__ import annotations
 
 import multiprocessing
+import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
@@ -67,6 +68,11 @@ class Evaluator(ABC):
     @abstractmethod
     def stats(self) -> Stats:
         """This session's counts (accepted, re-dispatched, rejected, agents or workers alive, ...)."""
+
+    def cores(self) -> int:
+        """How many trials the evaluator's agents can walk at once now, each on a core of its own: what a
+        run's trial_cpu_s is measured against (an agent walks one trial at a time)."""
+        return self.stats().agents_alive
 
     @abstractmethod
     def finish(self) -> None:
@@ -145,6 +151,13 @@ class ZenohEvaluator(Evaluator):
         if self.dispatcher is None:
             return Stats(0, 0, 0, 0, 0, 0, 0)
         return self.dispatcher.stats()
+
+    def cores(self) -> int:
+        """This session's local agents that have not exited (from their start: starting up is their cost),
+        sharing this machine's cores, plus every other agent alive (each on a core of its own)."""
+        local = set(self.agents.running()) if self.agents is not None else set()
+        others = self._running().alive() - set(self.agents.ids if self.agents is not None else ())
+        return min(len(local), os.cpu_count() or 1) + len(others)
 
     def finish(self) -> None:
         self._running().finish()
@@ -283,6 +296,10 @@ class PoolEvaluator(Evaluator):
     def stats(self) -> Stats:
         queued, running = len(self._queued), len(self._running)
         return Stats(queued, running, self.accepted, 0, 0, self.workers, self._open)
+
+    def cores(self) -> int:
+        """The workers, sharing this machine's cores."""
+        return min(self.workers, os.cpu_count() or 1)
 
     def close(self) -> None:
         if self._pool is not None:

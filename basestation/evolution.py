@@ -50,7 +50,12 @@ class _Progress:
     generation: int = 0
     rows: list[dict[str, Any]] = field(default_factory=list)
     counters: dict[str, float] = field(
-        default_factory=lambda: {"redispatched": 0, "rejected_messages": 0, "wall_time_s": 0.0}
+        default_factory=lambda: {
+            "redispatched": 0,
+            "rejected_messages": 0,
+            "wall_time_s": 0.0,
+            "agent_core_s": 0.0,
+        }
     )
 
 
@@ -86,6 +91,7 @@ class Evolution:
         self._evaluator: Evaluator | None = None
         self._hooks: tuple[Hooks, ...] = ()
         self._session_start = time.monotonic()
+        self._core_s, self._cores, self._cores_since = 0.0, 0, self._session_start
 
     @property
     def finished(self) -> bool:
@@ -106,9 +112,11 @@ class Evolution:
         what the evaluator raises (LinkError, FileNotFoundError: no robot-agent, AgentsLost) ends it.
         """
         self._session_start = time.monotonic()
+        self._core_s, self._cores, self._cores_since = 0.0, 0, self._session_start
         self._evaluator, self._hooks = evaluator, tuple(hooks)
         try:
             self._emit("log", evaluator.start(self.config["run_id"], self.run_dir.append_results, self._emit))
+            self._agent_core_s()
             while True:
                 vectors = self.strategy.ask()
                 items = self._items(vectors)
@@ -196,6 +204,7 @@ class Evolution:
         ids = [i.candidate_id for i in items]
         while not evaluator.wait(TICK_S):
             evaluator.poll()
+            self._agent_core_s()
             done = len(ids) - evaluator.stats().open
             status = self.status(self.progress.generation, done, len(ids), done - len(known))
             for hook in self._hooks:
@@ -240,12 +249,23 @@ class Evolution:
         """The evaluator's counts of this session (zeros before it runs)."""
         return self._evaluator.stats() if self._evaluator else Stats(0, 0, 0, 0, 0, 0, 0)
 
+    def _agent_core_s(self) -> float:
+        """Core-seconds the evaluator's agents have had to walk on this session: its cores() integrated
+        over time (sampled at every wait tick, so within TICK_S of when agents come and go)."""
+        now = time.monotonic()
+        self._core_s += (now - self._cores_since) * self._cores
+        self._cores_since = now
+        if self._evaluator is not None:
+            self._cores = self._evaluator.cores()
+        return self._core_s
+
     def _counters(self) -> dict[str, float]:
         base, stats = self.progress.counters, self._stats()
         return {
             "redispatched": int(base["redispatched"]) + stats.redispatched,
             "rejected_messages": int(base["rejected_messages"]) + stats.rejected,
             "wall_time_s": float(base["wall_time_s"]) + time.monotonic() - self._session_start,
+            "agent_core_s": float(base.get("agent_core_s", 0.0)) + self._agent_core_s(),  # older runs lack it
         }
 
     def _checkpoint(self, items: list[Pending]) -> None:
@@ -286,6 +306,7 @@ class Evolution:
             "best_true_speed_m_s": None if best is None else best.true_speed_m_s,
             "best_candidate_id": None if best is None else best.candidate_id,
             "wall_time_s": round(counters["wall_time_s"], 3),
+            **oc.trial_share(self.records, counters["agent_core_s"]),
             "evaluations_per_s": round(oc.rate(accepted, time.monotonic() - self._session_start), 3),
             "redispatched": counters["redispatched"],
             "rejected_messages": counters["rejected_messages"],

@@ -254,6 +254,11 @@ class Dispatcher:
             self._events.clear()
         return events
 
+    def alive(self) -> frozenset[str]:
+        """The agents alive per liveliness now."""
+        with self._lock:
+            return frozenset(self._alive)
+
     def stats(self) -> Stats:
         with self._lock:
             return Stats(

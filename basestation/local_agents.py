@@ -107,6 +107,10 @@ class LocalAgents:
                 out.append((agent_id, code))
         return out
 
+    def running(self) -> list[str]:
+        """The ids of the agents started and not exited."""
+        return [agent_id for agent_id, proc in self._procs.items() if proc.poll() is None]
+
     def all_exited(self) -> bool:
         return bool(self._procs) and all(proc.poll() is not None for proc in self._procs.values())
 

@@ -67,6 +67,7 @@ class Outcome:
     cut_reason: str | None = None
     duration_s: float | None = None
     wall_s: float | None = None
+    cpu_s: float | None = None
     error_code: str | None = None
     error_message: str | None = None
 
@@ -96,6 +97,7 @@ class Outcome:
             cut_reason=message.cut_reason,
             duration_s=message.duration_s,
             wall_s=message.wall_s,
+            cpu_s=message.cpu_s,
         )
 
     @property
@@ -135,6 +137,18 @@ def must_beat_m_s(threshold: float | None) -> float | None:
 def walking_time_s(outcomes: Iterable[Outcome]) -> float:
     """Simulated (or real) walking time of every recorded Result, s: what hopeless cuts save."""
     return float(sum(float(o.duration_s or 0.0) for o in outcomes if o.is_result))
+
+
+def trial_share(outcomes: Iterable[Outcome], agent_core_s: float) -> dict[str, float | None]:
+    """How much of the agents' time went into trials: the Results' CPU time (trial_cpu_s, s) over the
+    core-seconds the agents had (agent_core_s: wall time times the cores they walked on), as
+    summary.json gives it; trial_share None while the agents have had no time."""
+    cpu_s = float(sum(float(o.cpu_s or 0.0) for o in outcomes if o.is_result))
+    return {
+        "trial_cpu_s": round(cpu_s, 3),
+        "agent_core_s": round(agent_core_s, 3),
+        "trial_share": round(cpu_s / agent_core_s, 4) if agent_core_s > 0 else None,
+    }
 
 
 def cut_reasons(outcomes: Iterable[Outcome]) -> dict[str, int]:

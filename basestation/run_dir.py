@@ -11,9 +11,9 @@ Layout of a run directory:
   ``candidate_id``, ``generation``, ``attempt``, ``agent_id`` (who walked it), ``gait_kind``, ``params``
   (SI units), ``seed`` (the trial's), ``must_beat_m_s`` (null: no hopeless cut), ``recorded_at`` (UTC ISO
   time), ``outcome`` ("result" or "error"), then for a result ``speed_m_s``, ``true_speed_m_s`` (m/s),
-  ``fell``, ``cut_reason`` (null: it walked the whole course), ``duration_s`` and ``wall_s`` (s), for an
-  error ``error_code`` and ``error_message``. Lines of older runs that lack ``must_beat_m_s`` or
-  ``recorded_at`` read as null;
+  ``fell``, ``cut_reason`` (null: it walked the whole course), ``duration_s``, ``wall_s`` and ``cpu_s``
+  (s), for an error ``error_code`` and ``error_message``. Lines of older runs that lack ``must_beat_m_s``,
+  ``recorded_at`` or ``cpu_s`` read as null;
 - checkpoint.json: replaced atomically; the flow control stores the strategy state taken right after ask()
   and the ids of that generation's candidates, so a resume re-dispatches only those without a result;
 - events.log: plain text, one timestamped line per event (rejected messages, lost agents, repairs);
@@ -56,6 +56,7 @@ GENERATION_COLUMNS = ("generation", "best_speed_m_s", "mean_speed_m_s", "worst_s
 
 LINE_KEYS = ("candidate_id", "generation", "attempt", "agent_id", "gait_kind", "params", "seed")
 RESULT_KEYS = ("speed_m_s", "true_speed_m_s", "fell", "cut_reason", "duration_s", "wall_s")
+OPTIONAL_RESULT_KEYS = ("cpu_s",)  # written for every result; older runs' lines lack them
 ERROR_KEYS = ("error_code", "error_message")
 
 
@@ -73,7 +74,7 @@ def outcome_line(outcome: Outcome) -> dict[str, Any]:
     line = {name: getattr(outcome, name) for name in LINE_KEYS}
     line["params"] = dict(outcome.params)
     line.update(must_beat_m_s=outcome.must_beat_m_s, recorded_at=outcome.recorded_at, outcome=outcome.kind)
-    for name in RESULT_KEYS if outcome.is_result else ERROR_KEYS:
+    for name in (*RESULT_KEYS, *OPTIONAL_RESULT_KEYS) if outcome.is_result else ERROR_KEYS:
         line[name] = getattr(outcome, name)
     return line
 
@@ -88,6 +89,8 @@ def outcome_from_line(line: Mapping[str, Any], where: str) -> Outcome:
     if missing:
         raise ValueError(f"{where} is not an outcome: it lacks {', '.join(missing)}")
     values = {name: line[name] for name in needed}
+    if kind == "result":
+        values.update((name, line.get(name)) for name in OPTIONAL_RESULT_KEYS)
     return Outcome(
         **values,
         must_beat_m_s=line.get("must_beat_m_s"),
@@ -279,6 +282,11 @@ class RunDir:
         target = self.path / SUMMARY
         _write_atomic(target, _json_bytes(dict(summary), "summary"))
         return target
+
+    def load_summary(self) -> dict[str, Any] | None:
+        """The last written summary.json, or None if the run has none yet."""
+        target = self.path / SUMMARY
+        return _read_json(target) if target.exists() else None
 
     def write_best_gait(
         self, space: GaitSpace, params: Mapping[str, float], speed_m_s: float, trial: TrialSettings

@@ -21,7 +21,7 @@ from protocol.errors import ProtocolError
 from protocol.gait_space import GaitSpace
 from protocol.keys import ID_ALLOWED, check_id
 
-PROTOCOL_VERSION = 4
+PROTOCOL_VERSION = 5
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
@@ -451,7 +451,9 @@ class Result(Message):
     """The outcome of one trial of one candidate attempt.
 
     speed_m_s is the measured fitness speed and true_speed_m_s the simulator's ground truth (both m/s);
-    duration_s is the simulated walking time and wall_s the wall-clock time the trial took (both s).
+    duration_s is the simulated walking time and wall_s the wall-clock time the trial took (both s); cpu_s
+    the CPU time the agent's evaluating thread spent on it (s; 0: not measured), what a run's efficiency
+    (summary.json's trial_cpu_s over wall time and agent cores) is made of.
     """
 
     TYPE: ClassVar[str] = "result"
@@ -465,6 +467,7 @@ class Result(Message):
     cut_reason: str | None = field(metadata=_meta(_Optional(_Text(choices=CUT_REASONS))))
     duration_s: float = field(metadata=_meta(DURATION))
     wall_s: float = field(metadata=_meta(DURATION))
+    cpu_s: float = field(default=0.0, metadata=_meta(DURATION))
 
 
 @dataclass(frozen=True)

@@ -86,8 +86,9 @@ class Evaluator(Protocol):
 
 def evaluate(evaluator: Evaluator, candidate: Candidate, agent_id: str) -> Result | ErrorReport:
     """The outcome of one candidate: a Result of its walk, or an ErrorReport saying why there is none.
-    Never raises for anything the evaluator does; wall_s is the whole evaluation's (checks and walk)."""
-    started = time.monotonic()
+    Never raises for anything the evaluator does; wall_s and cpu_s are the whole evaluation's (checks and
+    walk; cpu_s the calling thread's CPU time: the trial's own, not the agent's network threads')."""
+    started, cpu_started = time.monotonic(), time.thread_time()
     cid = candidate.candidate_id
 
     def report(code: str, message: str) -> ErrorReport:
@@ -115,6 +116,7 @@ def evaluate(evaluator: Evaluator, candidate: Candidate, agent_id: str) -> Resul
             cut_reason=walk.cut_reason,
             duration_s=walk.duration_s,
             wall_s=min(time.monotonic() - started, 3600.0),
+            cpu_s=min(time.thread_time() - cpu_started, 3600.0),
         )
     except (ProtocolError, AttributeError) as exc:
         return report("trial_failed", f"the walk's outcome is not a valid Result: {exc}")

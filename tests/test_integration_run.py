@@ -1,6 +1,7 @@
 """A short run with real processes over Zenoh on loopback: every candidate evaluated and recorded once."""
 
 import json
+import os
 import subprocess
 from collections import Counter
 
@@ -38,6 +39,12 @@ def test_a_short_run_evaluates_every_candidate_exactly_once(tmp_path, procs):
     assert summary["finished"] and summary["generations"] == GENERATIONS
     assert summary["evaluations"] == expected
     assert summary["redispatched"] == 0 and summary["rejected_messages"] == 0
+    # what the trials cost: each agent's walking thread, against two local agents' cores over the run
+    assert all(0 < r["cpu_s"] <= r["wall_s"] + 0.01 for r in records)
+    assert summary["trial_cpu_s"] == round(sum(r["cpu_s"] for r in records), 3)
+    cores = min(2, os.cpu_count() or 1)
+    assert 0.8 * cores * summary["wall_time_s"] < summary["agent_core_s"] <= cores * summary["wall_time_s"]
+    assert f"trials used {summary['trial_share']:.0%} of the agents' time" in output
     walks = [r["speed_m_s"] for r in records if not r["fell"] and r["cut_reason"] != "diverged"]
     assert summary["best_speed_m_s"] == max(walks)
     best = next(r for r in records if r["candidate_id"] == summary["best_candidate_id"])

@@ -84,6 +84,7 @@ def test_results_survive_reopening_and_are_fsynced(run, monkeypatch):
     assert set(json.loads(lines[0])) == {
         *rd.LINE_KEYS,
         *rd.RESULT_KEYS,
+        *rd.OPTIONAL_RESULT_KEYS,
         "must_beat_m_s",
         "recorded_at",
         "outcome",
