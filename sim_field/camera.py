@@ -10,6 +10,8 @@ to the pixel: 1.4 -> 0.8 ms a frame (benchmarks/trial_speed.py).
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -55,8 +57,17 @@ class _Renderer:
             quality.numslices, quality.numstacks = kept
         self._option = mujoco.MjvOption()
 
-    def _render(self, camera: int | str | mujoco.MjvCamera) -> np.ndarray:
-        self._renderer.update_scene(self.world.data, camera=camera, scene_option=self._option)
+    def _render(self, camera: int | str | mujoco.MjvCamera, hidden: np.ndarray | None = None) -> np.ndarray:
+        """The view from a camera; ``hidden`` geoms (model ids) are left out of the scene."""
+        rgba = self.world.model.geom_rgba
+        if hidden is not None and hidden.size:
+            alpha = rgba[hidden, 3].copy()
+            rgba[hidden, 3] = 0.0  # mjv_updateScene skips a geom that is fully transparent
+        try:
+            self._renderer.update_scene(self.world.data, camera=camera, scene_option=self._option)
+        finally:
+            if hidden is not None and hidden.size:
+                rgba[hidden, 3] = alpha
         for flag in _FLAGS_OFF:
             self._renderer.scene.flags[flag] = False
         return self._renderer.render()
@@ -69,6 +80,40 @@ class _Renderer:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class _Frustum:
+    """Which geoms lie wholly outside a camera's view (frustum culling): their bounding spheres are beyond
+    one of its four sides, in front of its near plane or past its far one. Such geoms colour no pixel, so
+    leaving them out of the scene changes no frame; it saves their drawing, which costs Mesa's CPU
+    renderer about as much whether or not they are in view (the robot's own 15 geoms, never in its
+    camera's view, were a quarter of a frame). Planes (no bounding sphere) are always drawn."""
+
+    MARGIN = 1.01  # spheres are grown by 1% and MARGIN_M: culling never cuts a geom that shows
+    MARGIN_M = 0.001
+
+    def __init__(self, model: mujoco.MjModel, camera_id: int, aspect: float) -> None:
+        self.geoms = np.flatnonzero(model.geom_rbound > 0)
+        self.radius = model.geom_rbound[self.geoms] * self.MARGIN + self.MARGIN_M
+        tan_y = math.tan(math.radians(model.cam_fovy[camera_id]) / 2)
+        tan_x = tan_y * aspect
+        # the four side planes through the camera, as (x, y, depth) inward normals in the camera's frame
+        self.sides = (
+            np.array([[1.0, 0.0, tan_x], [-1.0, 0.0, tan_x], [0.0, 1.0, tan_y], [0.0, -1.0, tan_y]])
+            / np.sqrt(1.0 + np.array([tan_x, tan_x, tan_y, tan_y]) ** 2)[:, None]
+        )
+        extent = model.stat.extent
+        self.near_m, self.far_m = model.vis.map.znear * extent, model.vis.map.zfar * extent
+
+    def outside(self, geom_xpos: np.ndarray, camera_pos: np.ndarray, camera_xmat: np.ndarray) -> np.ndarray:
+        """Model ids of the geoms wholly outside the view of a camera at camera_pos (3,), m, with axes
+        camera_xmat (9,) (MuJoCo's: x right, y up, looking along -z)."""
+        local = (geom_xpos[self.geoms] - camera_pos) @ camera_xmat.reshape(3, 3)  # (x, y, z) per geom
+        local[:, 2] *= -1.0  # depth: positive in front
+        depth = local[:, 2]
+        out = (depth < self.near_m - self.radius) | (depth > self.far_m + self.radius)
+        out |= np.any(local @ self.sides.T < -self.radius[:, None], axis=1)
+        return self.geoms[out]
 
 
 class HeadCamera(_Renderer):
@@ -95,10 +140,17 @@ class HeadCamera(_Renderer):
         bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
         self._noise = None if bank is None else np.round(bank).astype(np.int16)
         self._gain_sd = gain_sd
+        model = world.model
+        self._camera_id = model.camera(world.camera).id
+        self._culled = _Frustum(model, self._camera_id, self.width_px / self.height_px)
 
     def frame(self) -> np.ndarray:
         """The current view, (160, 208, 3) uint8 RGB, with sensor noise."""
-        image = self._render(self.world.camera)
+        data = self.world.data
+        hidden = self._culled.outside(
+            data.geom_xpos, data.cam_xpos[self._camera_id], data.cam_xmat[self._camera_id]
+        )
+        image = self._render(self.world.camera, hidden)
         if self._noise is None and self._gain_sd == 0:
             return image
         rng = self.world.rng

@@ -13,6 +13,7 @@ from protocol import LOCUS
 from robot_agent import vision
 from robot_agent.locus_gait import LocusGait
 from robot_agent.robots import robot
+from robot_agent.trial import Trial
 from sim_field import build_world, field
 from sim_field.camera import HeadCamera
 
@@ -81,3 +82,36 @@ def test_frames_are_rasterised_in_the_rendering_thread():
     assert done.returncode == 0, done.stderr
     threads = done.stdout.split()
     assert threads and not [name for name in threads if name.startswith("llvmpipe")], threads
+
+
+def test_geoms_out_of_view_are_left_out_of_the_scene_and_no_frame_changes():
+    """Frustum culling: along walks that turn the head about, the frames drawn without the geoms wholly
+    out of view are the frames drawn with everything, pixel for pixel; the robot's own body is never in
+    its camera's view, so it is always left out."""
+    chosen = robot("ers7")
+    trial = Trial(chosen)
+    camera = HeadCamera(trial.world)
+    everything = np.zeros(0, dtype=int)
+    model, data, cam = trial.world.model, trial.world.data, camera._camera_id
+    own = {g for g in range(model.ngeom) if model.body_rootid[model.geom_bodyid[g]] != 0}
+    culled, frames = [], 0
+
+    def compare(world, walk_time_s):
+        nonlocal frames
+        if round(walk_time_s / trial.control_period_s) % 8:
+            return
+        hidden = camera._culled.outside(data.geom_xpos, data.cam_xpos[cam], data.cam_xmat[cam])
+        assert np.array_equal(camera._render(world.camera, hidden), camera._render(world.camera, everything))
+        culled.append(set(hidden.tolist()))
+        frames += 1
+
+    gaits = (LOCUS.defaults, {**LOCUS.defaults, "period_s": 0.3, "stride_m": 0.09, "front_height_m": 0.08})
+    for seed, params in enumerate(gaits):
+        trial.walk(
+            "locus", params, chosen.settings("vision", time_limit_s=3.0, seed=seed), on_control_step=compare
+        )
+    camera.close()
+    trial.close()
+    assert frames > 40
+    assert all(own <= hidden for hidden in culled)
+    assert min(len(hidden) for hidden in culled) > len(own)  # field geoms behind the camera too
