@@ -97,38 +97,45 @@ class LocusGait:
         a = np.asarray(amplitude, dtype=float)
         out = np.empty((t.size, 4, 3))
         full = a >= 1.0
-        if not full.all():
-            ramp = ("ramp", t[~full].tobytes(), a[~full].tobytes())
-            out[~full] = self._solved(ramp, lambda: self.robot.inverse(self.feet(t[~full], a[~full])))
+        ramp = self._ramp(t[~full], a[~full]) if not full.all() else ()
+        self._solve(ramp, self._period() if full.any() else ())
+        if ramp:
+            out[~full] = self._solutions[ramp[0]]
         if full.any():
             period = self.params["period_s"]
-            table = self._period_table()
+            table = self._solutions[self._period()[0]]
             u = (t[full] / period % 1.0) * TABLE_STEPS
             i = np.minimum(u.astype(int), TABLE_STEPS - 1)
             w = (u - i)[:, None, None]
             out[full] = table[i] * (1.0 - w) + table[i + 1] * w
         return out
 
-    def _period_table(self) -> np.ndarray:
-        """Joint angles (TABLE_STEPS + 1, 4, 3) along one period at full amplitude, the first phase again at
-        the end (the path closes on itself)."""
+    def _ramp(self, t: np.ndarray, a: np.ndarray) -> tuple[tuple, Callable[[], np.ndarray]]:
+        """The ramp-in's steps at times t (s) and amplitudes a below 1: (key, their foot targets)."""
+        return ("ramp", t.tobytes(), a.tobytes()), lambda: self.feet(t, a)
+
+    def _period(self) -> tuple[tuple, Callable[[], np.ndarray]]:
+        """The full-amplitude path at TABLE_STEPS phases of one period: (key, its foot targets). Its table
+        (``_solutions``) has the first phase again at the end: the path closes on itself."""
         period = self.params["period_s"]
+        return ("period",), lambda: self.feet(np.arange(TABLE_STEPS) * (period / TABLE_STEPS), 1.0)
 
-        def solve() -> np.ndarray:
-            table = self.robot.inverse(self.feet(np.arange(TABLE_STEPS) * (period / TABLE_STEPS), 1.0))
-            return np.concatenate([table, table[:1]])
-
-        return self._solved(("period",), solve)
-
-    def _solved(self, what: tuple, solve: Callable[[], np.ndarray]) -> np.ndarray:
-        """``solve()``, kept (read-only) under ``what`` for the engine's lifetime: the period table, and the
-        ramp-in of the last few trial plans (keyed by their times and amplitudes)."""
-        angles = self._solutions.get(what)
-        if angles is None:
-            angles = solve()
-            angles.setflags(write=False)
-            self._solutions[what] = angles
-        return angles
+    def _solve(self, *wanted: tuple) -> None:
+        """Solve the IK of each (key, foot targets) not solved yet, all in one batch (each target is solved
+        on its own: batching only saves the solver's per-call cost), and keep them (read-only) under their
+        keys for the engine's lifetime: the period table and the ramp-ins of the trials planned."""
+        todo = [(key, feet()) for key, feet in (w for w in wanted if w) if key not in self._solutions]
+        if not todo:
+            return
+        angles = self.robot.inverse(np.concatenate([feet for _, feet in todo]))
+        start = 0
+        for key, feet in todo:
+            solved = angles[start : start + len(feet)]
+            start += len(feet)
+            if key == ("period",):
+                solved = np.concatenate([solved, solved[:1]])
+            solved.setflags(write=False)
+            self._solutions[key] = solved
 
     def nominal_speed_m_s(self) -> float:
         """The forward speed the gait would walk if no foot slipped: stride over stance time (odometry)."""
@@ -136,7 +143,8 @@ class LocusGait:
         return p["stride_m"] / (p["duty_factor"] * p["period_s"])
 
     def standing_joints(self) -> np.ndarray:
-        """Joint angles (4, 3), rad, of the neutral stance the gait starts from."""
+        """Joint angles (4, 3), rad, of the neutral stance the gait starts from (solved with the first
+        trial's plan if start() came first)."""
         return self.joint_targets(np.zeros(1), np.zeros(1))[0]
 
     def stance_height_m(self) -> float:
@@ -144,8 +152,16 @@ class LocusGait:
         return self.robot.stance_height_m(self.params["front_height_m"], self.params["rear_height_m"])
 
     def start(self, times_s: np.ndarray, amplitudes: np.ndarray) -> None:
-        """Plan a trial: the joint targets at every control step's time and ramp amplitude."""
-        self._plan = self.joint_targets(times_s, amplitudes)
+        """Plan a trial: the joint targets at every control step's time and ramp amplitude (its ramp-in,
+        the period table and the standing pose solved in one batch)."""
+        t, a = np.asarray(times_s, dtype=float), np.asarray(amplitudes, dtype=float)
+        ramp = a < 1.0
+        self._solve(
+            self._ramp(np.zeros(1), np.zeros(1)),
+            self._ramp(t[ramp], a[ramp]) if ramp.any() else (),
+            self._period() if not ramp.all() else (),
+        )
+        self._plan = self.joint_targets(t, a)
 
     @property
     def plan(self) -> np.ndarray:

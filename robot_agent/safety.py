@@ -25,8 +25,8 @@ def unsafe_targets(
     """Why the engine's targets over the schedule (control-step times, s, and ramp amplitudes) would leave
     the robot's joint limits, naming the first joint and when, or None if they stay within them."""
     low, high = robot.low, robot.high
+    engine.start(times_s, amplitudes)  # first: an engine may solve its standing pose with the plan
     standing = np.asarray(engine.standing_joints(), dtype=float)
-    engine.start(times_s, amplitudes)
     sensors = Sensors(
         time_s=0.0,
         leg_joints_rad=standing,

@@ -200,13 +200,12 @@ class Trial:
         rng = np.random.default_rng(settings.seed)
         world.rng = np.random.default_rng(rng.integers(2**63))
         x0, y0, yaw0 = placement(layout, rng)
-        standing, head = engine.standing_joints(), np.zeros(robot.head_joints)
-        world.place(standing, head, x0, y0, engine.stance_height_m() + layout.place_gap_m, yaw0)
-
         dt = self.control_period_s
         t_walk, amplitude = self.schedule(settings)
         walk_steps = t_walk.size
-        engine.start(t_walk, amplitude)
+        engine.start(t_walk, amplitude)  # first: an engine may solve its standing pose with the plan
+        standing, head = engine.standing_joints(), np.zeros(robot.head_joints)
+        world.place(standing, head, x0, y0, engine.stance_height_m() + layout.place_gap_m, yaw0)
         for _ in range(round(layout.settle_s / dt)):
             self.drive.step(standing, head)
 

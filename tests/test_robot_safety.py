@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from protocol import LOCUS, Candidate, ErrorReport, Result
+from protocol import LOCUS, Candidate, ErrorReport, Result, TrialSettings
 from robot_agent.evaluation import evaluate
-from robot_agent.locus_gait import LocusGait
+from robot_agent.locus_gait import TABLE_STEPS, LocusGait
 from robot_agent.robots import quadruped, robot
 from robot_agent.safety import unsafe_targets
 from robot_agent.simulation import SimEvaluator
@@ -93,7 +93,7 @@ def test_an_unsafe_or_invalid_gait_is_refused_with_an_error_report_and_never_wal
 
 def test_the_trial_walks_the_engine_the_check_planned(monkeypatch):
     """One engine per candidate: the safety check plans it and the trial starts that same engine again, so
-    the leg IK of the plan (standing pose, ramp-in, one period's table) is solved once."""
+    the leg IK of the plan (standing pose, ramp-in, one period's table: one batch) is solved once."""
     made, solves = [], []
 
     class Counted(LocusGait):
@@ -108,4 +108,5 @@ def test_the_trial_walks_the_engine_the_check_planned(monkeypatch):
     monkeypatch.setitem(quadruped.ENGINES, "locus", Counted)
     outcome = evaluate(SimEvaluator(), candidate("once", LOCUS.defaults), "careful")
     assert isinstance(outcome, Result) and not outcome.fell
-    assert len(made) == 1 and len(solves) == 3, solves
+    ramp_steps = round(TrialSettings().ramp_s / ERS7.control_period_s) - 1  # amplitude 1 at the ramp's end
+    assert len(made) == 1 and solves == [1 + ramp_steps + TABLE_STEPS], solves
