@@ -162,11 +162,13 @@ class Trial:
                 world.instability_warnings, world.rng.bit_generator.state = 0, saved[2]
                 return None, k0, saved[1]
             noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
-            finite = rolled.finite()
-            for i, k in enumerate(range(k0, k1)):
-                xy = rolled.true_xy(i)
-                accelerometer = rolled.accelerometer(i) + noise[i, :3]
-                end = judge.step(k, t_walk[k], accelerometer, _sound if finite[i] else _non_finite, xy, xy)
+            # the chunk's readings as plain floats at once: the judge runs at every step
+            accelerometers = (rolled.accelerometer() + noise[:, :3]).tolist()
+            finite, times = rolled.finite().tolist(), t_walk[k0:k1].tolist()
+            for i, xy in enumerate(rolled.true_xy()):
+                k = k0 + i
+                diverged = _sound if finite[i] else _non_finite
+                end = judge.step(k, times[i], accelerometers[i], diverged, xy, xy)
                 if end is not None:
                     world.restore(rolled.states[i])
                     return end, k, judge

@@ -67,14 +67,15 @@ class Rolled:
     nv: int
     accel: slice  # the accelerometer's readings in sensordata
 
-    def true_xy(self, k: int) -> tuple[float, float]:
-        """The torso's ground-truth (x, y), m, at the end of period k (World.true_xy's)."""
+    def true_xy(self) -> list[tuple[float, float]]:
+        """The torso's ground-truth (x, y), m, at the end of each period (World.true_xy's)."""
         q = 1 + self.root_qpos  # FULLPHYSICS starts with the time
-        return float(self.states[k, q]), float(self.states[k, q + 1])
+        return list(zip(self.states[:, q].tolist(), self.states[:, q + 1].tolist(), strict=True))
 
-    def accelerometer(self, k: int) -> np.ndarray:
-        """The accelerometer's reading at the end of period k, m/s^2, without noise (World.sensors')."""
-        return self.sensordata[k, self.accel]
+    def accelerometer(self) -> np.ndarray:
+        """(n, 3): the accelerometer's reading at the end of each period, m/s^2, without noise
+        (World.sensors')."""
+        return self.sensordata[:, self.accel]
 
     def finite(self) -> np.ndarray:
         """(n,) bool: qpos and qvel are finite at the end of each period (World.diverged's first check)."""
