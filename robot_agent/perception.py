@@ -72,20 +72,23 @@ class FallDetector:
         self._gravity: tuple[float, float, float] | None = None  # m/s^2, in the body frame
         self._tilted_s = 0.0
 
-    def update(self, accelerometer_m_s2: np.ndarray, dt_s: float) -> bool:
-        """Feed one reading; True once the robot has been tilted over for hold_s. (Plain floats: it runs at
-        every control step; the same arithmetic as numpy's, element by element.)"""
-        ax, ay, az = (float(v) for v in accelerometer_m_s2)
+    def update(self, accelerometer_m_s2, dt_s: float) -> bool:
+        """Feed one reading (three floats, or an array of them); True once the robot has been tilted over
+        for hold_s. (Plain float arithmetic: it runs at every control step, and gives numpy's results
+        element by element.)"""
+        ax, ay, az = accelerometer_m_s2
         if self._gravity is None:
-            gx, gy, gz = ax, ay, az
+            gx, gy, gz = float(ax), float(ay), float(az)
         else:
             alpha = dt_s / (self.time_constant_s + dt_s)
             gx, gy, gz = self._gravity
             gx, gy, gz = gx + alpha * (ax - gx), gy + alpha * (ay - gy), gz + alpha * (az - gz)
         self._gravity = (gx, gy, gz)
         norm = math.sqrt(gx * gx + gy * gy + gz * gz)
-        upright = norm > 1e-6 and gz / norm > self.cos_tilt
-        self._tilted_s = 0.0 if upright else self._tilted_s + dt_s
+        if norm > 1e-6 and gz / norm > self.cos_tilt:  # upright
+            self._tilted_s = 0.0
+            return False
+        self._tilted_s += dt_s
         return self._tilted_s >= self.hold_s
 
 

@@ -239,7 +239,8 @@ class Trial:
                     on_control_step(world, t)
                 true_xy = world.true_xy()
                 believed = perception.position() if vision else true_xy
-                end = judge.step(k, t, sensors.accelerometer_m_s2, world.diverged, believed, true_xy)
+                accelerometer = sensors.accelerometer_m_s2.tolist()  # floats: cheaper for the judge
+                end = judge.step(k, t, accelerometer, world.diverged, believed, true_xy)
                 if end is not None:
                     break
         course = judge.course  # the one the walk was judged on (a roll undone gives back its copy)
