@@ -165,6 +165,7 @@ class World:
         self._touch = np.array([self._sensor_slice(f"{foot}_touch").start for foot in feet])
         self.root_body = model.body(root_body).id
         self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
+        self._rollout: rollout.Rollout | None = None  # made on the first roll()
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
     def _sensor_slice(self, name: str) -> slice:
@@ -222,20 +223,32 @@ class World:
     def roll(self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray, substeps: int) -> Rolled:
         """Hold each of n servo targets (n, legs, joints) for ``substeps`` physics steps, in MuJoCo's C
         rollout: bit for bit what set_joint_targets and step(substeps) would do n times, without Python in
-        between. The world is left where the last step ends; MuJoCo's warnings count as in step()."""
+        between. The world is left where the last step ends; MuJoCo's warnings count as in step().
+        (One rollout kept for the world, on the calling thread, its checks skipped: the shapes are the
+        world's own; they cost 75 us a call.)"""
         m, d = self.model, self.data
-        state = np.empty(mujoco.mj_stateSize(m, _STATE))
-        mujoco.mj_getState(m, d, state, _STATE)
-        controls = np.repeat(d.ctrl[None], len(leg_targets_rad), axis=0)
-        controls[:, self._leg_act] = np.asarray(leg_targets_rad).reshape(len(leg_targets_rad), -1)
+        n = len(leg_targets_rad)
+        nstate = mujoco.mj_stateSize(m, _STATE)
+        state = np.empty((1, nstate))
+        mujoco.mj_getState(m, d, state[0], _STATE)
+        controls = np.repeat(d.ctrl[None], n, axis=0)
+        controls[:, self._leg_act] = np.asarray(leg_targets_rad).reshape(n, -1)
         if self._head_act.size:
             controls[:, self._head_act] = head_targets_rad
-        states, sensordata = rollout.rollout(
-            m,
-            d,
-            state[None],
+        steps = n * substeps
+        states, sensordata = np.empty((1, steps, nstate)), np.empty((1, steps, m.nsensordata))
+        if self._rollout is None:
+            self._rollout = rollout.Rollout(nthread=0)
+        self._rollout.rollout(
+            [m],
+            [d],
+            state,
             np.repeat(controls, substeps, axis=0)[None],
+            skip_checks=True,
+            nstep=steps,
             initial_warmstart=d.qacc_warmstart[None],
+            state=states,
+            sensordata=sensordata,
         )
         ends = states[0, substeps - 1 :: substeps]
         mujoco.mj_setState(m, d, ends[-1], _STATE)
