@@ -19,7 +19,7 @@ import numpy as np
 
 from protocol import CPG, LOCUS, ProtocolError
 from robot_agent.cpg.quadruped import CpgGait
-from robot_agent.kinematics import Leg
+from robot_agent.kinematics import Leg, solve_legs
 from robot_agent.locus_gait import LocusGait
 from robot_agent.robots.base import Layout, Robot, TrialDefaults
 from sim_field import LEGS, ProfileError, ProfileWorld, RobotProfile, World, WorldError, build_world, ers7
@@ -132,10 +132,7 @@ class Quadruped(Robot):
     def inverse(self, feet_m: np.ndarray) -> np.ndarray:
         """Joint targets (n, 4, 3), rad, within the limits, for foot targets (n, 4, 3) relative to the leg
         roots: from the standing pose, on its branch; a target out of reach ends at the nearest point."""
-        joints = np.empty_like(feet_m)
-        for i, leg in enumerate(self.legs):
-            joints[:, i], _ = leg.inverse(feet_m[:, i], self.standing_rad[i])
-        return joints
+        return solve_legs(self.legs, np.asarray(feet_m, dtype=float), self.standing_rad)
 
     def stance_height_m(self, front_height_m: float, rear_height_m: float) -> float:
         """Height of the root body's origin above the carpet when the feet stand that far below the leg
