@@ -3,9 +3,12 @@
 With shadows, reflections and skybox off and the model's ``<quality shadowsize="0" offsamples="0"/>``, a
 208 x 160 head-camera frame costs about 1.5 ms on Mesa's CPU renderer instead of about 55 ms
 (docs/facts.md, "Simulating the robot in MuJoCo").
-The head camera also draws cylinders and spheres with fewer facets (HEAD_CAMERA_SLICES_STACKS): half of
-what remained was MuJoCo's default tessellation (28 x 16), and at 208 x 160 a 16-sided beacon is round
-to the pixel: 1.4 -> 0.8 ms a frame (benchmarks/trial_speed.py).
+The head camera also draws cylinders and spheres with fewer facets and boxes with one quad a face
+(HEAD_CAMERA_QUALITY): half of what remained was MuJoCo's default tessellation (28 x 16), and at 208 x 160
+a 16-sided beacon is round to the pixel: 1.4 -> 0.8 ms a frame (benchmarks/trial_speed.py); MuJoCo
+splits each box face into 4 x 4 quads for its lighting, which a flat-lit field line does not need (about
+one pixel a frame changes, at a box's edge; 15% of a frame). It leaves out the geoms wholly outside its
+view (frustum culling), which changes no pixel.
 """
 
 from __future__ import annotations
@@ -31,22 +34,24 @@ class RenderError(RuntimeError):
     """Offscreen rendering is not available (no EGL/OSMesa context)."""
 
 
-HEAD_CAMERA_SLICES_STACKS = (16, 4)  # facets of cylinders, spheres and capsules in the head camera
+# the head camera's tessellation: facets of cylinders, spheres and capsules, quads of a box's face
+HEAD_CAMERA_QUALITY = {"numslices": 16, "numstacks": 4, "numquads": 1}
 HEAD_CAMERA_PX = (ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)  # every robot's head camera: the ERS-7's 208 x 160
 
 
 class _Renderer:
-    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update; ``slices_stacks``, if
-    given, is the tessellation its context builds primitives with (the model's own is kept for others)."""
+    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update; ``tessellation``, if
+    given, is the model's visual quality its context builds primitives with (HEAD_CAMERA_QUALITY's keys;
+    the model's own is kept for others)."""
 
     def __init__(
-        self, world: World, width: int, height: int, slices_stacks: tuple[int, int] | None = None
+        self, world: World, width: int, height: int, tessellation: dict[str, int] | None = None
     ) -> None:
         self.world = world
         quality = world.model.vis.quality
-        kept = quality.numslices, quality.numstacks
-        if slices_stacks is not None:
-            quality.numslices, quality.numstacks = slices_stacks  # read when the context is made
+        kept = {name: getattr(quality, name) for name in tessellation or {}}
+        for name, value in (tessellation or {}).items():
+            setattr(quality, name, value)  # read when the context is made
         try:
             self._renderer = mujoco.Renderer(world.model, height=height, width=width)
         except Exception as exc:  # mujoco raises bare Exception/RuntimeError types from the GL layer
@@ -54,7 +59,8 @@ class _Renderer:
                 f"offscreen rendering failed ({exc}); set MUJOCO_GL=egl (or osmesa) and install Mesa"
             ) from exc
         finally:
-            quality.numslices, quality.numstacks = kept
+            for name, value in kept.items():
+                setattr(quality, name, value)
         self._option = mujoco.MjvOption()
 
     def _render(self, camera: int | str | mujoco.MjvCamera, hidden: np.ndarray | None = None) -> np.ndarray:
@@ -135,7 +141,7 @@ class HeadCamera(_Renderer):
         if world.camera is None:
             raise RenderError(f"robot {world.name!r} has no head camera")
         self.width_px, self.height_px = HEAD_CAMERA_PX
-        super().__init__(world, self.width_px, self.height_px, HEAD_CAMERA_SLICES_STACKS)
+        super().__init__(world, self.width_px, self.height_px, HEAD_CAMERA_QUALITY)
         shape = (self.NOISE_BANK, self.height_px, self.width_px, 3)
         bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
         self._noise = None if bank is None else np.round(bank).astype(np.int16)
