@@ -200,14 +200,13 @@ def _trial_share_line(run: RunDir) -> str | None:
         summary = run.load_summary() or {}
     except ValueError:
         return None
-    share, cpu_s, core_s = (summary.get(k) for k in ("trial_share", "trial_cpu_s", "agent_core_s"))
-    if not all(isinstance(v, int | float) for v in (share, cpu_s, core_s)):
+    figures = [summary.get(k) for k in ("trial_share", "trial_cpu_s", "agent_core_s", "agent_cores")]
+    if not all(isinstance(v, int | float) for v in figures):
         return None
-    wall_s = summary.get("wall_time_s") or 0.0
-    cores = f" ({core_s / wall_s:.1f} cores on average)" if wall_s > 0 else ""
+    share, cpu_s, core_s, cores = figures
     return (
         f"trials used {share:.0%} of the agents' time: {cpu_s:.1f} s of trial CPU in {core_s:.1f} "
-        f"core-seconds{cores}"
+        f"core-seconds ({cores:.1f} cores on average)"
     )
 
 

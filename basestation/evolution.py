@@ -306,7 +306,7 @@ class Evolution:
             "best_true_speed_m_s": None if best is None else best.true_speed_m_s,
             "best_candidate_id": None if best is None else best.candidate_id,
             "wall_time_s": round(counters["wall_time_s"], 3),
-            **oc.trial_share(self.records, counters["agent_core_s"]),
+            **oc.trial_share(self.records, counters["agent_core_s"], counters["wall_time_s"]),
             "evaluations_per_s": round(oc.rate(accepted, time.monotonic() - self._session_start), 3),
             "redispatched": counters["redispatched"],
             "rejected_messages": counters["rejected_messages"],

@@ -139,14 +139,16 @@ def walking_time_s(outcomes: Iterable[Outcome]) -> float:
     return float(sum(float(o.duration_s or 0.0) for o in outcomes if o.is_result))
 
 
-def trial_share(outcomes: Iterable[Outcome], agent_core_s: float) -> dict[str, float | None]:
-    """How much of the agents' time went into trials: the Results' CPU time (trial_cpu_s, s) over the
-    core-seconds the agents had (agent_core_s: wall time times the cores they walked on), as
-    summary.json gives it; trial_share None while the agents have had no time."""
+def trial_share(outcomes: Iterable[Outcome], agent_core_s: float, wall_s: float) -> dict[str, float | None]:
+    """How much of the agents' time went into trials, as summary.json gives it: the Results' CPU time
+    (trial_cpu_s, s) over the core-seconds the agents had (agent_core_s: the cores they walked on,
+    integrated over the wall time wall_s), and those cores on average (agent_cores); trial_share None
+    while the agents have had no time."""
     cpu_s = float(sum(float(o.cpu_s or 0.0) for o in outcomes if o.is_result))
     return {
         "trial_cpu_s": round(cpu_s, 3),
         "agent_core_s": round(agent_core_s, 3),
+        "agent_cores": round(agent_core_s / wall_s, 2) if wall_s > 0 else None,
         "trial_share": round(cpu_s / agent_core_s, 4) if agent_core_s > 0 else None,
     }
 

@@ -86,10 +86,10 @@ def test_cpu_s_is_kept_in_results_jsonl_and_older_lines_without_it_read_as_unkno
 def test_the_trial_share_is_the_results_cpu_over_the_agents_core_seconds():
     result = Outcome.of(candidate(), evaluate(Waiting(True), candidate(), "a"))
     older = replace(result, cpu_s=None)  # a line of a run before cpu_s counts as none
-    share = trial_share([result, result, older], agent_core_s=4 * result.cpu_s)
+    share = trial_share([result, result, older], agent_core_s=4 * result.cpu_s, wall_s=2 * result.cpu_s)
     assert share["trial_cpu_s"] == round(2 * result.cpu_s, 3)
-    assert share["trial_share"] == pytest.approx(0.5, abs=1e-3)
-    assert trial_share([result], 0.0)["trial_share"] is None
+    assert share["trial_share"] == pytest.approx(0.5, abs=1e-3) and share["agent_cores"] == 2.0
+    assert trial_share([result], 0.0, 0.0)["trial_share"] is None
 
 
 def test_a_runs_summary_counts_its_trials_cpu_against_its_evaluators_cores(tmp_path):
@@ -106,4 +106,5 @@ def test_a_runs_summary_counts_its_trials_cpu_against_its_evaluators_cores(tmp_p
     records = run.results().records
     assert summary["trial_cpu_s"] == round(0.01 * sum(r.is_result for r in records), 3) > 0
     assert 0 < summary["agent_core_s"] <= wall_s  # one inline evaluator: one core, while it runs
+    assert summary["agent_cores"] == pytest.approx(1.0, abs=0.05)
     assert summary["trial_share"] == pytest.approx(summary["trial_cpu_s"] / summary["agent_core_s"], abs=0.01)
