@@ -162,11 +162,13 @@ class Trial:
                 world.instability_warnings, world.rng.bit_generator.state = 0, saved[2]
                 return None, k0, saved[1]
             noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
-            finite = rolled.finite()
-            for i, k in enumerate(range(k0, k1)):
-                xy = rolled.true_xy(i)
-                accelerometer = rolled.accelerometer(i) + noise[i, :3]
-                end = judge.step(k, t_walk[k], accelerometer, _sound if finite[i] else _non_finite, xy, xy)
+            # the chunk's readings as plain floats at once: the judge runs at every step
+            accelerometers = (rolled.accelerometer() + noise[:, :3]).tolist()
+            finite, times = rolled.finite().tolist(), t_walk[k0:k1].tolist()
+            for i, xy in enumerate(rolled.true_xy()):
+                k = k0 + i
+                diverged = _sound if finite[i] else _non_finite
+                end = judge.step(k, times[i], accelerometers[i], diverged, xy, xy)
                 if end is not None:
                     world.restore(rolled.states[i])
                     return end, k, judge
@@ -200,13 +202,12 @@ class Trial:
         rng = np.random.default_rng(settings.seed)
         world.rng = np.random.default_rng(rng.integers(2**63))
         x0, y0, yaw0 = placement(layout, rng)
-        standing, head = engine.standing_joints(), np.zeros(robot.head_joints)
-        world.place(standing, head, x0, y0, engine.stance_height_m() + layout.place_gap_m, yaw0)
-
         dt = self.control_period_s
         t_walk, amplitude = self.schedule(settings)
         walk_steps = t_walk.size
-        engine.start(t_walk, amplitude)
+        engine.start(t_walk, amplitude)  # first: an engine may solve its standing pose with the plan
+        standing, head = engine.standing_joints(), np.zeros(robot.head_joints)
+        world.place(standing, head, x0, y0, engine.stance_height_m() + layout.place_gap_m, yaw0)
         for _ in range(round(layout.settle_s / dt)):
             self.drive.step(standing, head)
 
@@ -238,7 +239,8 @@ class Trial:
                     on_control_step(world, t)
                 true_xy = world.true_xy()
                 believed = perception.position() if vision else true_xy
-                end = judge.step(k, t, sensors.accelerometer_m_s2, world.diverged, believed, true_xy)
+                accelerometer = sensors.accelerometer_m_s2.tolist()  # floats: cheaper for the judge
+                end = judge.step(k, t, accelerometer, world.diverged, believed, true_xy)
                 if end is not None:
                     break
         course = judge.course  # the one the walk was judged on (a roll undone gives back its copy)
