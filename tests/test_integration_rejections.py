@@ -13,6 +13,7 @@ from protocol import (
     Announce,
     Candidate,
     ErrorReport,
+    Idle,
     Result,
     WorkRequest,
     decode,
@@ -51,6 +52,7 @@ def good_result() -> dict:
         "cut_reason": None,
         "duration_s": 3.0,
         "wall_s": 0.1,
+        "cpu_s": 0.1,
     }
 
 
@@ -140,7 +142,12 @@ def test_a_recorded_error_report_is_published_on_the_runs_error_event_key(tmp_pa
         wait_until(
             lambda: list(session.get(work_key(RUN_ID), payload=PROBE, timeout=1.0)), 15, "the queryable"
         )
-        candidate = decode(ask(session, work_key(RUN_ID), request).ok.payload.to_bytes(), Candidate)
+
+        def handed_out():  # Idle until the run has queued its first generation
+            reply = decode(ask(session, work_key(RUN_ID), request).ok.payload.to_bytes(), (Candidate, Idle))
+            return reply if isinstance(reply, Candidate) else None
+
+        candidate = wait_until(handed_out, 15, "a candidate for the hand-written agent")
         report = encode(
             ErrorReport(RUN_ID, candidate.candidate_id, "refuser", "bad_gait", "stride_m out of range")
         )
