@@ -1,6 +1,6 @@
 """Real-time factor of a speed trial on one core, beside the physics-only factor of the same world.
 
-Usage: python benchmarks/trial_speed.py [--repeats N] [--walk-s S]
+Usage: python benchmarks/trial_speed.py [--repeats N] [--walk-s S] [--modes MODE ...]
 
 The process pins itself to one CPU (Mesa's llvmpipe renders in the calling thread: sim_field's default
 LP_NUM_THREADS=0), so the figures are what one robot agent costs on one core. Modes: the ERS-7's default
@@ -98,6 +98,7 @@ class _Recorder:
 
 @dataclasses.dataclass(frozen=True)
 class Mode:
+    key: str  # what --modes names it by
     label: str
     robot: str
     kind: str
@@ -111,11 +112,11 @@ class Mode:
 
 
 MODES = (
-    Mode("no camera", "ers7", "locus", LOCUS.defaults, "true"),
-    Mode("camera 30 Hz", "ers7", "locus", LOCUS.defaults, "true", camera_only=True),
-    Mode("vision 30 Hz", "ers7", "locus", LOCUS.defaults, "vision"),
-    Mode("cpg, no camera", "ers7", "cpg", gait_space("cpg").defaults, "true"),
-    Mode("biped", "biped", "biped", WALKING_BIPED, "true"),
+    Mode("locus", "no camera", "ers7", "locus", LOCUS.defaults, "true"),
+    Mode("camera", "camera 30 Hz", "ers7", "locus", LOCUS.defaults, "true", camera_only=True),
+    Mode("vision", "vision 30 Hz", "ers7", "locus", LOCUS.defaults, "vision"),
+    Mode("cpg", "cpg, no camera", "ers7", "cpg", gait_space("cpg").defaults, "true"),
+    Mode("biped", "biped", "biped", "biped", WALKING_BIPED, "true"),
 )
 
 
@@ -146,13 +147,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--walk-s", type=float, default=10.0)
+    keys = {mode.key: mode for mode in MODES}
+    parser.add_argument("--modes", nargs="+", choices=keys, default=list(keys), help="modes to run")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     print(f"trial real-time factor on one core ({args.repeats} trials of {args.walk_s:.0f} s each)")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"{'mode':>15} {'wall':>8} {'per CPU s':>10} {'physics only':>13} {'fraction':>9}")
-    for mode in MODES:
+    for mode in (keys[key] for key in args.modes):
         f = factors(mode, args.repeats, args.walk_s)
         fraction = f["cpu"] / f["physics"]
         print(f"{mode.label:>15} {f['wall']:7.1f}x {f['cpu']:9.1f}x {f['physics']:12.1f}x {fraction:9.2f}")
