@@ -1,0 +1,47 @@
+"""Compiled kernels: ``njit`` is numba's, caching the machine code on disk, keyed by the kernels' sources.
+
+The closed-loop engines (robot_agent.cpg, robot_agent.biped) and the leg IK (robot_agent.kinematics) run
+their per-step arithmetic in numba kernels: one call per control step instead of dozens of numpy calls on
+arrays of a few elements. Kernels are compiled on first use and cached, so a process after the first loads
+them (tens of ms) instead of compiling them (seconds).
+
+Numba keys a cached kernel by its own file only: a kernel that calls a kernel of another file, or reads a
+constant of another module (constants are compiled in), would keep running stale code after that other
+file changed. So every kernel lives in KERNEL_SOURCES, and the cache directory is named after a hash of
+all of them: changing any of them compiles everything afresh, in a new directory. The directory is under
+the user's cache (XDG_CACHE_HOME, else ~/.cache), gaitevo/numba-<hash>; NUMBA_CACHE_DIR, if set, wins.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+
+ROOT = Path(__file__).resolve().parents[1]
+KERNEL_SOURCES = (  # the files whose kernels (and constants compiled into them) the cache depends on
+    "robot_agent/kinematics.py",
+    "robot_agent/cpg/*.py",
+    "robot_agent/biped/*.py",
+    "sim_field/biped.py",
+)
+
+
+def _cache_dir() -> str:
+    digest = hashlib.sha256(numba.__version__.encode())
+    for pattern in KERNEL_SOURCES:
+        for path in sorted(ROOT.glob(pattern)):
+            digest.update(path.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return str(base / "gaitevo" / f"numba-{digest.hexdigest()[:16]}")
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = _cache_dir()
+
+
+def njit(function):
+    """numba.njit(cache=True) of ``function``, cached as the module docstring says."""
+    return numba.njit(cache=True)(function)
