@@ -13,10 +13,12 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
 import pytest
 
 from basestation.outcomes import Outcome
 from protocol import LOCUS
+from sim_field import Sensors
 
 BIN = Path(sys.executable).parent
 ROBOT_SPECS = Path(__file__).with_name("robot_specs.py")
@@ -45,6 +47,22 @@ def outcome(
         return Outcome(**common, kind="error", error_code=error, error_message="")
     walk = {"speed_m_s": speed, "true_speed_m_s": speed, "fell": fell, "cut_reason": cut}
     return Outcome(**common, kind="result", **walk, duration_s=duration, wall_s=0.01)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """The engines' compiled kernels (robot_agent.jit), compiled or loaded once before any test: on a fresh
+    machine several agent processes compiling them at once (seconds each) would eat into their tests'
+    timeouts; once cached, an agent only loads them."""
+    from robot_agent.robots import robot
+
+    for name, kind in (("ers7", "cpg"), ("biped", "biped")):
+        chosen = robot(name)  # the ERS-7's standing pose: the leg IK's kernels
+        engine = chosen.engine(kind, chosen.gait_space(kind).defaults)
+        engine.start(np.array([0.008]), np.ones(1))
+        level = np.array([0.0, 0.0, 9.81])
+        feet = np.ones(chosen.feet, dtype=bool)
+        engine.targets(0, Sensors(0.0, chosen.low, np.zeros(chosen.head_joints), level, np.zeros(3), feet))
 
 
 @pytest.fixture

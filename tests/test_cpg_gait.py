@@ -88,20 +88,18 @@ def test_the_engine_is_closed_loop_and_its_targets_stay_within_the_joint_limits(
     assert np.abs(np.array(a) - np.array(b)).max() > 0.05  # the sensors change the targets
 
 
-def test_the_ik_tables_agree_with_the_leg_ik():
-    """Interpolated table joints put the feet where the leg IK does: within a cell (2 mm) inside the reach,
-    within three cells beside the knee's fold limit (z up to 3 cm above the stance line), where the
-    table's corners are clamped to the nearest reachable point."""
+def test_the_joint_targets_are_the_leg_ik_of_the_foot_targets():
+    """Each step's joints put the feet on that step's targets where they are reachable (the IK starts from
+    the last step's joints), the same joints as the robot's IK from the standing pose."""
     engine = CpgGait(CPG.defaults, ROBOT)
-    rng = np.random.default_rng(1)
-    for _ in range(50):
-        x = engine.centre_x + rng.uniform(-0.04, 0.04, 4)
-        z = -engine.height + rng.uniform(0.0, 0.03, 4)
-        got = engine.table.joints(x, z)
-        want = ROBOT.inverse(np.column_stack([x, engine.out_y, z])[None])[0]
+    n = 300
+    engine.start(np.arange(1, n + 1) * 0.008, np.clip(np.arange(n) / 100, 0, 1))
+    for step in range(n):
+        joints = engine.targets(step, sensors(pitch=0.1 * math.sin(step / 7), roll=0.1 * math.cos(step / 5)))
+        want = ROBOT.inverse(engine.feet_m[None])[0]
+        np.testing.assert_allclose(joints, want, atol=1e-6)
         for i, leg in enumerate(ROBOT.legs):
-            error = np.linalg.norm(leg.forward(got[i]) - leg.forward(want[i]))
-            assert error < (0.002 if z[i] < -engine.height[i] + 0.02 else 0.006), leg.name
+            np.testing.assert_allclose(leg.forward(joints[i]), engine.feet_m[i], atol=1e-9)
 
 
 def test_pitch_and_roll_from_the_imu():

@@ -36,11 +36,12 @@ from collections.abc import Mapping
 import numpy as np
 
 from protocol import BIPED
-from robot_agent.biped.kinematics import inverse
-from robot_agent.cpg.attitude import Attitude
-from robot_agent.cpg.coordination import CoordinatedCpg, Target
-from robot_agent.cpg.matsuoka import CpgError
+from robot_agent.biped.kinematics import ankle_joints, inverse
+from robot_agent.cpg.attitude import Attitude, update
+from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate
+from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
+from robot_agent.jit import njit
 from sim_field import Sensors
 from sim_field.biped import ANKLE_HEIGHT, HIP_WIDTH, LEG_JOINTS, LEGS, joint_limits_rad
 
@@ -61,6 +62,62 @@ LOW = np.array([[_LIMITS[f"{leg}_{j}"][0] for j in LEG_JOINTS] for leg in LEGS])
 HIGH = np.array([[_LIMITS[f"{leg}_{j}"][1] for j in LEG_JOINTS] for leg in LEGS])
 
 
+PITCH, STEP, AIRBORNE = range(3)  # BipedGait.state: the low-passed pitch (rad), steps taken, foot in the air
+
+
+@njit
+def _targets(
+    bank: tuple,
+    coordination: tuple,
+    attitude: np.ndarray,
+    state: np.ndarray,
+    gains: np.ndarray,
+    sensed: tuple,
+) -> np.ndarray:
+    """One control step of the engine (BipedGait.targets): joint targets (2, 6), rad. ``bank`` and
+    ``coordination`` as robot_agent.cpg.quadruped's; ``attitude``: Attitude.state; ``state``: BipedGait's,
+    updated; ``gains`` (3, 6): the pitch gains of O1..O4 and the roll gain (row 0), the joint limits low and
+    high (rows 1, 2); ``sensed``: accelerometer, gyro (3,), foot switches (2,), the control period (s), the
+    ramp-in amplitude now, and the pelvis and swing-ankle trajectories (3,) to overwrite."""
+    z, matrices, which, region, y, substeps = bank
+    targets, phase_map, track, external, coordinated = coordination
+    accelerometer, gyro, contact, dt_s, amplitude, pelvis, swing = sensed
+    update(attitude, accelerometer, gyro, dt_s)
+    state[PITCH] += dt_s / (PITCH_FILTER_S + dt_s) * (attitude[0] - state[PITCH])
+    # the support passes to the swing foot when it lands in the switch window (or the window ends)
+    progress = (track[2] + math.pi / 2) / math.pi - state[STEP]  # 0.5: mid-step
+    swing_foot = 1 if state[STEP] % 2 == 0 else 0  # of (left, right)
+    if not contact[swing_foot]:
+        state[AIRBORNE] = 1.0
+    landed = state[AIRBORNE] == 1.0 and contact[swing_foot] and progress >= SWITCH_WINDOW[0]
+    if landed or progress >= SWITCH_WINDOW[1]:
+        state[STEP] += 1.0
+        state[AIRBORNE] = 0.0
+    s = 1.0 if state[STEP] % 2 == 0 else -1.0
+    for i in range(4):
+        external[i] = gains[0, i] * state[PITCH]
+    external[HIP_X] *= s
+    external[FOOT_X] *= s
+    external[HIP_Y] += gains[0, 4] * attitude[1]
+    coordinate(z, y, targets, phase_map, track, external, coordinated)
+    advance(z, matrices, which, region, y, substeps)
+    # the trajectories in the stance ankle's frame, then each ankle from its hip
+    lift = max(y[FOOT_Z] - LIFT_THRESHOLD, 0.0) * LIFT_M / (1.0 - LIFT_THRESHOLD)
+    pelvis[0] = amplitude * s * HIP_X_M * y[HIP_X]
+    pelvis[1] = amplitude * SWAY_M * y[HIP_Y] - s * HIP_WIDTH / 2
+    pelvis[2] = HIP_HEIGHT_M
+    swing[0], swing[1], swing[2] = amplitude * s * 2.0 * HIP_X_M * y[FOOT_X], -s * HIP_WIDTH, amplitude * lift
+    half = s * HIP_WIDTH / 2
+    stance_q = ankle_joints(-pelvis[0], -(pelvis[1] + half), -pelvis[2], 0.0)
+    swing_q = ankle_joints(swing[0] - pelvis[0], swing[1] - (pelvis[1] - half), swing[2] - pelvis[2], 0.0)
+    out = np.empty((2, 6))
+    left, right = (stance_q, swing_q) if s > 0 else (swing_q, stance_q)
+    for j in range(6):
+        out[0, j] = min(max(left[j], gains[1, j]), gains[2, j])
+        out[1, j] = min(max(right[j], gains[1, 6 + j]), gains[2, 6 + j])
+    return out
+
+
 class BipedGait:
     """A biped gait from validated feedback gains (protocol.BIPED); ProtocolError on bad ones."""
 
@@ -73,14 +130,21 @@ class BipedGait:
             [p["pitch_hip_x"], p["pitch_hip_y"], p["pitch_foot_x"], p["pitch_foot_z"]]
         )
         self.roll_gain = p["roll_hip_y"]
+        self._gains = np.zeros((3, 12))  # ``_targets``'s: gains, then the joint limits of both legs
+        self._gains[0, :4], self._gains[0, 4] = self.pitch_gains, self.roll_gain
+        self._gains[1], self._gains[2] = LOW.reshape(-1), HIGH.reshape(-1)
         self.cpg: CoordinatedCpg | None = None
         self.attitude = Attitude(ATTITUDE_TIME_CONSTANT_S)
-        self.step = 0  # steps taken: even for a left support, odd for a right one
-        self.pelvis_m = np.zeros(3)  # the last control step's trajectories (``trajectories``), m
+        self.state = np.zeros(3)  # PITCH, STEP, AIRBORNE
+        self.pelvis_m = np.zeros(3)  # the last control step's trajectories (refilled in place), m
         self.swing_m = np.zeros(3)
-        self._airborne = False
         self._amplitude = np.zeros(0)
         self._dt = 0.0
+
+    @property
+    def step(self) -> int:
+        """Steps taken: even for a left support, odd for a right one."""
+        return int(self.state[STEP])
 
     @property
     def support(self) -> int:
@@ -117,49 +181,27 @@ class BipedGait:
             raise CpgError("the biped engine needs step times starting one control period after 0")
         self._dt = float(times_s[0])
         self._amplitude = np.asarray(amplitudes, dtype=float)
-        self.cpg = self.oscillators(self._dt)
+        self.cpg = cpg = self.oscillators(self._dt)
         self.attitude = Attitude(ATTITUDE_TIME_CONSTANT_S)
-        self.step, self._airborne = 0, False
-        self._pitch = 0.0  # low-passed pitch, rad
-
-    def _switch(self, contact: np.ndarray) -> None:
-        """Pass the support to the swing foot when it lands in the switch window (or the window ends)."""
-        progress = (self.cpg.main_phase + math.pi / 2) / math.pi - self.step  # 0.5: mid-step
-        swing = 1 if self.support > 0 else 0  # index of the swing foot in (left, right)
-        if not contact[swing]:
-            self._airborne = True
-        landed = self._airborne and contact[swing] and progress >= SWITCH_WINDOW[0]
-        if landed or progress >= SWITCH_WINDOW[1]:
-            self.step += 1
-            self._airborne = False
-
-    def trajectories(self, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
-        """(pelvis centre, swing ankle) in the stance ankle's frame, m, from the oscillators' outputs now."""
-        y, s = self.cpg.bank.y, self.support
-        lift = max(float(y[FOOT_Z]) - LIFT_THRESHOLD, 0.0) * LIFT_M / (1.0 - LIFT_THRESHOLD)
-        hip_x, hip_y = amplitude * s * HIP_X_M * y[HIP_X], amplitude * SWAY_M * y[HIP_Y] - s * HIP_WIDTH / 2
-        pelvis = np.array([hip_x, hip_y, HIP_HEIGHT_M])
-        swing = np.array([amplitude * s * 2.0 * HIP_X_M * y[FOOT_X], -s * HIP_WIDTH, amplitude * lift])
-        return pelvis, swing
+        self.state[:] = 0.0
+        b = cpg.bank
+        self._bank = (b.z, b.matrices, b.which, b.region, b.y, b.substeps)
 
     def targets(self, step: int, sensors: Sensors) -> np.ndarray:
         """Joint targets (2, 6), rad, after integrating the oscillators over control step ``step`` with the
         pitch and roll of ``sensors`` fed back and the support switched by the foot contacts; clipped to the
         joint limits."""
-        if self.cpg is None:
+        cpg = self.cpg
+        if cpg is None:
             raise CpgError("start() must be called before targets()")
-        pitch, roll = self.attitude.update(sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt)
-        self._pitch += self._dt / (PITCH_FILTER_S + self._dt) * (pitch - self._pitch)
-        self._switch(sensors.foot_contact)
-        s = self.support
-        ext = self.cpg.external
-        ext[:] = self.pitch_gains * self._pitch
-        ext[HIP_X] *= s
-        ext[FOOT_X] *= s
-        ext[HIP_Y] += self.roll_gain * roll
-        self.cpg.step()
-        self.pelvis_m, self.swing_m = pelvis, swing = self.trajectories(float(self._amplitude[step]))
-        stance_hip = pelvis + np.array([0.0, s * HIP_WIDTH / 2, 0.0])
-        swing_hip = pelvis - np.array([0.0, s * HIP_WIDTH / 2, 0.0])
-        stance_q, swing_q = inverse(-stance_hip), inverse(swing - swing_hip)
-        return np.clip(np.stack([stance_q, swing_q] if s > 0 else [swing_q, stance_q]), LOW, HIGH)
+        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        sensed = (
+            sensors.accelerometer_m_s2,
+            sensors.gyro_rad_s,
+            sensors.foot_contact,
+            self._dt,
+            float(self._amplitude[step]),
+            self.pelvis_m,
+            self.swing_m,
+        )
+        return _targets(self._bank, coordination, self.attitude.state, self.state, self._gains, sensed)

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from robot_agent.jit import njit
 from sim_field.biped import SHANK, THIGH
 
 MAX_EXTENSION = 0.995  # never ask for a fully straight knee (the IK's singularity), fraction of reach
@@ -44,19 +45,30 @@ def forward(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return ankle, shank @ rot("y", ankle_pitch) @ rot("x", ankle_roll)
 
 
-def inverse(ankle_m: np.ndarray, yaw_rad: float = 0.0) -> np.ndarray:
-    """Joints (6,), rad, putting the ankle at ``ankle_m`` (relative to the hip joint, torso frame) with the
-    sole flat and turned by ``yaw_rad``."""
-    d = rot("z", -yaw_rad) @ np.asarray(ankle_m, dtype=float)
+@njit
+def ankle_joints(x: float, y: float, z: float, yaw_rad: float) -> tuple:
+    """``inverse`` as a tuple of six floats, for the engine's compiled step."""
+    c, s = math.cos(-yaw_rad), math.sin(-yaw_rad)
+    dx, dy, dz = c * x - s * y, s * x + c * y, z  # the yaw undone
     reach = THIGH + SHANK
-    length = float(np.linalg.norm(d))
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
     wanted = min(max(length, MIN_EXTENSION * reach), MAX_EXTENSION * reach)
-    d = d * (wanted / length) if length > 0 else np.array([0.0, 0.0, -wanted])
-    dx, dy, dz = d
+    if length > 0:
+        scale = wanted / length
+        dx, dy, dz = dx * scale, dy * scale, dz * scale
+    else:
+        dx, dy, dz = 0.0, 0.0, -wanted
     roll = math.atan2(dy, -dz)
     cos_knee = (wanted**2 - THIGH**2 - SHANK**2) / (2.0 * THIGH * SHANK)
     knee = math.acos(min(max(cos_knee, -1.0), 1.0))
     plane = math.hypot(dy, dz)  # the hip-ankle line's length below the hip in the rolled plane
     line = math.atan2(-dx, plane)  # its angle from straight down, positive behind
     pitch = line - math.atan2(SHANK * math.sin(knee), THIGH + SHANK * math.cos(knee))
-    return np.array([yaw_rad, roll, pitch, knee, -(pitch + knee), -roll])
+    return yaw_rad, roll, pitch, knee, -(pitch + knee), -roll
+
+
+def inverse(ankle_m: np.ndarray, yaw_rad: float = 0.0) -> np.ndarray:
+    """Joints (6,), rad, putting the ankle at ``ankle_m`` (relative to the hip joint, torso frame) with the
+    sole flat and turned by ``yaw_rad``."""
+    x, y, z = (float(v) for v in ankle_m)
+    return np.array(ankle_joints(x, y, z, float(yaw_rad)))

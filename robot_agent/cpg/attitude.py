@@ -14,6 +14,22 @@ import math
 import numpy as np
 
 from robot_agent.cpg.matsuoka import CpgError
+from robot_agent.jit import njit
+
+
+@njit
+def update(state: np.ndarray, accelerometer_m_s2: np.ndarray, gyro_rad_s: np.ndarray, dt_s: float) -> None:
+    """Fold one IMU reading taken dt_s after the last into ``state`` (4,): pitch, roll (rad), started (0 or
+    1: the first reading sets the angles from the accelerometer alone) and the time constant (s)."""
+    ax, ay, az = accelerometer_m_s2[0], accelerometer_m_s2[1], accelerometer_m_s2[2]
+    pitch_acc = math.atan2(-ax, math.hypot(ay, az))
+    roll_acc = math.atan2(ay, az)
+    if state[2] == 0.0:
+        state[0], state[1], state[2] = pitch_acc, roll_acc, 1.0
+        return
+    w = state[3] / (state[3] + dt_s)
+    state[0] = w * (state[0] + gyro_rad_s[1] * dt_s) + (1 - w) * pitch_acc
+    state[1] = w * (state[1] + gyro_rad_s[0] * dt_s) + (1 - w) * roll_acc
 
 
 class Attitude:
@@ -23,21 +39,19 @@ class Attitude:
         if not (math.isfinite(time_constant_s) and time_constant_s > 0):
             raise CpgError(f"time_constant_s must be a positive number, got {time_constant_s!r}")
         self.time_constant_s = time_constant_s
-        self.pitch_rad = 0.0
-        self.roll_rad = 0.0
-        self._started = False
+        self.state = np.array([0.0, 0.0, 0.0, time_constant_s])  # ``update``'s
+
+    @property
+    def pitch_rad(self) -> float:
+        return float(self.state[0])
+
+    @property
+    def roll_rad(self) -> float:
+        return float(self.state[1])
 
     def update(
         self, accelerometer_m_s2: np.ndarray, gyro_rad_s: np.ndarray, dt_s: float
     ) -> tuple[float, float]:
         """Fold in one IMU reading taken dt_s after the last; the new (pitch, roll), rad."""
-        ax, ay, az = (float(v) for v in accelerometer_m_s2)
-        pitch_acc = math.atan2(-ax, math.hypot(ay, az))
-        roll_acc = math.atan2(ay, az)
-        if not self._started:
-            self.pitch_rad, self.roll_rad, self._started = pitch_acc, roll_acc, True
-            return self.pitch_rad, self.roll_rad
-        w = self.time_constant_s / (self.time_constant_s + dt_s)
-        self.pitch_rad = w * (self.pitch_rad + float(gyro_rad_s[1]) * dt_s) + (1 - w) * pitch_acc
-        self.roll_rad = w * (self.roll_rad + float(gyro_rad_s[0]) * dt_s) + (1 - w) * roll_acc
+        update(self.state, np.asarray(accelerometer_m_s2, float), np.asarray(gyro_rad_s, float), dt_s)
         return self.pitch_rad, self.roll_rad

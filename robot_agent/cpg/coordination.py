@@ -17,17 +17,20 @@ same type of oscillator output as the target".
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka, derivative
+from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka, derivative, rising
 from robot_agent.cpg.rules import LimitCycle, limit_cycle
+from robot_agent.jit import njit
 
 TWO_PI = 2.0 * math.pi
+C, AMPLITUDE, RATIO, DESIRED, K, BETA, A = range(
+    7
+)  # rows of CoordinatedCpg.targets, one column per oscillator
 
 
 def estimate_phase(x: np.ndarray, rising: np.ndarray, amplitude: float | np.ndarray) -> np.ndarray:
@@ -64,18 +67,13 @@ class PhaseMap:
         est = np.maximum.accumulate(est - est[0]) + np.arange(n) * 1e-12  # strictly increasing
         self.estimated = np.append(est, TWO_PI)
         self.unit_output = np.append(cycle.outputs, cycle.outputs[0]) / cycle.amplitude
-        self._estimated_list, self._time_list = self.estimated.tolist(), self.time_phase.tolist()
+        self.table = np.stack(
+            [self.estimated, self.time_phase, self.unit_output]
+        )  # as ``coordinate`` takes it
 
     def uniform(self, estimated: np.ndarray | float) -> np.ndarray:
         """Time phase in [0, 2 pi) of an estimated phase (eqs. 8-10) on the limit cycle."""
         return np.mod(np.interp(np.mod(estimated, TWO_PI), self.estimated, self.time_phase), TWO_PI)
-
-    def uniform_scalar(self, estimated: float) -> float:
-        """``uniform`` of one estimated phase in [0, 2 pi], as a float (cheaper than numpy for one value)."""
-        est, tp = self._estimated_list, self._time_list
-        k = min(max(bisect.bisect_right(est, estimated), 1), len(est) - 1)
-        w = (estimated - est[k - 1]) / (est[k] - est[k - 1])
-        return (tp[k - 1] + w * (tp[k] - tp[k - 1])) % TWO_PI
 
     def inverse(self, phase: np.ndarray | float) -> np.ndarray:
         """Inv: the limit cycle's output at a time phase, for unit amplitude."""
@@ -96,6 +94,67 @@ class Target:
 
     ratio: float
     desired_phase: float
+
+
+@njit
+def interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:
+    """np.interp of one x in increasing xp (numba's allocates; this one does not)."""
+    j = np.searchsorted(xp, x, side="right") - 1
+    if j < 0:
+        return fp[0]
+    if j >= xp.size - 1:
+        return fp[-1]
+    if xp[j] == x:
+        return fp[j]
+    return (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) * (x - xp[j]) + fp[j]
+
+
+@njit
+def track_main(z0: np.ndarray, y0: float, beta: float, a: float, phase_map: np.ndarray, track: np.ndarray):
+    """The main oscillator's time phase (eqs. 8-10 through the phase map), unwrapped, rad, from its state
+    and drives z0 (6,) and output y0 of unit amplitude; ``track`` (3,): the cycles counted, the last
+    wrapped phase and the unwrapped phase, updated; ``phase_map`` (3, m): PhaseMap.table."""
+    g = math.asin(min(max(y0, -1.0), 1.0))
+    estimated = g % TWO_PI if rising(z0, beta, a) else math.pi - g
+    est, time_phase = phase_map[0], phase_map[1]
+    phase = interp(estimated, est, time_phase) % TWO_PI
+    if phase - track[1] < -math.pi:
+        track[0] += 1.0
+    elif phase - track[1] > math.pi:
+        track[0] -= 1.0
+    track[1] = phase
+    track[2] = TWO_PI * track[0] + phase
+    return track[2]
+
+
+@njit
+def coordinate(
+    z: np.ndarray,
+    y: np.ndarray,
+    targets: np.ndarray,
+    phase_map: np.ndarray,
+    track: np.ndarray,
+    external: np.ndarray,
+    coordinated: bool,
+) -> None:
+    """Eqs. 7-11: the drives of the oscillators (z (n, 6) columns 4, 5) from their outputs y (n,), the main
+    oscillator's phase (``track_main``, which updates ``track``) and each oscillator's external input h g
+    (n,). ``targets`` (7, n): rows C, AMPLITUDE, RATIO (F / F_main), DESIRED (phase difference) and K (these
+    three for the targets, columns 1..n), BETA and A (the main oscillator's shape, column 0). Each input is
+    split by sign (eqs. 1-4); for the error, with K >= 0, that is eq. 7's selection: neuron 1 gets
+    g1 = max(K e, 0) = K max(e, 0), neuron 2 gets -g2 = -K min(e, 0)."""
+    c, amplitude = targets[C], targets[AMPLITUDE]
+    main_phase = track_main(z[0], y[0] / amplitude[0], targets[BETA, 0], targets[A, 0], phase_map, track)
+    for i in range(z.shape[0]):
+        e = 0.0
+        if coordinated and i > 0:  # K e, e = reference - output, the reference Inv of eq. 11's phase
+            phase = (targets[RATIO, i] * main_phase + targets[DESIRED, i]) % TWO_PI
+            reference = amplitude[i] * interp(phase, phase_map[1], phase_map[2])
+            e = targets[K, i] * (reference - y[i])
+        g = external[i]
+        # neuron 1: c + [e]+ + [g]+ = c + (e + g + |e| + |g|) / 2; neuron 2: c - [e]- - [g]- likewise
+        z[i, 4] = c[i] + (0.5 * e + 0.5 * g + 0.5 * abs(e) + 0.5 * abs(g))
+        z[i, 5] = c[i] + (-0.5 * e - 0.5 * g + 0.5 * abs(e) + 0.5 * abs(g))
 
 
 class CoordinatedCpg:
@@ -130,67 +189,44 @@ class CoordinatedCpg:
         if not np.all(np.isfinite(self.k) & (self.k >= 0)):
             raise CpgError(f"k must be finite and non-negative, got {k!r}")
         self.coordinated = True
-        self._cycles = 0
-        self._last_phase = 0.0
-        self.main_phase = 0.0  # unwrapped time phase of the main oscillator, rad
-        self._signed = np.zeros((4, len(self.bank)))  # the coordination error's and the external h g, |both|
-        self._inputs = self._signed[:2]
-        self.external = self._inputs[1]  # (n + 1,) view: each oscillator's external input h g
-        self._split = 0.5 * np.array([[1.0, 1.0, 1.0, 1.0], [-1.0, -1.0, 1.0, 1.0]])
-        self._main_amplitude = float(self.amplitude[0])
-        self._target_amplitude = self.amplitude[1:]
+        self.targets = t = np.zeros((7, len(oscillators)))  # ``coordinate``'s
+        t[C], t[AMPLITUDE], t[RATIO, 1:], t[DESIRED, 1:], t[K, 1:] = (
+            self.bank.c,
+            self.amplitude,
+            self.ratio,
+            self.desired,
+            self.k,
+        )
+        t[BETA], t[A] = main.beta, main.a
+        self.track = np.zeros(3)  # cycles of the main oscillator, its last wrapped and its unwrapped phase
+        self.external = np.zeros(len(oscillators))  # each oscillator's external input h g
+
+    @property
+    def main_phase(self) -> float:
+        """The unwrapped time phase of the main oscillator, rad."""
+        return float(self.track[2])
 
     def start(self, main_phase: float = 0.0, target_phases: Sequence[float] | None = None) -> None:
         """Put every oscillator on its limit cycle: the main one at main_phase (rad), the targets at the
         given phases or, by default, at their reference phases (already coordinated)."""
-        self._cycles, self._last_phase, self.main_phase = 0, main_phase % TWO_PI, main_phase % TWO_PI
+        wrapped = main_phase % TWO_PI
+        self.track[:] = (0.0, wrapped, wrapped)
         phases = (
-            reference_phase(self.main_phase, self.ratio, self.desired)
-            if target_phases is None
-            else target_phases
+            reference_phase(wrapped, self.ratio, self.desired) if target_phases is None else target_phases
         )
         c = self.bank.c
         self.bank.state = np.stack(
-            [self.map.state(p, c[i]) for i, p in enumerate([self.main_phase, *np.asarray(phases)])]
+            [self.map.state(p, c[i]) for i, p in enumerate([wrapped, *np.asarray(phases)])]
         )
-
-    def _track_main(self) -> float:
-        """Estimate the main oscillator's time phase (eqs. 8-10 through the phase map), unwrapped, rad."""
-        x = float(self.bank.y[0])
-        g = math.asin(min(max(x / self._main_amplitude, -1.0), 1.0))
-        estimated = g % TWO_PI if self.bank.rising(0) else math.pi - g
-        phase = self.map.uniform_scalar(estimated)
-        if phase - self._last_phase < -math.pi:
-            self._cycles += 1
-        elif phase - self._last_phase > math.pi:
-            self._cycles -= 1
-        self._last_phase = phase
-        self.main_phase = TWO_PI * self._cycles + phase
-        return self.main_phase
-
-    def references(self) -> np.ndarray:
-        """The targets' reference outputs now: Inv of eq. 11's reference phase, scaled to their amplitude."""
-        phase = np.mod(self.ratio * self._track_main() + self.desired, TWO_PI)  # eq. 11
-        return self._target_amplitude * np.interp(phase, self.map.time_phase, self.map.unit_output)
 
     def step(self, external: np.ndarray | None = None) -> np.ndarray:
         """Advance one step with one external input h g (n + 1,) per oscillator (None: those in
-        ``external``, which a caller may fill in place); the new outputs (n + 1,). With ``coordinated``
-        False the targets get no error feedback, only the external input.
-
-        Each input is split by sign (eqs. 1-4); for the error, with K >= 0, that is eq. 7's selection:
-        neuron 1 gets g1 = max(K e, 0) = K max(e, 0), neuron 2 gets -g2 = -K min(e, 0)."""
-        bank, inputs = self.bank, self._inputs
-        if self.coordinated:
-            inputs[0, 1:] = self.k * (self.references() - bank.y[1:])  # K e, split by eq. 7 below
-        else:
-            self._track_main()
-            inputs[0] = 0.0
+        ``external``, which a caller may fill in place); the new outputs (n + 1,), ``bank.y`` (refilled in
+        place). With ``coordinated`` False the targets get no error feedback, only the external input."""
         if external is not None:
             self.external[:] = external
-        # neuron 1: c + sum of [g]+ = c + (sum g + sum |g|) / 2; neuron 2: c - sum of [g]- likewise
-        np.abs(inputs, out=self._signed[2:])
-        np.add(self._split @ self._signed, bank.c, out=bank.drive.T)
+        bank = self.bank
+        coordinate(bank.z, bank.y, self.targets, self.map.table, self.track, self.external, self.coordinated)
         return bank.advance()
 
 

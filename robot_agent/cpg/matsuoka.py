@@ -27,6 +27,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import expm
 
+from robot_agent.jit import njit
+
 
 class CpgError(ValueError):
     """Bad oscillator or CPG settings (non-positive time constants, wrong shapes...)."""
@@ -99,6 +101,47 @@ def _step_matrices(osc: Matsuoka, h: float) -> np.ndarray:
     return out
 
 
+@njit
+def observe(z: np.ndarray, which: np.ndarray, region: np.ndarray, y: np.ndarray) -> None:
+    """From the states z (n, 6), into y (n,) and region (n,): the outputs (eq. 6) and the region of each
+    state, which step matrix applies next (``which`` + [u1 > 0] + 2 [u2 > 0])."""
+    for i in range(z.shape[0]):
+        p1, p2 = max(z[i, 0], 0.0), max(z[i, 1], 0.0)
+        y[i] = p1 - p2
+        region[i] = which[i] + (1 if p1 > 0.0 else 0) + (2 if p2 > 0.0 else 0)
+
+
+@njit
+def advance(
+    z: np.ndarray, matrices: np.ndarray, which: np.ndarray, region: np.ndarray, y: np.ndarray, substeps: int
+) -> None:
+    """``substeps`` exact steps of the states z (n, 6: u1, u2, v1, v2 and the two drives, held), in place,
+    by the step matrices (regions, 4, 6) of each state's region; y and region observed after each."""
+    after = np.empty(4)
+    for _ in range(substeps):
+        for i in range(z.shape[0]):
+            m = matrices[region[i]]
+            for r in range(4):
+                total = 0.0
+                for j in range(6):
+                    total += m[r, j] * z[i, j]
+                after[r] = total
+            z[i, :4] = after
+        observe(z, which, region, y)
+
+
+@njit
+def rising(z: np.ndarray, beta: float, a: float) -> bool:
+    """Whether the output of an oscillator of state and drives z (6,) is rising (dY/dt >= 0)."""
+    u1, u2, v1, v2, s1, s2 = z[0], z[1], z[2], z[3], z[4], z[5]
+    rate = 0.0
+    if u1 > 0.0:
+        rate += s1 - u1 - beta * v1 - a * max(u2, 0.0)
+    if u2 > 0.0:
+        rate -= s2 - u2 - beta * v2 - a * max(u1, 0.0)
+    return rate >= 0.0
+
+
 class Bank:
     """n Matsuoka oscillators advanced together in steps of ``dt_s`` (each split into ``substeps``)."""
 
@@ -115,17 +158,14 @@ class Bank:
         self.c = np.array([o.c for o in oscillators])
         # step matrices of each distinct oscillator, and which of them each oscillator uses
         distinct = list(dict.fromkeys(oscillators))
-        self._matrices = np.stack([_step_matrices(o, dt_s / substeps) for o in distinct])
-        self._which = 4.0 * np.array([distinct.index(o) for o in oscillators])
-        self._matrices = self._matrices.reshape(-1, 4, 6)  # (distinct * 4 regions, 4, 6)
-        self._bits = np.array([1.0, 2.0])
-        self._signs = np.array([1.0, -1.0])
-        self._next = np.zeros((len(oscillators), 4, 1))
-        self._z = np.zeros((len(oscillators), 6))  # state and the two drives (c: no input yet)
-        self._z[:, 4:] = self.c[:, None]
-        self.drive = self._z[:, 4:]  # (n, 2) view: the drives of neurons 1 and 2 held over the next step
-        self.y = np.zeros(len(oscillators))  # the outputs of the state, eq. 6
-        self._region = self._which.astype(np.intp)  # of the state: which step matrix applies next
+        matrices = np.stack([_step_matrices(o, dt_s / substeps) for o in distinct])
+        self.matrices = matrices.reshape(-1, 4, 6)  # (distinct * 4 regions, 4, 6)
+        self.which = 4 * np.array([distinct.index(o) for o in oscillators], dtype=np.intp)
+        self.z = np.zeros((len(oscillators), 6))  # state and the two drives (c: no input yet)
+        self.z[:, 4:] = self.c[:, None]
+        self.drive = self.z[:, 4:]  # (n, 2) view: the drives of neurons 1 and 2 held over the next step
+        self.y = np.zeros(len(oscillators))  # the outputs of the state, eq. 6 (refilled in place)
+        self.region = self.which.copy()  # of the state: which step matrix applies next
 
     def __len__(self) -> int:
         return len(self.oscillators)
@@ -133,44 +173,29 @@ class Bank:
     @property
     def state(self) -> np.ndarray:
         """(n, 4): u1, u2, v1, v2 of each oscillator (a copy)."""
-        return self._z[:, :4].copy()
+        return self.z[:, :4].copy()
 
     @state.setter
     def state(self, value: np.ndarray) -> None:
         value = np.asarray(value, dtype=float)
         if value.shape != (len(self), 4):
             raise CpgError(f"state must have shape ({len(self)}, 4), got {value.shape}")
-        self._z[:, :4] = value
-        self._observe()
-
-    def _observe(self) -> None:
-        """The output (eq. 6) and the next step's region, from the state."""
-        positive = np.maximum(self._z[:, :2], 0.0)  # [u1]+, [u2]+
-        self.y = positive @ self._signs
-        self._region = (self._which + np.sign(positive) @ self._bits).astype(np.intp)
+        self.z[:, :4] = value
+        observe(self.z, self.which, self.region, self.y)
 
     def rising(self, i: int = 0) -> bool:
         """Whether oscillator i's output is rising (dY/dt >= 0) with its present drives: the direction that
         eqs. 8-10 need."""
-        u1, u2, v1, v2, s1, s2 = self._z[i].tolist()
         o = self.oscillators[i]
-        rate = 0.0
-        if u1 > 0.0:
-            rate += s1 - u1 - o.beta * v1 - o.a * max(u2, 0.0)
-        if u2 > 0.0:
-            rate -= s2 - u2 - o.beta * v2 - o.a * max(u1, 0.0)
-        return rate >= 0.0
+        return rising(self.z[i], o.beta, o.a)
 
     def step(self, inputs: np.ndarray | None = None) -> np.ndarray:
-        """Advance dt_s with inputs h_j g_j (n, J) held constant (None: no input); the new outputs (n,)."""
+        """Advance dt_s with inputs h_j g_j (n, J) held constant (None: no input); the new outputs (n,),
+        ``y`` (refilled in place)."""
         self.drive[:] = self.c[:, None] if inputs is None else drives(self.c, inputs)
         return self.advance()
 
     def advance(self) -> np.ndarray:
-        """Advance dt_s with the drives in ``drive`` held; the new outputs (n,)."""
-        z, m = self._z, self._matrices
-        for _ in range(self.substeps):
-            np.matmul(m[self._region], z[:, :, None], out=self._next)
-            z[:, :4] = self._next[:, :, 0]
-            self._observe()
+        """Advance dt_s with the drives in ``drive`` held; the new outputs (n,), ``y`` (refilled in place)."""
+        advance(self.z, self.matrices, self.which, self.region, self.y, self.substeps)
         return self.y

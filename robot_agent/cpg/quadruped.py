@@ -19,8 +19,10 @@ Sensory feedback, as seed 001 feeds pitch and roll through the g_j inputs (Sec. 
 with gain ``roll_gain``. The coordination pulls the oscillators back onto their phase relation afterwards.
 
 The engine is closed loop: ``targets`` integrates the oscillators over one control period at a time with
-the sensors of the moment; foot targets become joint targets through the IK tables of
-robot_agent.cpg.leg_table (robot_agent.kinematics, clamped to reach and to the joint limits).
+the sensors of the moment, in one compiled call (``_targets``). The foot targets follow the outputs up to
+MARGIN amplitudes and stay TOP_M below the leg roots; they become joint targets by the leg IK
+(robot_agent.kinematics.solve) from the last step's joints, a few Newton steps, or from the standing pose
+for a target out of reach (the nearest point on the standing pose's branch, as robot.inverse gives it).
 """
 
 from __future__ import annotations
@@ -32,11 +34,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from protocol import CPG
-from robot_agent.cpg.attitude import Attitude
-from robot_agent.cpg.coordination import CoordinatedCpg, Target
-from robot_agent.cpg.leg_table import LegTable
-from robot_agent.cpg.matsuoka import CpgError
+from robot_agent.cpg.attitude import Attitude, update
+from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate
+from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
+from robot_agent.jit import njit
+from robot_agent.kinematics import REACHED_M, solve
 from sim_field import LEGS, Sensors
 
 if TYPE_CHECKING:
@@ -44,9 +47,8 @@ if TYPE_CHECKING:
 
 TROT_LAG_RAD = np.where(np.isin(LEGS, ("rf", "lh")), math.pi, 0.0)  # the diagonal pair half a cycle behind
 X1, X3, Z = slice(1, 5), slice(5, 9), slice(9, 13)  # oscillator indices; 0 is the main oscillator
-TABLE_CELL_M = 0.002
-TABLE_MARGIN = 1.5  # the IK box holds oscillator outputs up to this many amplitudes
-TABLE_TOP_M = 0.03  # no foot target nearer than this below its leg root (the ERS-7's; scaled by robot size)
+MARGIN = 1.5  # foot targets follow the oscillators' outputs up to this many amplitudes (x and lift)
+TOP_M = 0.03  # no foot target nearer than this below its leg root (the ERS-7's; scaled by robot size)
 ATTITUDE_TIME_CONSTANT_S = 0.5
 SUBSTEPS = 2  # exact steps per control period: the 3F oscillators run at up to 12 Hz
 
@@ -55,6 +57,48 @@ def harmonic_peak(h: float) -> float:
     """The amplitude of sin(t) - h sin(3 t), the fore-aft sum's shape for unit oscillators."""
     t = np.linspace(0.0, math.pi, 721)
     return float(np.max(np.sin(t) - h * np.sin(3 * t)))
+
+
+@njit
+def _targets(
+    bank: tuple, coordination: tuple, attitude: np.ndarray, feet: np.ndarray, legs: tuple, sensed: tuple
+) -> np.ndarray:
+    """One control step of the engine (CpgGait.targets): joint targets (4, 3), rad. ``bank``: the Bank's
+    z, matrices, which, region, y, substeps; ``coordination``: the CoordinatedCpg's targets, phase map
+    table, track, external and whether coordinated; ``attitude``: Attitude.state; ``feet`` (FEET_ROWS, 4):
+    the foot formulas' constants per leg; ``legs``: the legs' geometry (4, 8, 3), low and high (4, 3), damping
+    (4,), the standing pose (4, 3), the joints of the last step (4, 3) and the foot targets (4, 3), both
+    overwritten; ``sensed``: accelerometer,
+    gyro (3,), the control period (s) and the ramp-in amplitude now."""
+    z, matrices, which, region, y, substeps = bank
+    targets, phase_map, track, external, coordinated = coordination
+    geometry, low, high, damping2, standing, joints, targets_m = legs
+    accelerometer, gyro, dt_s, amplitude = sensed
+    update(attitude, accelerometer, gyro, dt_s)
+    for leg in range(4):
+        external[1 + leg] = feet[PITCH_GAIN, leg] * attitude[0]  # X1: the pitch
+        external[9 + leg] = feet[ROLL_GAIN, leg] * attitude[1]  # Z: the roll, with the leg's side
+    coordinate(z, y, targets, phase_map, track, external, coordinated)
+    advance(z, matrices, which, region, y, substeps)
+    for leg in range(4):
+        x = feet[CENTRE_X, leg] + amplitude * feet[X_SCALE, leg] * (
+            y[1 + leg] - feet[HARMONIC, leg] * y[5 + leg]
+        )
+        x = min(max(x, feet[X_LOW, leg]), feet[X_HIGH, leg])
+        lift = max(y[9 + leg] - feet[THRESHOLD, leg], 0.0)
+        z = min(feet[STANCE_Z, leg] + amplitude * feet[LIFT_SCALE, leg] * lift, feet[TOP_Z, leg])
+        target = targets_m[leg, 0], targets_m[leg, 1], targets_m[leg, 2] = x, feet[OUT_Y, leg], z
+        # from the last step's joints (a few Newton steps); a target out of reach from the standing pose,
+        # as robot.inverse solves it, so that the foot ends at the nearest point on the standing branch
+        if solve(geometry[leg], low[leg], high[leg], damping2[leg], target, joints[leg]) > REACHED_M:
+            joints[leg] = standing[leg]
+            solve(geometry[leg], low[leg], high[leg], damping2[leg], target, joints[leg])
+    return joints.copy()
+
+
+# rows of the foot formulas' constants (CpgGait._feet), one column per leg
+CENTRE_X, X_LOW, X_HIGH, OUT_Y, STANCE_Z, TOP_Z, X_SCALE, HARMONIC, LIFT_SCALE, THRESHOLD = range(10)
+PITCH_GAIN, ROLL_GAIN = 10, 11
 
 
 class CpgGait:
@@ -75,36 +119,32 @@ class CpgGait:
         self.lift = np.where(front, p["front_lift_m"], p["rear_lift_m"])
         self.x_scale = 0.5 * p["stride_m"] / harmonic_peak(p["harmonic"])
         self.val = p["lift_threshold"]
-        self.table = self._table()
-        # the foot formulas of the module docstring in the IK table's cells: x from the outputs through
-        # the read-out matrix (X1 - h X3, scaled), z from the lift outputs above the threshold
-        per_cell = 1.0 / TABLE_CELL_M
-        self._x_origin = (self.centre_x - self.table.x_low) * per_cell
-        self._x_readout = np.zeros((4, 13))
-        self._x_readout[:, X1] = np.eye(4) * self.x_scale * per_cell
-        self._x_readout[:, X3] = -np.eye(4) * self.x_scale * per_cell * p["harmonic"]
-        self._z_origin = (-self.height - self.table.z_low) * per_cell
-        self._z_scale = self.lift / (1.0 - self.val) * per_cell
-        self._cells = np.zeros((2, 4))
+        feet = self._feet = np.zeros((12, 4))  # the foot formulas of the module docstring, per leg
+        feet[CENTRE_X], feet[OUT_Y], feet[STANCE_Z] = self.centre_x, self.out_y, -self.height
+        reach_x = MARGIN * (1.0 + p["harmonic"]) * self.x_scale
+        feet[X_LOW], feet[X_HIGH] = self.centre_x - reach_x, self.centre_x + reach_x
+        reach_z = self.lift * (MARGIN - self.val) / (1.0 - self.val)
+        feet[TOP_Z] = np.minimum(-self.height + reach_z, -TOP_M * robot.scale)
+        feet[X_SCALE], feet[HARMONIC] = self.x_scale, p["harmonic"]
+        feet[LIFT_SCALE], feet[THRESHOLD] = self.lift / (1.0 - self.val), self.val
+        feet[PITCH_GAIN], feet[ROLL_GAIN] = p["pitch_gain"], p["roll_gain"] * self.side
+        legs = robot.legs
+        self._legs = (
+            np.stack([leg.geometry for leg in legs]),
+            np.stack([leg.low for leg in legs]).astype(float),
+            np.stack([leg.high for leg in legs]).astype(float),
+            np.array([leg.damping2 for leg in legs]),
+        )
+        self._joints = np.zeros((4, 3))  # the last step's joint targets: the next step's IK starts there
+        self.feet_m = np.zeros((4, 3))  # the last step's foot targets, m, relative to the leg roots
         self.cpg: CoordinatedCpg | None = None
         self.attitude = Attitude(ATTITUDE_TIME_CONSTANT_S)
         self._amplitude = np.zeros(0)
         self._dt = 0.0
 
-    def _table(self) -> LegTable:
-        """IK tables over the box the feet can be asked to reach: oscillator outputs up to TABLE_MARGIN
-        amplitudes, the box's top kept TABLE_TOP_M below the leg roots."""
-        p = self.params
-        reach_x = TABLE_MARGIN * (1.0 + p["harmonic"]) * self.x_scale + TABLE_CELL_M
-        reach_z = float(self.lift.max()) * (TABLE_MARGIN - self.val) / (1.0 - self.val) + TABLE_CELL_M
-        bottom = -self.height - TABLE_CELL_M
-        top = np.minimum(bottom + reach_z + TABLE_CELL_M, -TABLE_TOP_M * self.robot.scale)
-        span = (2.0 * reach_x + TABLE_CELL_M, float(np.max(top - bottom)))
-        return LegTable(self.robot, self.out_y, self.centre_x - reach_x, top - span[1], span, TABLE_CELL_M)
-
     def standing_joints(self) -> np.ndarray:
         """Joint angles (4, 3), rad, of the neutral stance (every foot at its centre, on the stance line)."""
-        return self.table.joints(self.centre_x, -self.height)
+        return self.robot.inverse(np.column_stack([self.centre_x, self.out_y, -self.height])[None])[0]
 
     def stance_height_m(self) -> float:
         """Torso height above the carpet standing on the neutral stance, m."""
@@ -127,27 +167,26 @@ class CpgGait:
 
     def start(self, times_s: np.ndarray, amplitudes: np.ndarray) -> None:
         """Build the oscillators for the control period of the step times (s, the first one period after
-        0) and keep the ramp-in amplitudes."""
+        0) and keep the ramp-in amplitudes; the IK starts from the standing pose."""
         times_s = np.asarray(times_s, dtype=float)
         if times_s.size < 1 or not times_s[0] > 0:
             raise CpgError("the CPG engine needs step times starting one control period after 0")
         self._dt = float(times_s[0])
         self._amplitude = np.asarray(amplitudes, dtype=float)
-        self.cpg = self.oscillators(self._dt)
+        self.cpg = cpg = self.oscillators(self._dt)
         self.attitude = Attitude(ATTITUDE_TIME_CONSTANT_S)
+        standing = self.standing_joints()
+        self._joints[:] = standing
+        b = cpg.bank
+        self._bank = (b.z, b.matrices, b.which, b.region, b.y, b.substeps)
+        self._legs_now = (*self._legs, standing, self._joints, self.feet_m)
 
     def targets(self, step: int, sensors: Sensors) -> np.ndarray:
         """Joint targets (4, 3), rad, after integrating the oscillators over control step ``step`` with the
         pitch and roll of ``sensors`` fed back."""
-        if self.cpg is None:
+        cpg = self.cpg
+        if cpg is None:
             raise CpgError("start() must be called before targets()")
-        pitch, roll = self.attitude.update(sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt)
-        ext = self.cpg.external
-        ext[X1] = self.params["pitch_gain"] * pitch
-        ext[Z] = (self.params["roll_gain"] * roll) * self.side
-        out = self.cpg.step()
-        amplitude, cells = float(self._amplitude[step]), self._cells
-        np.add(self._x_origin, amplitude * (self._x_readout @ out), out=cells[0])
-        lift = np.maximum(out[Z] - self.val, 0.0)
-        np.add(self._z_origin, (amplitude * self._z_scale) * lift, out=cells[1])
-        return self.table.at_cells(cells)
+        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        sensed = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt, float(self._amplitude[step]))
+        return _targets(self._bank, coordination, self.attitude.state, self._feet, self._legs_now, sensed)
