@@ -105,6 +105,14 @@ class LegFrames:
     foot_radius_m: float
 
 
+def _index(positions: np.ndarray) -> slice | np.ndarray:
+    """Array positions as a slice where they are consecutive, else as they are."""
+    p = np.asarray(positions, dtype=int)
+    if p.size and np.array_equal(p, np.arange(p[0], p[0] + p.size)):
+        return slice(int(p[0]), int(p[0]) + p.size)
+    return p
+
+
 def _actuator(model: mujoco.MjModel, joint: int) -> int | None:
     """The id of the first actuator that drives a joint, or None."""
     for a in range(model.nu):
@@ -162,6 +170,10 @@ class World:
         self._accel = self._sensor_slice("accelerometer")
         self._gyro = self._sensor_slice("gyro")
         self._touch = np.array([self._sensor_slice(f"{foot}_touch").start for foot in feet])
+        # what sensors() reads, as slices where the positions are consecutive (as they are for the built-in
+        # robots): a slice reads in a fraction of a fancy index's time
+        imu = np.r_[self._accel, self._gyro]
+        self._reads = tuple(_index(p) for p in (self._leg_qpos, self._head_qpos, imu, self._touch))
         self.root_body = model.body(root_body).id
         self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
@@ -280,15 +292,18 @@ class World:
     def sensors(self) -> Sensors:
         """What the robot senses now, with seeded IMU noise."""
         data, sd = self.data, self.data.sensordata
-        noise = self.rng.standard_normal(6) * IMU_NOISE_SD  # = rng.normal(0, sd) draw for draw, 5x cheaper
+        noise = self.rng.standard_normal(6)  # scaled: = rng.normal(0, sd) draw for draw, 5x cheaper
+        noise *= IMU_NOISE_SD
+        legs, head, imu, touch = self._reads
+        imu = sd[imu] + noise  # accelerometer, then gyro
         qpos = data.qpos
         return Sensors(
             time_s=float(data.time),
-            leg_joints_rad=qpos[self._leg_qpos].reshape(self.leg_shape),
-            head_joints_rad=qpos[self._head_qpos],  # fancy indexing copies
-            accelerometer_m_s2=sd[self._accel] + noise[:3],
-            gyro_rad_s=sd[self._gyro] + noise[3:],
-            foot_contact=sd[self._touch] > 0.0,
+            leg_joints_rad=qpos[legs].reshape(self.leg_shape).copy(),  # copies of the live state
+            head_joints_rad=qpos[head].copy(),
+            accelerometer_m_s2=imu[:3],
+            gyro_rad_s=imu[3:],
+            foot_contact=sd[touch] > 0.0,
         )
 
     def true_xy(self) -> tuple[float, float]:
