@@ -22,7 +22,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka, output
+from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka, advance, output
+from robot_agent.jit import njit
 
 SHAPE_A = 1.5  # inhibition a = adaptation beta
 SHAPE_B = 2.1  # tau2 / tau1: just past the onset of oscillation (b > 1 / (a - 1)), a near-sine
@@ -48,6 +49,16 @@ class LimitCycle:
     outputs: np.ndarray
 
 
+@njit
+def _run(z: np.ndarray, matrices: np.ndarray, which: np.ndarray, region: np.ndarray, y: np.ndarray, n: int):
+    """The states (n, 4) of a one-oscillator bank's next n steps (Bank.advance's arrays), drives held."""
+    states = np.empty((n, 4))
+    for k in range(n):
+        advance(z, matrices, which, region, y, 1)
+        states[k] = z[0, :4]
+    return states
+
+
 @lru_cache(maxsize=8)
 def limit_cycle(a: float = SHAPE_A, b: float = SHAPE_B) -> LimitCycle:
     """Run the unit oscillator of shape (a, b) to its limit cycle and tabulate one period (cached)."""
@@ -60,10 +71,8 @@ def limit_cycle(a: float = SHAPE_A, b: float = SHAPE_B) -> LimitCycle:
     bank.state = np.array([[0.5, 0.0, 0.2, 0.0]])
     estimate = 2.0 * math.pi * math.sqrt(b)  # rule 1 with tau1 = 1
     n = int(16 * estimate / dt)
-    states = np.empty((n, 4))
-    for k in range(n):
-        bank.step()
-        states[k] = bank.state[0]
+    bank.drive[:] = bank.c[:, None]  # no input
+    states = _run(bank.z, bank.matrices, bank.which, bank.region, bank.y, n)
     y = output(states)
     up = np.flatnonzero((y[:-1] < 0.0) & (y[1:] >= 0.0))
     if len(up) < 12:
