@@ -60,8 +60,6 @@ HIP_X, HIP_Y, FOOT_X, FOOT_Z = range(4)  # oscillator indices, O1..O4
 _LIMITS = joint_limits_rad()
 LOW = np.array([[_LIMITS[f"{leg}_{j}"][0] for j in LEG_JOINTS] for leg in LEGS])  # (2, 6), rad
 HIGH = np.array([[_LIMITS[f"{leg}_{j}"][1] for j in LEG_JOINTS] for leg in LEGS])
-
-
 PITCH, STEP, AIRBORNE = range(3)  # BipedGait.state: the low-passed pitch (rad), steps taken, foot in the air
 
 
@@ -76,9 +74,10 @@ def _targets(
 ) -> np.ndarray:
     """One control step of the engine (BipedGait.targets): joint targets (2, 6), rad. ``bank`` and
     ``coordination`` as robot_agent.cpg.quadruped's; ``attitude``: Attitude.state; ``state``: BipedGait's,
-    updated; ``gains`` (3, 6): the pitch gains of O1..O4 and the roll gain (row 0), the joint limits low and
-    high (rows 1, 2); ``sensed``: accelerometer, gyro (3,), foot switches (2,), the control period (s), the
-    ramp-in amplitude now, and the pelvis and swing-ankle trajectories (3,) to overwrite."""
+    updated; ``gains`` (3, 12): the pitch gains of O1..O4 and the roll gain (row 0), the joint limits low
+    and high of both legs (rows 1, 2); ``sensed``: accelerometer, gyro (3,), foot switches (2,), the
+    control period (s), the ramp-in amplitude now, and the pelvis and swing-ankle trajectories (3,) to
+    overwrite."""
     z, matrices, which, region, y, substeps = bank
     targets, phase_map, track, external, coordinated = coordination
     accelerometer, gyro, contact, dt_s, amplitude, pelvis, swing = sensed

@@ -46,7 +46,10 @@ if TYPE_CHECKING:
     from robot_agent.engines import LegRobot
 
 TROT_LAG_RAD = np.where(np.isin(LEGS, ("rf", "lh")), math.pi, 0.0)  # the diagonal pair half a cycle behind
-X1, X3, Z = slice(1, 5), slice(5, 9), slice(9, 13)  # oscillator indices; 0 is the main oscillator
+X1, X3, Z = 1, 5, 9  # each group's first oscillator, one a leg in LEGS order; 0 is the main oscillator
+# rows of CpgGait._feet, the foot formulas' constants (one column a leg)
+CENTRE_X, X_LOW, X_HIGH, OUT_Y, STANCE_Z, TOP_Z, X_SCALE, HARMONIC, LIFT_SCALE, THRESHOLD = range(10)
+PITCH_GAIN, ROLL_GAIN = 10, 11
 MARGIN = 1.5  # foot targets follow the oscillators' outputs up to this many amplitudes (x and lift)
 TOP_M = 0.03  # no foot target nearer than this below its leg root (the ERS-7's; scaled by robot size)
 ATTITUDE_TIME_CONSTANT_S = 0.5
@@ -65,27 +68,27 @@ def _targets(
 ) -> np.ndarray:
     """One control step of the engine (CpgGait.targets): joint targets (4, 3), rad. ``bank``: the Bank's
     z, matrices, which, region, y, substeps; ``coordination``: the CoordinatedCpg's targets, phase map
-    table, track, external and whether coordinated; ``attitude``: Attitude.state; ``feet`` (FEET_ROWS, 4):
-    the foot formulas' constants per leg; ``legs``: the legs' geometry (4, 8, 3), low and high (4, 3), damping
-    (4,), the standing pose (4, 3), the joints of the last step (4, 3) and the foot targets (4, 3), both
-    overwritten; ``sensed``: accelerometer,
-    gyro (3,), the control period (s) and the ramp-in amplitude now."""
+    table, track, external and whether coordinated; ``attitude``: Attitude.state; ``feet`` (12, 4): the
+    foot formulas' constants (rows CENTRE_X...ROLL_GAIN); ``legs``: the legs' geometry (4, 8, 3), low and
+    high (4, 3), damping (4,), the standing pose (4, 3), and the last step's joints and foot targets (4, 3),
+    both overwritten; ``sensed``: accelerometer, gyro (3,), the control period (s) and the ramp-in
+    amplitude now."""
     z, matrices, which, region, y, substeps = bank
     targets, phase_map, track, external, coordinated = coordination
     geometry, low, high, damping2, standing, joints, targets_m = legs
     accelerometer, gyro, dt_s, amplitude = sensed
     update(attitude, accelerometer, gyro, dt_s)
     for leg in range(4):
-        external[1 + leg] = feet[PITCH_GAIN, leg] * attitude[0]  # X1: the pitch
-        external[9 + leg] = feet[ROLL_GAIN, leg] * attitude[1]  # Z: the roll, with the leg's side
+        external[X1 + leg] = feet[PITCH_GAIN, leg] * attitude[0]  # the pitch
+        external[Z + leg] = feet[ROLL_GAIN, leg] * attitude[1]  # the roll, with the leg's side
     coordinate(z, y, targets, phase_map, track, external, coordinated)
     advance(z, matrices, which, region, y, substeps)
     for leg in range(4):
         x = feet[CENTRE_X, leg] + amplitude * feet[X_SCALE, leg] * (
-            y[1 + leg] - feet[HARMONIC, leg] * y[5 + leg]
+            y[X1 + leg] - feet[HARMONIC, leg] * y[X3 + leg]
         )
         x = min(max(x, feet[X_LOW, leg]), feet[X_HIGH, leg])
-        lift = max(y[9 + leg] - feet[THRESHOLD, leg], 0.0)
+        lift = max(y[Z + leg] - feet[THRESHOLD, leg], 0.0)
         z = min(feet[STANCE_Z, leg] + amplitude * feet[LIFT_SCALE, leg] * lift, feet[TOP_Z, leg])
         target = targets_m[leg, 0], targets_m[leg, 1], targets_m[leg, 2] = x, feet[OUT_Y, leg], z
         # from the last step's joints (a few Newton steps); a target out of reach from the standing pose,
@@ -94,11 +97,6 @@ def _targets(
             joints[leg] = standing[leg]
             solve(geometry[leg], low[leg], high[leg], damping2[leg], target, joints[leg])
     return joints.copy()
-
-
-# rows of the foot formulas' constants (CpgGait._feet), one column per leg
-CENTRE_X, X_LOW, X_HIGH, OUT_Y, STANCE_Z, TOP_Z, X_SCALE, HARMONIC, LIFT_SCALE, THRESHOLD = range(10)
-PITCH_GAIN, ROLL_GAIN = 10, 11
 
 
 class CpgGait:
@@ -119,7 +117,7 @@ class CpgGait:
         self.lift = np.where(front, p["front_lift_m"], p["rear_lift_m"])
         self.x_scale = 0.5 * p["stride_m"] / harmonic_peak(p["harmonic"])
         self.val = p["lift_threshold"]
-        feet = self._feet = np.zeros((12, 4))  # the foot formulas of the module docstring, per leg
+        feet = self._feet = np.zeros((12, 4))  # the foot formulas' constants of the module docstring
         feet[CENTRE_X], feet[OUT_Y], feet[STANCE_Z] = self.centre_x, self.out_y, -self.height
         reach_x = MARGIN * (1.0 + p["harmonic"]) * self.x_scale
         feet[X_LOW], feet[X_HIGH] = self.centre_x - reach_x, self.centre_x + reach_x
