@@ -9,13 +9,15 @@ Numba keys a cached kernel by its own file only: a kernel that calls a kernel of
 constant of another module (constants are compiled in), would keep running stale code after that other
 file changed. So every kernel lives in KERNEL_SOURCES, and the cache directory is named after a hash of
 all of them: changing any of them compiles everything afresh, in a new directory. The directory is under
-the user's cache (XDG_CACHE_HOME, else ~/.cache), gaitevo/numba-<hash>; NUMBA_CACHE_DIR, if set, wins.
+the user's cache (XDG_CACHE_HOME, else ~/.cache), gaitevo/numba-<hash>, or the temporary directory's if
+that cannot be written; NUMBA_CACHE_DIR, if set, wins.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import tempfile
 from pathlib import Path
 
 import numba
@@ -34,8 +36,14 @@ def _cache_dir() -> str:
     for pattern in KERNEL_SOURCES:
         for path in sorted(ROOT.glob(pattern)):
             digest.update(path.read_bytes())
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return str(base / "gaitevo" / f"numba-{digest.hexdigest()[:16]}")
+    name = f"numba-{digest.hexdigest()[:16]}"
+    user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "gaitevo" / name
+    try:
+        user.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=user).close()  # writable (numba checks so too, and fails if not)
+    except OSError:
+        return str(Path(tempfile.gettempdir()) / f"gaitevo-{name}")
+    return str(user)
 
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
