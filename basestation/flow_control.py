@@ -20,9 +20,16 @@ them together). Policies:
 - The first valid outcome for a candidate wins, whichever attempt it comes from: a result whose lease
   expired is still accepted while the candidate has none. Afterwards the same outcome again is "duplicate"
   and any other attempt's outcome is "late"; both are ignored.
-- An outcome is valid when it is for this run, names a known candidate and an (attempt, agent) pair that
-  was dispatched (outcomes recorded before a restart are matched against their record instead). Anything
-  else, and anything that does not decode, is rejected with its reason, counted and logged.
+- Every dispatch carries a fresh secret (Candidate.lease) that only its agent receives: event keys get the
+  Candidate without it. An outcome is valid when it is for this run, names a known candidate and an
+  (attempt, agent) pair that was dispatched, and carries that dispatch's secret (outcomes recorded before a
+  restart are matched against their record instead: a repeat is "duplicate", anything else changes
+  nothing). A request whose key names another agent than its payload is refused (access control binds
+  each agent's credentials to its keys). Anything else, and anything that does not decode, is rejected
+  with its reason, counted in full and logged at most REJECTIONS_LOGGED_PER_S a second, the rest summed up
+  in one line; each logged reason is cut to REASON_CHARS characters (sender text included).
+- An agent holds at most MAX_LEASES leases: a request beyond them gets Idle. A candidate the request names
+  in ``holding`` is never leased to that agent again (it is still submitting its outcome).
 - Error reports: ``unknown_gait_kind`` / ``unknown_robot`` depend on the agent, so the candidate is
   re-queued for other agents; any other code is recorded as the candidate's (worst-ranked) outcome.
 - An accepted outcome (an Outcome, basestation.outcomes) is recorded durably (the ``record`` callable,
@@ -45,7 +52,9 @@ publish and lines to log are queued and drained by the main loop (``drain``).
 
 from __future__ import annotations
 
+import hmac
 import math
+import secrets
 import threading
 import time
 from collections import deque
@@ -55,6 +64,7 @@ from typing import Any
 
 from basestation.outcomes import Outcome
 from protocol import (
+    LEASE_BYTES,
     Ack,
     Announce,
     Candidate,
@@ -71,6 +81,9 @@ REQUEUE_CODES = ("unknown_gait_kind", "unknown_robot")
 FINISHED_RETRY_S = 1.0  # agents of a finished run look for the next one at this pace
 IDLE_S_PER_AGENT = 0.001  # s an idle agent waits per live agent
 IDLE_MAX_S = 0.25
+MAX_LEASES = 3  # leases one agent may hold: the reference agent walks one while it submits up to two
+REJECTIONS_LOGGED_PER_S = 10  # rejections written to events.log per second; the rest are summed up
+REASON_CHARS = 300  # a logged or acknowledged rejection's reason is cut to this many characters
 
 
 _REQUEST_CACHE = 4096  # distinct work-request payloads remembered (one per agent in practice)
@@ -90,8 +103,8 @@ class Pending:
     params: dict[str, float]
     trial: TrialSettings
 
-    def candidate(self, run_id: str, attempt: int, lease_s: float) -> Candidate:
-        """The Candidate message of one attempt of it, under a lease of lease_s seconds."""
+    def candidate(self, run_id: str, attempt: int, lease_s: float, lease: str = "") -> Candidate:
+        """The Candidate message of one attempt of it, under a lease of lease_s seconds with its secret."""
         return Candidate(
             run_id=run_id,
             generation=self.generation,
@@ -101,6 +114,7 @@ class Pending:
             trial=self.trial,
             attempt=attempt,
             lease_s=lease_s,
+            lease=lease,
         )
 
 
@@ -108,6 +122,7 @@ class Pending:
 class _Entry:
     item: Pending
     dispatches: list[str] = field(default_factory=list)  # agent of attempt k at index k - 1
+    leases: list[str] = field(default_factory=list)  # secret of attempt k at index k - 1
     holder: str | None = None
     deadline: float | None = None
     record: Outcome | None = None
@@ -182,6 +197,7 @@ class Dispatcher:
         self._leases_of: dict[str, int] = {}  # agent -> leases it holds
         self._finished = False
         self.accepted = self.redispatched = self.rejected = 0
+        self._rejections_window = (-math.inf, 0, 0)  # (start s, logged in it, not logged in it)
 
     # ----- the main loop's side
 
@@ -250,6 +266,7 @@ class Dispatcher:
     def drain(self) -> list[tuple[str, Any]]:
         """Queued events, oldest first: ("candidate", Candidate), ("result", Result) or ("log", str)."""
         with self._lock:
+            self._sum_up_rejections()
             events = list(self._events)
             self._events.clear()
         return events
@@ -268,14 +285,20 @@ class Dispatcher:
 
     # ----- the network's side: each returns the reply, never raises anything but Rejected
 
-    def handle_work(self, payload: bytes, wait_s: float = 0.0) -> Candidate | Idle:
-        """The reply to a work get(): a Candidate under a new lease, or Idle; Rejected if undecodable.
+    def handle_work(self, payload: bytes, wait_s: float = 0.0, asker: str | None = None) -> Candidate | Idle:
+        """The reply to a work get(): a Candidate under a new lease, or Idle; Rejected if undecodable or
+        if asker (the agent id in the query's key) is not the request's agent.
 
         With nothing queued that the agent can run, a live agent's request waits up to wait_s seconds
         (real time) for such a candidate, the run's end or the agent's token to go, before Idle.
         """
         request = self._request(payload)
         agent, announce = request.agent_id, request.announce
+        if asker is not None and asker != agent:
+            reason = f"work request from {agent!r} on the work key of {asker!r}"
+            with self._lock:
+                self._reject(reason)
+            raise Rejected(reason)
         give_up_by = time.monotonic() + wait_s
         with self._lock:
             held = request.holding  # leases whose outcomes the agent is still submitting
@@ -291,8 +314,8 @@ class Dispatcher:
                     return Idle(retry_after_s=max(self.retry_after_s, FINISHED_RETRY_S), done=True)
                 now = self._clock()
                 self._expire(now)
-                cid = self._first_runnable(agent, announce)
-                if cid is not None:
+                cid = self._first_runnable(agent, announce, held)
+                if cid is not None and self._leases_of.get(agent, 0) < MAX_LEASES:
                     return self._lease(cid, agent, now)
                 left_s = give_up_by - time.monotonic()
                 if left_s <= 0 or self._waiting_stopped or agent not in self._alive:
@@ -317,8 +340,8 @@ class Dispatcher:
                 self._requests[payload] = request
         return request
 
-    def _first_runnable(self, agent: str, announce: Announce) -> str | None:
-        """The first queued candidate the agent can run (lock held), or None."""
+    def _first_runnable(self, agent: str, announce: Announce, held: tuple[str, ...]) -> str | None:
+        """The first queued candidate the agent can run and is not still submitting (lock held), or None."""
         for cid in self._queue:
             entry = self._entries[cid]
             item = entry.item
@@ -326,6 +349,7 @@ class Dispatcher:
                 item.gait_kind in announce.gait_kinds
                 and item.trial.robot in announce.robots
                 and agent not in entry.refused_by
+                and cid not in held
             ):
                 return cid
         return None
@@ -336,6 +360,8 @@ class Dispatcher:
         item = entry.item
         self._queue.remove(cid)
         entry.dispatches.append(agent)
+        lease = secrets.token_hex(LEASE_BYTES)
+        entry.leases.append(lease)
         entry.holder, entry.deadline = agent, now + self.lease_s
         self._leases_of[agent] = self._leases_of.get(agent, 0) + 1
         self._earliest_deadline = min(self._earliest_deadline, entry.deadline)
@@ -343,12 +369,13 @@ class Dispatcher:
         attempt = len(entry.dispatches)
         if attempt > 1:
             self.redispatched += 1
-        candidate = item.candidate(self.run_id, attempt, self.lease_s)
-        self._events.append(("candidate", candidate))
+        candidate = item.candidate(self.run_id, attempt, self.lease_s, lease)
+        self._events.append(("candidate", item.candidate(self.run_id, attempt, self.lease_s)))  # no secret
         return candidate
 
-    def submit(self, payload: bytes, answer: Answer) -> None:
-        """Judge a submitted Result or ErrorReport and answer it exactly once, with its Ack or Rejected.
+    def submit(self, payload: bytes, answer: Answer, asker: str | None = None) -> None:
+        """Judge a submitted Result or ErrorReport and answer it exactly once, with its Ack or Rejected
+        (asker: the agent id in the query's key, which must be the outcome's agent).
 
         An outcome not to be recorded (rejected, duplicate, late, re-queued) is answered at once from the
         calling thread; an accepted one from the committer thread once its group write has returned, or
@@ -360,19 +387,23 @@ class Dispatcher:
         except ProtocolError as exc:
             with self._lock:
                 self._reject(f"submission: {exc}")
-            answer(Ack(candidate_id=None, status="rejected", reason=str(exc)[:1000]))
+            answer(Ack(candidate_id=None, status="rejected", reason=str(exc)[:REASON_CHARS]))
             return
         assert isinstance(outcome, Result | ErrorReport)
         with self._lock:
-            verdict = self._take(outcome, answer)
+            if asker is not None and asker != outcome.agent_id:
+                reason = f"outcome from {outcome.agent_id!r} on the result key of {asker!r}"
+                verdict: Ack | Rejected | None = self._reject_ack(outcome.candidate_id, reason)
+            else:
+                verdict = self._take(outcome, answer)
         if verdict is not None:
             answer(verdict)
 
-    def handle_submission(self, payload: bytes) -> Ack:
+    def handle_submission(self, payload: bytes, asker: str | None = None) -> Ack:
         """submit(), waiting for the answer: the Ack, or raises Rejected."""
         answered: list[Ack | Rejected] = []
         done = threading.Event()
-        self.submit(payload, lambda reply: (answered.append(reply), done.set()))
+        self.submit(payload, lambda reply: (answered.append(reply), done.set()), asker)
         done.wait()
         if isinstance(answered[0], Rejected):
             raise answered[0]
@@ -477,7 +508,7 @@ class Dispatcher:
             if self._open == 0:
                 self._all_recorded.notify_all()
             if isinstance(outcome, Result):
-                self._events.append(("result", outcome))
+                self._events.append(("result", outcome.replace(lease="")))
             else:
                 self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
             reply = Ack(candidate_id=cid, status="accepted", reason="")
@@ -499,19 +530,21 @@ class Dispatcher:
             )
         if cid is None or cid not in self._entries:
             what = "names no candidate" if cid is None else f"names unknown candidate {cid!r}"
-            detail = f" ({outcome.code}: {outcome.message})" if isinstance(outcome, ErrorReport) else ""
+            detail = f" ({outcome.code}: {outcome.message[:100]})" if isinstance(outcome, ErrorReport) else ""
             return self._reject_ack(cid, f"outcome from {agent} {what}{detail}")
         entry = self._entries[cid]
         rec = entry.record
         attempt = outcome.attempt if isinstance(outcome, Result) else None
         if rec is not None and rec.agent_id == agent and attempt in (None, rec.attempt):
             return Ack(candidate_id=cid, status="duplicate", reason="")
-        if attempt is None:
-            valid = agent in entry.dispatches
-        else:
-            valid = attempt <= len(entry.dispatches) and entry.dispatches[attempt - 1] == agent
-        if not valid:
+        mine = [k for k, holder in enumerate(entry.dispatches, start=1) if holder == agent]
+        if attempt is not None:
+            mine = [k for k in mine if k == attempt]
+        if not mine:
             return self._reject_ack(cid, f"{cid} attempt {attempt or '?'} was not dispatched to {agent}")
+        if not any(hmac.compare_digest(entry.leases[k - 1], outcome.lease) for k in mine):
+            what = "carries no lease" if not outcome.lease else "does not carry the lease it was given"
+            return self._reject_ack(cid, f"outcome of {cid} from {agent} {what}")
         if rec is not None:
             reason = f"{cid} already has the outcome of attempt {rec.attempt} by {rec.agent_id}"
             return Ack(candidate_id=cid, status="late", reason=reason)
@@ -519,11 +552,29 @@ class Dispatcher:
 
     def _reject_ack(self, cid: str | None, reason: str) -> Ack:
         self._reject(reason)
-        return Ack(candidate_id=cid, status="rejected", reason=reason[:1000])
+        return Ack(candidate_id=cid, status="rejected", reason=reason[:REASON_CHARS])
 
     def _reject(self, reason: str) -> None:
+        """Count a rejection; log it unless REJECTIONS_LOGGED_PER_S were logged this second (a flood),
+        and sum up the ones not logged once their second is over."""
         self.rejected += 1
-        self._log(f"rejected {reason}")
+        self._sum_up_rejections()
+        start, logged, quiet = self._rejections_window
+        if logged < REJECTIONS_LOGGED_PER_S:
+            self._log(f"rejected {reason[:REASON_CHARS]}")
+            logged += 1
+        else:
+            quiet += 1
+        self._rejections_window = (start, logged, quiet)
+
+    def _sum_up_rejections(self) -> None:
+        """Once a second of rejections is over, log how many were not logged in it and start a new one."""
+        now = time.monotonic()
+        start, _, quiet = self._rejections_window
+        if now - start >= 1.0:
+            if quiet:
+                self._log(f"rejected {quiet} more messages in {now - start:.1f} s (not logged one by one)")
+            self._rejections_window = (now, 0, 0)
 
     def _log(self, line: str) -> None:
         self._events.append(("log", line))

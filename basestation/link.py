@@ -38,6 +38,7 @@ from protocol import (
     ProtocolError,
     RobotSpec,
     agent_id_from_token_key,
+    check_id,
     decode,
     encode,
     event_key,
@@ -68,6 +69,15 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
 
 def _payload(query: zenoh.Query) -> bytes:
     return query.payload.to_bytes() if query.payload is not None else b""
+
+
+def _asker(query: zenoh.Query) -> str:
+    """The agent id that ends a work or result query's key (Rejected if it is no id, e.g. a wildcard)."""
+    chunk = str(query.key_expr).rpartition("/")[2]
+    try:
+        return check_id("the agent id in the query's key", chunk)
+    except ProtocolError as exc:
+        raise Rejected(str(exc)) from None
 
 
 RobotAnswer = tuple[str, RobotSpec | str]  # (who answered, their spec or why it is not one)
@@ -180,15 +190,16 @@ class StationLink:
         self._finish_work(query, self._work_reply(query, PARK_S - (time.monotonic() - since)))
 
     def _finish_work(self, query: zenoh.Query, reply: Candidate | Idle | None) -> None:
-        """Send the reply (None: an error reply went already, or nothing can be said) and finalise."""
+        """Send the reply on the asker's work key (None: an error reply went already, or nothing can be
+        said) and finalise."""
         with query:
             if reply is not None:
-                query.reply(self._work_key, encode(reply))
+                query.reply(work_key(self.dispatcher.run_id, _asker(query)), encode(reply))
 
     def _work_reply(self, query: zenoh.Query, wait_s: float) -> Candidate | Idle | None:
         """The dispatcher's reply to a work query, or None once an error reply is sent or a failure logged."""
         try:
-            return self.dispatcher.handle_work(_payload(query), wait_s)
+            return self.dispatcher.handle_work(_payload(query), wait_s, _asker(query))
         except Rejected as exc:
             query.reply_err(str(exc).encode())
         except Exception as exc:  # a callback must never raise into Zenoh: log and carry on
@@ -197,18 +208,28 @@ class StationLink:
 
     def _on_result(self, query: zenoh.Query) -> None:
         try:
-            self.dispatcher.submit(_payload(query), lambda answer: self._answer_result(query, answer))
+            asker = _asker(query)
+        except Rejected as exc:
+            with query:
+                query.reply_err(str(exc).encode())
+            return
+        try:
+            self.dispatcher.submit(
+                _payload(query), lambda answer: self._answer_result(query, answer, asker), asker
+            )
         except Exception as exc:  # a callback must never raise into Zenoh: log, and the agent submits again
             query.drop()
             self.dispatcher.note(f"result query failed: {type(exc).__name__}: {exc}")
 
-    def _answer_result(self, query: zenoh.Query, answer: Ack | Rejected) -> None:
-        """Reply to a submission with its Ack, or an error reply for Rejected, and finalise the query."""
+    def _answer_result(self, query: zenoh.Query, answer: Ack | Rejected, asker: str) -> None:
+        """Reply to a submission with its Ack on the asker's result key, or an error reply for Rejected,
+        and finalise the query."""
         with query:
             if isinstance(answer, Rejected):
                 query.reply_err(str(answer).encode())
             else:  # dropped, not waited for, if the agent's link is congested: it submits again (duplicate)
-                query.reply(self._result_key, encode(answer), congestion_control=zenoh.CongestionControl.DROP)
+                key = result_key(self.dispatcher.run_id, asker)
+                query.reply(key, encode(answer), congestion_control=zenoh.CongestionControl.DROP)
 
     def _on_token(self, sample: zenoh.Sample) -> None:
         try:

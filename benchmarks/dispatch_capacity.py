@@ -58,10 +58,10 @@ def stub_speed_m_s(params: dict) -> float:
 def stub_agent(session, agent_id: str, stop) -> int:
     """One stub agent's life: announce, then pull, 'walk' at once and submit until the run is done."""
     from protocol import (
-        ANY_RUN_WORK,
         Announce,
         Result,
         WorkRequest,
+        any_run_work,
         encode,
         result_key,
         run_id_from_key,
@@ -74,7 +74,7 @@ def stub_agent(session, agent_id: str, stop) -> int:
     run_id, served = None, 0
     with session.liveliness().declare_token(f"gaitevo/agents/{agent_id}"):
         while not stop.is_set():
-            key = work_key(run_id) if run_id else ANY_RUN_WORK
+            key = work_key(run_id, agent_id) if run_id else any_run_work(agent_id)
             replies = [r.ok for r in session.get(key, payload=request, timeout=5.0) if r.ok is not None]
             if not replies:
                 run_id = None
@@ -99,8 +99,9 @@ def stub_agent(session, agent_id: str, stop) -> int:
                 None,
                 min(3600.0, message["trial"]["course_m"] / speed),
                 0.0,
+                lease=message["lease"],
             )
-            for reply in session.get(result_key(run_id), payload=encode(result), timeout=5.0):
+            for reply in session.get(result_key(run_id, agent_id), payload=encode(result), timeout=5.0):
                 if reply.ok is not None:
                     served += 1
     return served

@@ -9,19 +9,31 @@
 #                                         for mutual TLS); its subject alternative names are "localhost",
 #                                         127.0.0.1, "basestation" (the compose service) and every name or
 #                                         IP address given after OUT_DIR: give the names the agents connect to
-#   agent.pem, agent-key.pem              the robot agents' client certificate, common name "gaitevo-agent"
+#   ID.pem, ID-key.pem, ID.json5          each agent's own client certificate, whose common name is its id
+#                                         (ID in $AGENTS, default "agent-1 agent-2 agent-3 agent-4"), and its
+#                                         Zenoh configuration (deploy/zenoh/agent-mtls.json5 with its files):
+#                                         robot-agent run --id ID --zenoh-config certs/ID.json5 ...
 #   monitor.pem, monitor-key.pem          a monitor's client certificate, common name "gaitevo-monitor"
 #
-# Certificates are valid for DAYS days (default 365; set DAYS=... to change). Re-running replaces them all.
+# basestation-acl.json5 lets each agent use only the keys of the id in its certificate. Certificates are
+# valid for DAYS days (default 365; set DAYS=... to change). Re-running replaces them all.
 set -euo pipefail
 
 if [[ $# -lt 1 || "$1" == -* ]]; then
-    sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
 fi
 out=$1
 shift
 days=${DAYS:-365}
+agents=${AGENTS:-agent-1 agent-2 agent-3 agent-4}
+template="$(cd "$(dirname "$0")" && pwd)/zenoh/agent-mtls.json5"
+for id in $agents; do
+    if [[ ! "$id" =~ ^[A-Za-z0-9_.-]{1,64}$ || "$id" == gaitevo-* ]]; then
+        echo "make_certs.sh: agent id '$id' must be 1-64 of A-Z a-z 0-9 _ . - and not start with gaitevo-" >&2
+        exit 2
+    fi
+done
 mkdir -p "$out"
 cd "$out"
 umask 077
@@ -60,9 +72,12 @@ issue() {  # issue NAME COMMON_NAME EXTENDED_KEY_USAGE [SUBJECT_ALT_NAMES]
 }
 
 issue basestation gaitevo-basestation serverAuth,clientAuth "$san"
-issue agent gaitevo-agent clientAuth
+for id in $agents; do
+    issue "$id" "$id" clientAuth
+    sed "s#certs/agent-1#certs/$id#g" "$template" >"$id.json5"
+done
 issue monitor gaitevo-monitor clientAuth
 rm -f ca.srl
-chmod 644 ./*.pem
+chmod 644 ./*.pem ./*.json5
 chmod 600 ./*-key.pem
 echo "certificates in $PWD (server names: $(echo "${san}" | sed "s/DNS://g; s/IP://g")); copy ca.pem everywhere, each *-key.pem only where it is used"

@@ -2,14 +2,17 @@
 
 Runs and agents live in separate subtrees, so that no run id can ever collide with an agent key:
 
-    gaitevo/runs/{run_id}/work              base-station queryable: WorkRequest -> Candidate | Idle
-    gaitevo/runs/{run_id}/result            base-station queryable: Result | ErrorReport -> Ack
+    gaitevo/runs/{run_id}/work/{agent_id}   base-station queryable: WorkRequest -> Candidate | Idle
+    gaitevo/runs/{run_id}/result/{agent_id} base-station queryable: Result | ErrorReport -> Ack
     gaitevo/runs/{run_id}/events/{kind}     base-station puts: each dispatched Candidate, each accepted Result
     gaitevo/agents/{agent_id}               the agent's liveliness token
     gaitevo/agents/{agent_id}/announce      the agent's Announce put (for monitors)
     gaitevo/robots/{robot}                  agents' queryable: (no payload) -> RobotSpec of a robot they walk
 
-Identifiers become key chunks, hence the pattern: no '/', '*', '$', '?', '#', '@' and nothing empty.
+The asking agent's id ends its work and result keys, so that access control can bind each agent's
+credentials to its own keys (deploy/zenoh/basestation-acl.json5): the base station refuses a request whose
+payload names another agent than its key. Identifiers become key chunks, hence the pattern: no '/', '*',
+'$', '?', '#', '@' and nothing empty.
 Functions here take plain strings and never import zenoh; pass str(key_expr) from a zenoh reply.
 """
 
@@ -26,13 +29,14 @@ ID_RE = re.compile(ID_PATTERN)
 ID_ALLOWED = "1-64 characters from A-Z a-z 0-9 _ . -"
 EVENT_KINDS = ("candidate", "result")
 
-ANY_RUN_WORK = f"{PREFIX}/runs/*/work"
 ANY_RUN_EVENTS = f"{PREFIX}/runs/*/events/*"
 ANY_AGENT_TOKEN = f"{PREFIX}/agents/*"
 ANY_AGENT_ANNOUNCE = f"{PREFIX}/agents/*/announce"
 ANY_ROBOT = f"{PREFIX}/robots/*"
 
-_RUN_KEY_RE = re.compile(rf"{PREFIX}/runs/({ID_PATTERN})/(?:work|result|events/(?:{'|'.join(EVENT_KINDS)}))")
+_RUN_KEY_RE = re.compile(
+    rf"{PREFIX}/runs/({ID_PATTERN})/(?:(?:work|result)/({ID_PATTERN})|events/(?:{'|'.join(EVENT_KINDS)}))"
+)
 _AGENT_TOKEN_RE = re.compile(rf"{PREFIX}/agents/({ID_PATTERN})")
 _ROBOT_KEY_RE = re.compile(rf"{PREFIX}/robots/({ID_PATTERN})")
 
@@ -44,14 +48,23 @@ def check_id(what: str, value: object) -> str:
     return value
 
 
-def work_key(run_id: str) -> str:
-    """Where agents get() work for one run."""
-    return f"{PREFIX}/runs/{check_id('run_id', run_id)}/work"
+def work_key(run_id: str, agent_id: str = "*") -> str:
+    """Where an agent get()s work for one run ("*": the base station's queryable for every agent)."""
+    return f"{PREFIX}/runs/{check_id('run_id', run_id)}/work/{_agent_chunk(agent_id)}"
 
 
-def result_key(run_id: str) -> str:
-    """Where agents get() with a Result or ErrorReport for one run."""
-    return f"{PREFIX}/runs/{check_id('run_id', run_id)}/result"
+def result_key(run_id: str, agent_id: str = "*") -> str:
+    """Where an agent get()s with a Result or ErrorReport for one run ("*": the base station's queryable)."""
+    return f"{PREFIX}/runs/{check_id('run_id', run_id)}/result/{_agent_chunk(agent_id)}"
+
+
+def any_run_work(agent_id: str) -> str:
+    """An agent's discovery key: its work key in every run (the reply's key names the live run)."""
+    return f"{PREFIX}/runs/*/work/{check_id('agent_id', agent_id)}"
+
+
+def _agent_chunk(agent_id: str) -> str:
+    return "*" if agent_id == "*" else check_id("agent_id", agent_id)
 
 
 def event_key(run_id: str, kind: str) -> str:
@@ -73,12 +86,24 @@ def announce_key(agent_id: str) -> str:
 
 def run_id_from_key(key: object) -> str:
     """The run id in one of the run's concrete keys (work, result, events/...), e.g. a work reply's key."""
+    return _run_key(key).group(1)
+
+
+def agent_id_from_run_key(key: object) -> str:
+    """The agent id that ends a concrete work or result key (what a base-station query was asked on)."""
+    agent = _run_key(key).group(2)
+    if agent is None:
+        raise ProtocolError(f"not a work or result key: {show(str(key))}")
+    return agent
+
+
+def _run_key(key: object) -> re.Match[str]:
     match = _RUN_KEY_RE.fullmatch(str(key))
     if not match:
         raise ProtocolError(
-            f"not a gaitevo run key: {show(str(key))}; expected {PREFIX}/runs/<run_id>/work etc."
+            f"not a gaitevo run key: {show(str(key))}; expected {PREFIX}/runs/<run_id>/work/<agent_id> etc."
         )
-    return match.group(1)
+    return match
 
 
 def agent_id_from_token_key(key: object) -> str:

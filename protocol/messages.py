@@ -21,10 +21,11 @@ from protocol.errors import ProtocolError
 from protocol.gait_space import GaitSpace
 from protocol.keys import ID_ALLOWED, check_id
 
-PROTOCOL_VERSION = 4
+PROTOCOL_VERSION = 5
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
+LEASE_BYTES = 16  # a lease secret: this many random bytes, as 32 hex digits
 MAX_HOLDING = 8  # outcomes an agent may still be submitting when it asks for more work
 INT_MAX = 2**63 - 1
 CUT_REASONS = ("fall", "course", "time", "hopeless", "lost", "diverged")
@@ -255,6 +256,7 @@ SPEED = _Number(-10.0, 10.0, "m/s")
 DURATION = _Number(0.0, 3600.0, "s")
 COUNT = _Number(0, 2**31 - 1, integer=True)
 ATTEMPT = _Number(1, 2**31 - 1, integer=True)
+LEASE = _Text(2 * LEASE_BYTES)  # a lease secret, or "" where it is withheld (event keys, no lease)
 
 
 def _meta(check: Any) -> dict[str, Any]:
@@ -420,7 +422,9 @@ class Candidate(Message):
     """One gait to evaluate, handed to exactly one agent under a lease of lease_s seconds.
 
     params are the gait kind's parameters in SI units (the agent validates them against its gait space);
-    attempt counts dispatches of this candidate, from 1, and is echoed in the Result.
+    attempt counts dispatches of this candidate, from 1, and is echoed in the Result. lease is the secret
+    of this dispatch, sent only to the agent it is leased to (empty on the event keys); its outcome must
+    carry it back.
     """
 
     TYPE: ClassVar[str] = "candidate"
@@ -432,6 +436,7 @@ class Candidate(Message):
     trial: TrialSettings = field(metadata=_meta(_Nested(TrialSettings)))
     attempt: int = field(metadata=_meta(ATTEMPT))
     lease_s: float = field(metadata=_meta(_Number(0.0, 86400.0, "s", open_low=True)))
+    lease: str = field(default="", metadata=_meta(LEASE))
 
 
 @dataclass(frozen=True)
@@ -451,7 +456,8 @@ class Result(Message):
     """The outcome of one trial of one candidate attempt.
 
     speed_m_s is the measured fitness speed and true_speed_m_s the simulator's ground truth (both m/s);
-    duration_s is the simulated walking time and wall_s the wall-clock time the trial took (both s).
+    duration_s is the simulated walking time and wall_s the wall-clock time the trial took (both s);
+    lease is the Candidate's (empty on the event keys).
     """
 
     TYPE: ClassVar[str] = "result"
@@ -465,11 +471,13 @@ class Result(Message):
     cut_reason: str | None = field(metadata=_meta(_Optional(_Text(choices=CUT_REASONS))))
     duration_s: float = field(metadata=_meta(DURATION))
     wall_s: float = field(metadata=_meta(DURATION))
+    lease: str = field(default="", metadata=_meta(LEASE))
 
 
 @dataclass(frozen=True)
 class ErrorReport(Message):
-    """Sent instead of a Result when an agent refuses or fails a candidate; code is a short machine tag."""
+    """Sent instead of a Result when an agent refuses or fails a candidate; code is a short machine tag, lease
+    the Candidate's ("" when it could not be read)."""
 
     TYPE: ClassVar[str] = "error"
     run_id: str = field(metadata=_meta(ID))
@@ -477,6 +485,7 @@ class ErrorReport(Message):
     agent_id: str = field(metadata=_meta(ID))
     code: str = field(metadata=_meta(ID))
     message: str = field(metadata=_meta(LONG_TEXT))
+    lease: str = field(default="", metadata=_meta(LEASE))
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,6 @@ import zenoh
 
 from protocol import (
     ANY_ROBOT,
-    ANY_RUN_WORK,
     Ack,
     Announce,
     Candidate,
@@ -38,6 +37,7 @@ from protocol import (
     WorkRequest,
     agent_token_key,
     announce_key,
+    any_run_work,
     check_id,
     decode,
     encode,
@@ -52,7 +52,7 @@ from robot_agent.evaluation import Evaluator, Refused, evaluate
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
-MAX_IDLE_S = 60.0  # never sleep longer than this on an Idle's advice
+MAX_IDLE_S = 2.0  # never sleep longer than this on an Idle's advice (a base station's is at most 1 s)
 OUTBOX = 1  # outcomes waiting for the submitter beside the one it sends: then walking waits
 
 log = logging.getLogger("robot_agent")
@@ -137,24 +137,15 @@ class Agent:
     def _serve(self) -> None:
         run_id: str | None = None
         while not self.stop.is_set():
-            reply = self._get(work_key(run_id) if run_id else ANY_RUN_WORK, self._work_request())
+            key = work_key(run_id, self.agent_id) if run_id else any_run_work(self.agent_id)
+            reply = self._get_work(key)
             if reply is None:
                 run_id = None
                 self._pause()
                 continue
-            key, payload = reply
-            try:
-                run_id = run_id_from_key(key)
-            except ProtocolError as exc:
-                log.warning("work reply on a foreign key: %s", exc)
-                run_id = None
-                self._pause()
-                continue
-            try:
-                message = decode(payload, (Candidate, Idle))
-            except ProtocolError as exc:
-                log.warning("unreadable work reply on %s: %s", key, exc)
-                self._send(run_id, self._error(run_id, None, "bad_message", str(exc)), GET_TIMEOUT_S)
+            run_id, message = reply
+            if isinstance(message, ProtocolError):
+                self._send(run_id, self._error(run_id, None, "bad_message", str(message)), GET_TIMEOUT_S)
                 self._pause()
                 continue
             self._backoff = BACKOFF_S[0]
@@ -168,6 +159,34 @@ class Agent:
             outcome = self._walk(run_id, message)
             if outcome is not None:
                 self._send(run_id, outcome, message.lease_s)
+
+    def _get_work(self, key: str) -> tuple[str, Candidate | Idle | ProtocolError] | None:
+        """The best work reply to a get() on key: the first Candidate, else the first Idle once every
+        replier has answered (so a stray queryable's Idle cannot hide the base station's work), else the
+        first unreadable reply's error; with the run id of its key. None if nothing usable came back."""
+        fallback: tuple[str, Idle | ProtocolError] | None = None
+        try:
+            for reply in self.session.get(key, payload=self._work_request(), timeout=GET_TIMEOUT_S):
+                if reply.ok is None:
+                    log.warning("error reply on %s: %s", key, _text(reply.err.payload.to_bytes()))
+                    continue
+                try:
+                    run_id = run_id_from_key(reply.ok.key_expr)
+                except ProtocolError as exc:
+                    log.warning("work reply on a foreign key: %s", exc)
+                    continue
+                try:
+                    message = decode(reply.ok.payload.to_bytes(), (Candidate, Idle))
+                except ProtocolError as exc:
+                    log.warning("unreadable work reply on %s: %s", reply.ok.key_expr, exc)
+                    message = exc
+                if isinstance(message, Candidate):
+                    return run_id, message
+                if fallback is None or (isinstance(fallback[1], ProtocolError) and isinstance(message, Idle)):
+                    fallback = (run_id, message)
+        except zenoh.ZError as exc:
+            log.warning("get on %s failed: %s", key, exc)
+        return fallback
 
     def _work_request(self) -> bytes:
         """The WorkRequest naming the outcomes still being submitted."""
@@ -244,7 +263,7 @@ class Agent:
 
     def _submit(self, run_id: str, outcome: Result | ErrorReport, lease_s: float) -> None:
         """Send the outcome until an Ack arrives, backing off, while the lease (plus a grace) lasts."""
-        payload, key = encode(outcome), result_key(run_id)
+        payload, key = encode(outcome), result_key(run_id, self.agent_id)
         deadline = time.monotonic() + lease_s + SUBMIT_GRACE_S
         delay = BACKOFF_S[0]
         while True:
@@ -275,9 +294,7 @@ class Agent:
             for reply in self.session.get(key, payload=payload, timeout=GET_TIMEOUT_S):
                 if reply.ok is not None:
                     return str(reply.ok.key_expr), reply.ok.payload.to_bytes()
-                log.warning(
-                    "error reply on %s: %s", key, reply.err.payload.to_bytes()[:200].decode(errors="replace")
-                )
+                log.warning("error reply on %s: %s", key, _text(reply.err.payload.to_bytes()))
         except zenoh.ZError as exc:
             log.warning("get on %s failed: %s", key, exc)
         return None
@@ -286,6 +303,11 @@ class Agent:
         """Sleep after a failed get, longer each time in a row (BACKOFF_S)."""
         self.stop.wait(self._backoff)
         self._backoff = min(2 * self._backoff, BACKOFF_S[1])
+
+
+def _text(payload: bytes) -> str:
+    """An error reply's payload as text for the log (at most 200 bytes of it)."""
+    return payload[:200].decode(errors="replace")
 
 
 def _what(outcome: Result | ErrorReport) -> str:

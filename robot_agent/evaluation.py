@@ -92,7 +92,12 @@ def evaluate(evaluator: Evaluator, candidate: Candidate, agent_id: str) -> Resul
 
     def report(code: str, message: str) -> ErrorReport:
         return ErrorReport(
-            run_id=candidate.run_id, candidate_id=cid, agent_id=agent_id, code=code, message=message[:1000]
+            run_id=candidate.run_id,
+            candidate_id=cid,
+            agent_id=agent_id,
+            code=code,
+            message=message[:1000],
+            lease=candidate.lease,
         )
 
     try:
@@ -115,6 +120,7 @@ def evaluate(evaluator: Evaluator, candidate: Candidate, agent_id: str) -> Resul
             cut_reason=walk.cut_reason,
             duration_s=walk.duration_s,
             wall_s=min(time.monotonic() - started, 3600.0),
+            lease=candidate.lease,
         )
     except (ProtocolError, AttributeError) as exc:
         return report("trial_failed", f"the walk's outcome is not a valid Result: {exc}")

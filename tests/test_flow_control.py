@@ -62,6 +62,7 @@ def result(candidate: Candidate, agent: str, speed: float = 0.3, fell: bool = Fa
             cut_reason="fall" if fell else None,
             duration_s=5.0,
             wall_s=0.05,
+            lease=candidate.lease,
         )
     )
 
@@ -183,19 +184,89 @@ def test_invalid_submissions_are_rejected_and_counted(setup):
     assert sum(line.startswith("rejected") for line in logs) == len(cases) + 1
 
 
+def test_an_outcome_needs_the_secret_of_its_lease_which_no_event_carries(setup):
+    dispatcher, _, recorded = setup
+    dispatcher.add([pending(0)])
+    cand = dispatcher.handle_work(request("a"))
+    events = dispatcher.drain()
+    published = [c for kind, c in events if kind == "candidate"]
+    assert len(cand.lease) == 32 and [c.lease for c in published] == [""]
+    good = msgpack.unpackb(result(cand, "a"))
+    for lease in ("", "0" * 32, cand.lease[:-1] + "x"):
+        ack = dispatcher.handle_submission(msgpack.packb({**good, "lease": lease}))
+        assert ack.status == "rejected" and "lease" in ack.reason, lease
+    refusal = ErrorReport(RUN, cand.candidate_id, "a", "bad_gait", "forged", lease="")
+    assert dispatcher.handle_submission(encode(refusal)).status == "rejected"
+    assert not recorded and dispatcher.rejected == 4
+    assert dispatcher.handle_submission(result(cand, "a")).status == "accepted"
+    assert [r.lease for kind, r in dispatcher.drain() if kind == "result"] == [""]
+
+
+def test_a_request_on_another_agents_key_is_refused(setup):
+    dispatcher, _, recorded = setup
+    dispatcher.add([pending(0)])
+    with pytest.raises(Rejected, match="work request from 'a' on the work key of 'b'"):
+        dispatcher.handle_work(request("a"), asker="b")
+    cand = dispatcher.handle_work(request("a"), asker="a")
+    ack = dispatcher.handle_submission(result(cand, "a"), asker="b")
+    assert ack.status == "rejected" and "on the result key of 'b'" in ack.reason and not recorded
+    assert dispatcher.handle_submission(result(cand, "a"), asker="a").status == "accepted"
+
+
+def test_a_candidate_named_in_holding_is_not_leased_again_to_that_agent(setup):
+    dispatcher, clock, recorded = setup
+    dispatcher.add([pending(0)])
+    first = dispatcher.handle_work(request("a"))
+    clock.now += 31.0  # the lease expires while a still submits the outcome
+    assert isinstance(dispatcher.handle_work(request("a", holding=(first.candidate_id,))), Idle)
+    again = dispatcher.handle_work(request("b"))
+    assert (again.candidate_id, again.attempt) == (first.candidate_id, 2)
+    assert dispatcher.handle_submission(result(first, "a")).status == "accepted"  # its walk counts
+    assert dispatcher.handle_submission(result(again, "b")).status == "late" and len(recorded) == 1
+
+
+def test_an_agent_holds_at_most_max_leases(setup):
+    from basestation.flow_control import MAX_LEASES
+
+    dispatcher, _, _ = setup
+    dispatcher.add([pending(k) for k in range(MAX_LEASES + 2)])
+    held: tuple[str, ...] = ()
+    for _ in range(MAX_LEASES):
+        held += (dispatcher.handle_work(request("a", holding=held)).candidate_id,)
+    assert isinstance(dispatcher.handle_work(request("a", holding=held)), Idle)
+    assert dispatcher.stats().leased == MAX_LEASES
+    assert isinstance(dispatcher.handle_work(request("b")), Candidate)  # others are served
+
+
+def test_a_flood_of_rejections_is_counted_in_full_and_logged_at_a_bounded_rate(setup):
+    from basestation.flow_control import REASON_CHARS, REJECTIONS_LOGGED_PER_S
+
+    dispatcher, _, _ = setup
+    dispatcher.add([pending(0)])
+    flood = ErrorReport(RUN, "g999-c99", "x", "trial_failed", "y" * 1000)
+    for _ in range(1000):
+        assert dispatcher.handle_submission(encode(flood)).status == "rejected"
+    time.sleep(1.05)
+    logs = [line for kind, line in dispatcher.drain() if kind == "log"]
+    assert dispatcher.rejected == 1000
+    assert len(logs) == REJECTIONS_LOGGED_PER_S + 1
+    assert all(len(line) <= REASON_CHARS + 10 for line in logs)
+    assert logs[-1].startswith(f"rejected {1000 - REJECTIONS_LOGGED_PER_S} more messages in")
+
+
 def test_error_reports_are_recorded_or_requeued_by_code(setup):
     dispatcher, _, recorded = setup
     dispatcher.add([pending(0), pending(1)])
     a = dispatcher.handle_work(request("a"))
     refusal = ErrorReport(
-        run_id=RUN, candidate_id=a.candidate_id, agent_id="a", code="unknown_robot", message=""
+        run_id=RUN, candidate_id=a.candidate_id, agent_id="a", code="unknown_robot", message="", lease=a.lease
     )
     assert dispatcher.handle_submission(encode(refusal)).status == "accepted" and not recorded
     b = dispatcher.handle_work(request("a"))
     assert b.candidate_id != a.candidate_id  # a refused the first, gets the other
     c = dispatcher.handle_work(request("c"))
     assert (c.candidate_id, c.attempt) == (a.candidate_id, 2)
-    bad = ErrorReport(run_id=RUN, candidate_id=b.candidate_id, agent_id="a", code="bad_gait", message="x")
+    bad = ErrorReport(RUN, b.candidate_id, "a", "bad_gait", "x", lease=b.lease)
     assert dispatcher.handle_submission(encode(bad)).status == "accepted"
     assert recorded[-1].kind == "error" and recorded[-1].error_code == "bad_gait"
     assert recorded[-1].attempt == 1 and recorded[-1].agent_id == "a"

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
+import re
 import tempfile
 import threading
 from collections import Counter
@@ -256,7 +257,7 @@ def garbage(k: int, rng: np.random.Generator, key: str) -> bytes:
 
 def flood(session: zenoh.Session, key: str, count: int, seed: int, tally: Counter, lock: threading.Lock):
     rng = np.random.default_rng(seed)
-    zkey = result_key(RUN_ID) if key == "result" else work_key(RUN_ID)
+    zkey = result_key(RUN_ID, "intruder") if key == "result" else work_key(RUN_ID, "intruder")
     for k in range(count):
         replies = list(session.get(zkey, payload=garbage(k, rng, key), timeout=5.0))
         if len(replies) != 1:
@@ -285,13 +286,17 @@ def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harm
     settings_.inserts["connect/timeout_ms"] = 10_000
     with zenoh.open(zenoh_config(settings_)) as session:
         probe = encode(WorkRequest("probe", Announce("probe", ["none"], ["none"], "", 0, "")))
-        wait_until(lambda: list(session.get(work_key(RUN_ID), payload=probe, timeout=1.0)), 15, "the station")
+        wait_until(
+            lambda: list(session.get(work_key(RUN_ID, "probe"), payload=probe, timeout=1.0)),
+            15,
+            "the station",
+        )
         # The test holds one candidate until the flood is over, so the run is certainly live throughout.
         holder = Announce("holder", ["locus"], ["ers7"], "", 0, "")
         request = WorkRequest("holder", holder)
 
         def take() -> Candidate | None:  # Idle until the first generation is queued
-            reply = decode(ask(session, work_key(RUN_ID), request), (Candidate, Idle))
+            reply = decode(ask(session, work_key(RUN_ID, "holder"), request), (Candidate, Idle))
             return reply if isinstance(reply, Candidate) else None
 
         held = wait_until(take, 15, "a candidate to hold")
@@ -310,8 +315,10 @@ def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harm
         assert station.poll() is None
         assert tally == {("result", "ack rejected"): FLOOD_RESULT, ("work", "error reply"): FLOOD_WORK}
         # hand the held candidate back: an agent-dependent refusal sends it to another agent
-        give_back = ErrorReport(RUN_ID, held.candidate_id, "holder", "unknown_robot", "handing it back")
-        ack = decode(ask(session, result_key(RUN_ID), give_back), Ack)
+        give_back = ErrorReport(
+            RUN_ID, held.candidate_id, "holder", "unknown_robot", "back", lease=held.lease
+        )
+        ack = decode(ask(session, result_key(RUN_ID, "holder"), give_back), Ack)
         assert ack.status == "accepted"
     assert procs.wait(station, 40) == 0, procs.log("basestation")
 
@@ -322,6 +329,8 @@ def test_a_flood_of_malformed_requests_during_a_run_is_rejected_counted_and_harm
     ids = [r["candidate_id"] for r in records]
     assert len(ids) == 6 == len(set(ids)) and {r["agent_id"] for r in records} == {"worker"}
     lines = [line.split(" ", 1)[1] for line in (run_dir / "events.log").read_text().splitlines()]
-    reasons = Counter(line.split(":")[0] for line in lines if line.startswith("rejected "))
-    assert sum(reasons.values()) == FLOOD_RESULT + FLOOD_WORK, reasons
-    assert reasons["rejected work request"] == FLOOD_WORK
+    # every rejection is counted; events.log names at most REJECTIONS_LOGGED_PER_S a second, sums up the rest
+    summed = [re.fullmatch(r"rejected (\d+) more messages in .*", line) for line in lines]
+    named = [line for line, m in zip(lines, summed, strict=True) if line.startswith("rejected ") and not m]
+    assert len(named) + sum(int(m.group(1)) for m in summed if m) == FLOOD_RESULT + FLOOD_WORK
+    assert len(named) < (FLOOD_RESULT + FLOOD_WORK) / 10 and all(len(line) <= 310 for line in named)

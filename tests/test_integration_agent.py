@@ -57,14 +57,14 @@ def test_an_agent_refuses_bad_candidates_with_error_reports_and_walks_good_ones(
             requests.append(decode(query.payload.to_bytes(), WorkRequest))
             with lock:
                 reply = queue.pop(0) if queue else Idle(retry_after_s=0.05, done=False)
-            query.reply(work_key(RUN_ID), encode(reply))
+            query.reply(work_key(RUN_ID, "picky"), encode(reply))
 
     def on_result(query):
         with query:
             outcome = decode(query.payload.to_bytes(), (Result, ErrorReport))
             outcomes.append(outcome)
             query.reply(
-                result_key(RUN_ID),
+                result_key(RUN_ID, "picky"),
                 encode(Ack(candidate_id=outcome.candidate_id, status="accepted", reason="")),
             )
 

@@ -49,6 +49,7 @@ def good_result() -> dict:
         "cut_reason": None,
         "duration_s": 3.0,
         "wall_s": 0.1,
+        "lease": "",
     }
 
 
@@ -93,14 +94,18 @@ def test_bad_messages_are_rejected_counted_and_the_run_goes_on(tmp_path, procs):
 def check_rejections_and_events(session, procs, station, run_dir):
     events = []
     subscriber = session.declare_subscriber(ANY_RUN_EVENTS, lambda s: events.append(s.payload.to_bytes()))
-    wait_until(lambda: list(session.get(work_key(RUN_ID), payload=PROBE, timeout=1.0)), 15, "the queryable")
+    wait_until(
+        lambda: list(session.get(work_key(RUN_ID, "probe"), payload=PROBE, timeout=1.0)), 15, "the queryable"
+    )
 
     for name, payload in BAD.items():
-        reply = ask(session, result_key(RUN_ID), payload)
+        reply = ask(session, result_key(RUN_ID, "intruder"), payload)
         assert reply.ok is not None, name
         ack = decode(reply.ok.payload.to_bytes(), Ack)
         assert ack.status == "rejected" and REASONS[name] in ack.reason, (name, ack.reason)
-    error = ask(session, work_key(RUN_ID), b"\x00garbage").err  # a bad work request: an error reply
+    error = ask(
+        session, work_key(RUN_ID, "intruder"), b"\x00garbage"
+    ).err  # a bad work request: an error reply
     assert error is not None and "msgpack" in error.payload.to_bytes().decode()
 
     agent = procs.agent("honest")

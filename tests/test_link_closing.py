@@ -41,7 +41,7 @@ def test_a_parked_work_request_is_answered_when_work_is_added(link_and_client):
     dispatcher, _, client = link_and_client
     dispatcher.agent_up("a")
     start = time.monotonic()
-    replies = client.get(work_key(RUN), payload=request("a"), timeout=5.0)
+    replies = client.get(work_key(RUN, "a"), payload=request("a"), timeout=5.0)
     time.sleep(0.3)
     dispatcher.add([pending(0)])
     reply = next(iter(replies))
@@ -57,7 +57,7 @@ def test_queries_arriving_while_the_link_closes_are_answered(link_and_client):
     leased = dispatcher.handle_work(request("a"))
     link._parked.shutdown()  # as close() leaves them, with the queryables still declared
     dispatcher.close()
-    reply, took = ask(client, work_key(RUN), request("b"))
+    reply, took = ask(client, work_key(RUN, "b"), request("b"))
     assert isinstance(decode(reply.ok.payload.to_bytes(), (Candidate, Idle)), Idle) and took < PARK_S
-    reply, _ = ask(client, result_key(RUN), result(leased, "a"))
+    reply, _ = ask(client, result_key(RUN, "a"), result(leased, "a"))
     assert reply.err is not None and b"shutting down" in reply.err.payload.to_bytes()

@@ -14,12 +14,13 @@ from protocol import (
     ANY_AGENT_ANNOUNCE,
     ANY_AGENT_TOKEN,
     ANY_RUN_EVENTS,
-    ANY_RUN_WORK,
     EVENT_KINDS,
     ProtocolError,
+    agent_id_from_run_key,
     agent_id_from_token_key,
     agent_token_key,
     announce_key,
+    any_run_work,
     check_id,
     event_key,
     result_key,
@@ -35,29 +36,37 @@ def intersects(pattern: str, key: str) -> bool:
 
 
 def test_layout() -> None:
-    assert work_key("r1") == "gaitevo/runs/r1/work"
-    assert result_key("r1") == "gaitevo/runs/r1/result"
+    assert work_key("r1", "a1") == "gaitevo/runs/r1/work/a1"
+    assert result_key("r1", "a1") == "gaitevo/runs/r1/result/a1"
+    assert work_key("r1") == "gaitevo/runs/r1/work/*"  # the base station's queryables, for every agent
+    assert result_key("r1") == "gaitevo/runs/r1/result/*"
     assert event_key("r1", "candidate") == "gaitevo/runs/r1/events/candidate"
     assert event_key("r1", "result") == "gaitevo/runs/r1/events/result"
     assert agent_token_key("a1") == "gaitevo/agents/a1"
     assert announce_key("a1") == "gaitevo/agents/a1/announce"
-    assert ANY_RUN_WORK == "gaitevo/runs/*/work"
+    assert any_run_work("a1") == "gaitevo/runs/*/work/a1"
 
 
 @given(run_id=ids, agent_id=ids)
 def test_keys_are_valid_zenoh_keys_and_parse_back(run_id: str, agent_id: str) -> None:
-    run_keys = [work_key(run_id), result_key(run_id)] + [event_key(run_id, kind) for kind in EVENT_KINDS]
+    asked = [work_key(run_id, agent_id), result_key(run_id, agent_id)]
+    run_keys = asked + [event_key(run_id, kind) for kind in EVENT_KINDS]
     for key in run_keys:
         assert str(zenoh.KeyExpr(key)) == key
         assert run_id_from_key(key) == run_id
         assert run_id_from_key(zenoh.KeyExpr(key)) == run_id
-    assert intersects(ANY_RUN_WORK, work_key(run_id))
+    assert [agent_id_from_run_key(key) for key in asked] == [agent_id, agent_id]
+    assert intersects(any_run_work(agent_id), work_key(run_id, agent_id))
+    assert intersects(work_key(run_id), work_key(run_id, agent_id))
     assert all(intersects(ANY_RUN_EVENTS, event_key(run_id, kind)) for kind in EVENT_KINDS)
     token, announce = agent_token_key(agent_id), announce_key(agent_id)
     assert agent_id_from_token_key(token) == agent_id
     assert intersects(ANY_AGENT_TOKEN, token) and not intersects(ANY_AGENT_TOKEN, announce)
     assert intersects(ANY_AGENT_ANNOUNCE, announce)
-    for pattern in (ANY_RUN_WORK, ANY_RUN_EVENTS):  # agents and runs never collide, whatever the ids
+    for pattern in (
+        any_run_work(agent_id),
+        ANY_RUN_EVENTS,
+    ):  # agents and runs never collide, whatever the ids
         assert not intersects(pattern, token) and not intersects(pattern, announce)
 
 
@@ -81,8 +90,9 @@ def test_bad_event_kind_is_refused() -> None:
     "key",
     [
         "gaitevo/runs/r1",
-        "gaitevo/runs/r1/work/x",
-        "gaitevo/runs/*/work",
+        "gaitevo/runs/r1/work",
+        "gaitevo/runs/r1/work/x/y",
+        "gaitevo/runs/*/work/a",
         "gaitevo/runs/r1/events/other",
         "gaitevo/r1/work",
         "other/runs/r1/work",

@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 import zenoh
 from conftest import read_records, wait_until
+from test_forgery import GUESSES, PACE, forged, forged_records, submit
 
 from basestation import link
 from protocol import (
@@ -26,9 +27,11 @@ from protocol import (
     Idle,
     Result,
     WorkRequest,
+    any_run_work,
     decode,
     encode,
     event_key,
+    result_key,
     work_key,
 )
 from protocol.transport import agent_settings, basestation_settings
@@ -37,7 +40,11 @@ from robot_agent import agent as agent_module
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "deploy" / "zenoh"
 RUN_ID = "secure"
-PROBE = encode(WorkRequest("probe", Announce("probe", ["none"], ["none"], "", 0, "")))
+
+
+def probe(agent_id: str = "probe") -> bytes:
+    """A work request of an agent that can run nothing: always answered Idle."""
+    return encode(WorkRequest(agent_id, Announce(agent_id, ["none"], ["none"], "", 0, "")))
 
 
 @pytest.fixture(scope="module")
@@ -107,9 +114,10 @@ def links(session: zenoh.Session) -> list:
     return list(session.info.links())
 
 
-def answers(session: zenoh.Session, timeout_s: float = 2.0) -> list:
-    """Replies to a work request on the run's work key (the base station's Idle or Candidate)."""
-    return [r for r in session.get(work_key(RUN_ID), payload=PROBE, timeout=timeout_s) if r.ok is not None]
+def answers(session: zenoh.Session, timeout_s: float = 2.0, agent_id: str = "probe") -> list:
+    """Replies to a work request on an agent's work key of the run (the base station's Idle or Candidate)."""
+    key, payload = work_key(RUN_ID, agent_id), probe(agent_id)
+    return [r for r in session.get(key, payload=payload, timeout=timeout_s) if r.ok is not None]
 
 
 def assert_cut_off(config: Path, endpoint: str) -> None:
@@ -131,13 +139,14 @@ def assert_all_cut_off(configs: list[Path], endpoint: str) -> None:
             done.result()
 
 
-def assert_linked(config: Path, endpoint: str) -> list:
+def assert_linked(config: Path, endpoint: str, agent_id: str = "agent-1") -> list:
     """The session connects and the base station answers it; its links."""
     session = open_probe(config, endpoint)
     assert isinstance(session, zenoh.Session), f"{config.name} cannot connect: {session}"
     with session:
         found = wait_until(lambda: links(session), 5, "a link")
-        assert len(wait_until(lambda: answers(session), 5, "the base station's answer")) == 1
+        asked = wait_until(lambda: answers(session, agent_id=agent_id), 5, "the base station's answer")
+        assert len(asked) == 1
         return found
 
 
@@ -173,7 +182,8 @@ def test_tls_agents_check_the_base_station_and_every_link_is_tls(secrets, port, 
     settings = basestation_settings([f"tls/127.0.0.1:{port}"], EXAMPLES / "basestation-tls.json5")
     with zenoh.open(link.zenoh_config(settings)) as station_session:
         queryable = station_session.declare_queryable(
-            work_key(RUN_ID), lambda q: (q.reply(work_key(RUN_ID), encode(Idle(1.0, False))), q.drop())
+            work_key(RUN_ID),
+            lambda q: (q.reply(q.key_expr, encode(Idle(1.0, False))), q.drop()),
         )
         found = assert_linked(EXAMPLES / "agent-tls.json5", endpoint)
         assert all(str(x.dst).startswith("tls/") for x in found), found
@@ -230,9 +240,9 @@ def test_mutual_tls_refuses_an_agent_without_a_client_certificate(secrets, procs
     assert_linked(EXAMPLES / "agent-mtls.json5", endpoint)
     assert_all_cut_off([no_cert, rogue], endpoint)
 
-    agent(procs, secrets, "certified", EXAMPLES / "agent-mtls.json5", endpoint)
+    agent(procs, secrets, "agent-1", EXAMPLES / "agent-mtls.json5", endpoint)
     assert procs.wait(proc, 30) == 0, procs.log("basestation")
-    finished_by(run_dir, "certified")
+    finished_by(run_dir, "agent-1")
     assert intruder.poll() is None
     never_seen(procs, run_dir, "intruder")
 
@@ -258,7 +268,7 @@ def test_with_access_control_an_agent_cannot_publish_events_or_pose_as_the_base_
         return on_sample
 
     monitor = open_probe(EXAMPLES / "monitor-mtls.json5", endpoint, timeout_ms=5000)
-    intruder = open_probe(EXAMPLES / "agent-mtls.json5", endpoint, timeout_ms=5000)
+    intruder = open_probe(secrets / "certs" / "agent-2.json5", endpoint, timeout_ms=5000)  # agent-2's
     assert isinstance(monitor, zenoh.Session) and isinstance(intruder, zenoh.Session)
     with monitor, intruder:
         monitor_subscriber = monitor.declare_subscriber("gaitevo/**", note("monitor"))
@@ -266,31 +276,34 @@ def test_with_access_control_an_agent_cannot_publish_events_or_pose_as_the_base_
             "gaitevo/agents/*", note("token"), history=True
         )
         intruder_subscriber = intruder.declare_subscriber("gaitevo/**", note("intruder"))
-        wait_until(lambda: answers(intruder), 10, "the base station to answer an agent's work request")
-        forged = Result(RUN_ID, "g000-c00", 1, "intruder", 9.9, 9.9, False, None, 1.0, 0.1)
+        wait_until(
+            lambda: answers(intruder, agent_id="agent-2"), 10, "the base station to answer agent-2's request"
+        )
+        assert answers(intruder, timeout_s=1.0, agent_id="agent-1") == []  # not on another agent's key
+        forged = Result(RUN_ID, "g000-c00", 1, "agent-2", 9.9, 9.9, False, None, 1.0, 0.1)
         block = zenoh.CongestionControl.BLOCK
         for key in (
             event_key(RUN_ID, "candidate"),
             event_key(RUN_ID, "result"),
             f"gaitevo/runs/{RUN_ID}/control",
             f"gaitevo/runs/{RUN_ID}/events/stop",
-            work_key(RUN_ID),
+            work_key(RUN_ID, "agent-2"),
             "gaitevo/agents/intruder",
         ):
             intruder.put(key, encode(forged), congestion_control=block)
         bogus = encode(Idle(retry_after_s=3600.0, done=True))  # would send every agent away
         hijack = intruder.declare_queryable(
-            "gaitevo/runs/*/work", lambda q: (q.reply(work_key(RUN_ID), bogus), q.drop())
+            "gaitevo/runs/*/work/*", lambda q: (q.reply(work_key(RUN_ID, "agent-1"), bogus), q.drop())
         )
         time.sleep(0.5)
         victim = open_probe(EXAMPLES / "agent-mtls.json5", endpoint, timeout_ms=5000)
         with victim:  # another agent's discovery: only the base station answers, not the impostor
-            replies = list(victim.get("gaitevo/runs/*/work", payload=PROBE, timeout=2.0))
+            replies = list(victim.get(any_run_work("agent-1"), payload=probe("agent-1"), timeout=2.0))
         assert [decode(r.ok.payload.to_bytes(), (Candidate, Idle)).done for r in replies if r.ok] == [False]
 
-        agent(procs, secrets, "honest", EXAMPLES / "agent-mtls.json5", endpoint)
+        agent(procs, secrets, "agent-1", EXAMPLES / "agent-mtls.json5", endpoint)
         assert procs.wait(proc, 30) == 0, procs.log("basestation")
-        finished_by(run_dir, "honest")
+        finished_by(run_dir, "agent-1")
         time.sleep(0.5)
         for declared in (hijack, monitor_subscriber, monitor_tokens, intruder_subscriber):
             declared.undeclare()
@@ -302,5 +315,45 @@ def test_with_access_control_an_agent_cannot_publish_events_or_pose_as_the_base_
     assert len([s for s in seen if s[0] == "intruder"]) == 6
     keys = [key for who, key, _ in seen if who == "monitor"]
     assert keys.count(event_key(RUN_ID, "candidate")) == 2 and keys.count(event_key(RUN_ID, "result")) == 2
-    assert "gaitevo/agents/honest/announce" in keys
-    assert ("token", "gaitevo/agents/honest") in [(who, key) for who, key, _ in seen]
+    assert "gaitevo/agents/agent-1/announce" in keys
+    assert ("token", "gaitevo/agents/agent-1") in [(who, key) for who, key, _ in seen]
+
+
+def test_under_access_control_another_agents_credentials_forge_no_record(
+    secrets, procs, monkeypatch, tmp_path
+):
+    """A holder of agent-3's credentials submits 9.9 m/s under agent-1's and agent-2's ids (on their keys
+    and on its own) and asks for their work, all through a run they walk: no record is forged."""
+    monkeypatch.chdir(secrets)
+    run_dir, certs = tmp_path / "secure", secrets / "certs"
+    endpoint = f"tls/localhost:{procs.port}"
+    argv = ["basestation", "evolve", "--generations", "2", "--population", "4", "--agents", "0"]
+    argv += ["--fitness", "true", "--run-dir", str(run_dir), "--listen", f"tls/127.0.0.1:{procs.port}"]
+    proc = procs.start("basestation", *argv, "--zenoh-config", str(EXAMPLES / "basestation-acl.json5"))
+    for name in ("agent-1", "agent-2"):
+        config = ["--zenoh-config", str(certs / f"{name}.json5"), "--connect", endpoint, *PACE]
+        procs.start(name, "robot-agent", "run", "--id", name, *config, cwd=secrets)
+    attacker = open_probe(certs / "agent-3.json5", endpoint, timeout_ms=5000)
+    assert isinstance(attacker, zenoh.Session)
+    tally, candidates, stolen = {}, [], []
+    with attacker:
+        events = attacker.declare_subscriber("gaitevo/**", lambda s: candidates.append(s))
+        victims = ("agent-1", "agent-2")
+        announce = {v: Announce(v, ["locus"], ["ers7"], "", 0, "") for v in victims}
+        while proc.poll() is None:
+            for victim in victims:
+                request = encode(WorkRequest(victim, announce[victim]))
+                stolen += list(attacker.get(work_key("secure", victim), payload=request, timeout=0.2))
+                for cid in GUESSES[:2] + GUESSES[10:12]:  # the ids this run hands out
+                    payload = forged("secure", cid, 1, victim)
+                    submit(attacker, result_key("secure", victim), payload, tally, 0.2)  # the victim's key
+                    submit(attacker, result_key("secure", "agent-3"), payload, tally, 0.2)  # its own key
+        events.undeclare()
+    assert proc.wait() == 0, procs.log("basestation")
+    records = read_records(run_dir)
+    print(f"access control: {len(forged_records(run_dir))} forged of {len(records)} records; {tally}")
+    assert forged_records(run_dir) == [] and len(records) == 6
+    assert {r["agent_id"] for r in records} <= {"agent-1", "agent-2"}
+    assert candidates == [] and stolen == []  # it could neither read the candidates nor take their work
+    # its own key answers (rejected: another agent's outcome), the victims' keys never (access control)
+    assert set(tally) == {"no reply", "rejected"} and tally["rejected"] > 0, tally
