@@ -22,7 +22,7 @@ from basestation.evolution import Evolution
 from basestation.hooks import DisplayHooks, RunLog
 from basestation.local_agents import LocalAgents
 from basestation.robots import WAIT_S, NoRobotSpec, robot_name, wait_for_spec
-from basestation.run_config import check_choices, new_config
+from basestation.run_config import MAX_AGENTS, MAX_POPULATION, check_choices, new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
@@ -36,7 +36,7 @@ LISTEN_HELP = f"Zenoh endpoint to listen on (repeatable); default {DEFAULT_ENDPO
 CONFIG_HELP = (
     "Zenoh JSON5 configuration file, used as is (TLS, authentication, ...); --listen adds endpoints."
 )
-AGENTS_HELP = "Local robot-agent processes to start (0: wait for remote agents)."
+AGENTS_HELP = f"Local robot-agent processes to start, at most {MAX_AGENTS} (0: wait for remote agents)."
 LEASE_HELP = "Seconds an agent may hold a candidate before it is handed to another agent."
 STRATEGY_HELP = f"Search strategy: {', '.join(STRATEGIES)} (see `basestation strategies`)."
 OPTION_HELP = (
@@ -230,7 +230,11 @@ def evolve(
     strategy: str = typer.Option("ga", help=STRATEGY_HELP),
     strategy_option: list[str] | None = typer.Option(None, "--strategy-option", help=OPTION_HELP),
     population: int | None = typer.Option(
-        None, min=1, help="The strategy's population option (candidates per generation; the GA's N)."
+        None,
+        min=1,
+        max=MAX_POPULATION,
+        help=f"The strategy's population option (candidates per generation; the GA's N), at most "
+        f"{MAX_POPULATION:,}.",
     ),
     reevaluate: int = typer.Option(0, min=0, help=REEVALUATE_HELP),
     robot: str = typer.Option(DEFAULT_ROBOT, help=ROBOT_HELP),
@@ -251,7 +255,7 @@ def evolve(
     hopeless_cut: bool = typer.Option(True, "--hopeless-cut/--no-hopeless-cut", help=HOPELESS_HELP),
     seed: int = typer.Option(0, min=0, help="Seed of the run: the strategy's and every trial's randomness."),
     run_dir: Path | None = typer.Option(None, help="New run directory (default runs/<time>-seed<S>)."),
-    agents: int = typer.Option(2, min=0, help=AGENTS_HELP),
+    agents: int = typer.Option(2, min=0, max=MAX_AGENTS, help=AGENTS_HELP),
     listen: list[str] | None = typer.Option(None, help=LISTEN_HELP),
     zenoh_config: Path | None = typer.Option(None, help=CONFIG_HELP),
     lease_s: float = typer.Option(30.0, min=0.1, max=86400.0, help=LEASE_HELP),
@@ -330,7 +334,9 @@ def strategies() -> None:
 @app.command()
 def resume(
     run_dir: Path = typer.Argument(..., help="The run directory to continue."),
-    agents: int | None = typer.Option(None, min=0, help=AGENTS_HELP + " Default: as the run was started."),
+    agents: int | None = typer.Option(
+        None, min=0, max=MAX_AGENTS, help=AGENTS_HELP + " Default: as the run was started."
+    ),
     listen: list[str] | None = typer.Option(None, help=LISTEN_HELP + " Default: as the run was started."),
     zenoh_config: Path | None = typer.Option(None, help=CONFIG_HELP),
     lease_s: float | None = typer.Option(None, min=0.1, max=86400.0, help=LEASE_HELP),

@@ -20,6 +20,9 @@ from typing import Any
 from basestation.strategies import check_strategy, make_strategy
 from protocol import FITNESS_KINDS, GaitSpace, RobotSpec, TrialSettings, gait_space
 
+MAX_POPULATION = 10_000  # candidates per generation: the GA builds 10,000 in well under 1 s
+MAX_AGENTS = 32  # local agent processes: each takes 130-216 MB of memory
+
 
 def check_choices(
     strategy: str,
@@ -34,6 +37,9 @@ def check_choices(
 ) -> None:
     """The checks of new_config that need no robot, so that a mistake is reported before agents are
     asked; ValueError (ProtocolError included) as new_config."""
+    population = options.get("population")
+    if isinstance(population, int) and not isinstance(population, bool) and population > MAX_POPULATION:
+        raise ValueError(f"population must be at most {MAX_POPULATION:,}, got {population:,}")
     check_strategy(strategy, options, reevaluate)
     for name, value in (("generations", generations), ("evaluations", evaluations)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):

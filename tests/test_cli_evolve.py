@@ -44,6 +44,8 @@ def test_strategies_lists_every_strategy_and_option():
         (["--fitness", "guess"], "fitness must be one of true, vision"),
         (["--course-m", "20"], "course_m"),
         (["--robot", "missing/robot.toml"], "robot profile 'missing/robot.toml' does not exist"),
+        (["--strategy-option", "population=100000"], "population must be at most 10,000, got 100,000"),
+        (["--strategy", "cmaes", "--strategy-option", "population=20000"], "at most 10,000"),
     ],
 )
 def test_bad_evolve_options_exit_2_with_a_message(tmp_path, args, message):
@@ -82,6 +84,14 @@ def test_a_robot_no_agent_walks_is_given_up_after_the_wait(tmp_path, procs):
     assert result.exit_code == 1, result.output
     said = " ".join(result.output.split())
     assert "no agent that walks robot 'nope' answered within 1.5 s: check the name" in said
+    assert not run_dir.exists()
+
+
+@pytest.mark.parametrize(("option", "bound"), [("--population", "10001"), ("--agents", "33")])
+def test_population_and_agents_have_upper_bounds(tmp_path, option, bound):
+    run_dir = tmp_path / "run"
+    result = runner.invoke(app, ["evolve", "--agents", "0", option, bound, "--run-dir", str(run_dir)])
+    assert result.exit_code == 2 and option in result.output and "less than or equal to" in result.output
     assert not run_dir.exists()
 
 

@@ -75,6 +75,11 @@ class Member:
         }
 
 
+def _key(vector: np.ndarray) -> bytes:
+    """A vector's identity for duplicate checks: equal vectors (np.array_equal, -0.0 == 0.0) share it."""
+    return (np.asarray(vector, dtype=float) + 0.0).tobytes()
+
+
 def _member(vector: np.ndarray, born: int, origin: str, fitness: float | None = None) -> Member:
     vector = np.array(vector, dtype=float)
     vector.setflags(write=False)
@@ -195,11 +200,10 @@ class PaperGA(Strategy):
         self._generation = 0
         self._history: list[dict[str, float | int]] = []
         self._members = [_member(start, 0, "initial")]
-        vectors = [start]
+        seen = {_key(start)}
         for _ in range(population - 1):
-            child = self._mutant(start)
-            child = self._distinct(child, vectors)
-            vectors.append(child)
+            child = self._distinct(self._mutant(start), seen)
+            seen.add(_key(child))
             self._members.append(_member(child, 0, "mutant"))
 
     @property
@@ -262,6 +266,7 @@ class PaperGA(Strategy):
         """The children of one generation (survivors sorted best first)."""
         opts, rng = self._options, self._rng
         vectors = [s.vector for s in survivors]
+        seen = {_key(v) for v in vectors}
         per_gene = opts["interpolation"] == "gene"
         children = []
         for _ in range(self.n_children):
@@ -275,8 +280,8 @@ class PaperGA(Strategy):
             else:
                 child = self._mutant(vectors[self._parents(len(survivors), 1)[0]])
                 origin = "mutant"
-            child = self._distinct(child, vectors)
-            vectors.append(child)
+            child = self._distinct(child, seen)
+            seen.add(_key(child))
             children.append(_member(child, self._generation, origin))
         return children
 
@@ -293,12 +298,13 @@ class PaperGA(Strategy):
             weights = ranks / ranks.sum()
         return [int(i) for i in self._rng.choice(n_survivors, size=k, replace=False, p=weights)]
 
-    def _distinct(self, child: np.ndarray, others: list[np.ndarray]) -> np.ndarray:
-        """The child, with one random gene re-mutated while it equals another member (bounded tries)."""
+    def _distinct(self, child: np.ndarray, seen: set[bytes]) -> np.ndarray:
+        """The child, with one random gene re-mutated while it equals another member (bounded tries);
+        seen holds the members' _key()s, so each look-up is O(1) and a population of N builds in O(N)."""
         if not self._options["avoid_duplicates"]:
             return child
         for _ in range(_DEDUPE_TRIES):
-            if not any(np.array_equal(child, o) for o in others):
+            if _key(child) not in seen:
                 break
             j = int(self._rng.integers(len(child)))
             child = child.copy()
