@@ -3,11 +3,13 @@
 #   docker compose build
 #   docker compose up --scale robot-agent=4 --exit-code-from basestation
 #
-# The base station waits for remote agents (--agents 0) on tcp/0.0.0.0:7447, published on the host's port
-# 7447 so that agents on other machines can join too; each agent connects to tcp/basestation:7447. The run
+# The base station waits for remote agents (--agents 0) on tcp/0.0.0.0:7447 inside the compose network
+# (plain TCP, hence --insecure: anyone who reaches the port can join the run, PROTOCOL.md, Trust), published
+# on the host's loopback port 7447 only; set PUBLISH_ADDRESS=0.0.0.0 to let other machines' agents in
+# (better: the TLS set-up below). Each agent connects to tcp/basestation:7447. The run
 # is written to the "runs" volume, as /data/runs/$RUN_NAME; `docker compose up` again resumes it where it
 # stopped (or says it is complete): a new run needs a new RUN_NAME. Knobs, from the environment or a .env
-# file: RUN_NAME, GENERATIONS, POPULATION, SEED, LEASE_S, AGENT_PACE, BASESTATION_HOST.
+# file: RUN_NAME, GENERATIONS, POPULATION, SEED, LEASE_S, AGENT_PACE, BASESTATION_HOST, PUBLISH_ADDRESS.
 # Secure set-up (mutual TLS, access control) and two machines: deploy/compose.secure.yml, README.md.
 name: gaitevo
 
@@ -33,9 +35,9 @@ services:
       - |
         run="runs/$${RUN_NAME}"
         if [ -f "$$run/config.json" ]; then exec basestation resume "$$run"; fi
-        exec basestation evolve --run-dir "$$run" --agents 0 --listen tcp/0.0.0.0:7447 --generations "$$GENERATIONS" --population "$$POPULATION" --seed "$$SEED" --lease-s "$$LEASE_S"
+        exec basestation evolve --run-dir "$$run" --agents 0 --listen tcp/0.0.0.0:7447 --insecure --generations "$$GENERATIONS" --population "$$POPULATION" --seed "$$SEED" --lease-s "$$LEASE_S"
     ports:
-      - "7447:7447"
+      - "${PUBLISH_ADDRESS:-127.0.0.1}:7447:7447"
     volumes:
       - runs:/data/runs
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import re
 import signal
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime
@@ -18,12 +18,21 @@ from rich.console import Console
 from basestation import link
 from basestation.display import make_display
 from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
-from basestation.evolution import Evolution
+from basestation.evolution import Evolution, RunFailed, check_checkpoint, resume_point
 from basestation.hooks import DisplayHooks, RunLog
 from basestation.local_agents import LocalAgents
 from basestation.robots import WAIT_S, NoRobotSpec, robot_name, wait_for_spec
-from basestation.run_config import MAX_AGENTS, MAX_POPULATION, check_choices, new_config
-from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
+from basestation.run_config import MAX_AGENTS, MAX_POPULATION, check_choices, check_config, new_config
+from basestation.run_dir import (
+    BEST_GAIT,
+    FITNESS_PNG,
+    GENERATIONS_CSV,
+    SUMMARY,
+    RunDir,
+    RunExists,
+    RunLocked,
+    generations_table,
+)
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
 from protocol.transport import DEFAULT_ENDPOINT, ZenohSettings, basestation_settings, local_connect_endpoint
@@ -60,6 +69,15 @@ ROBOT_HELP = (
 ROBOT_WAIT_HELP = (
     "Seconds to wait for an agent that walks the robot (local agents starting, or remote ones) to "
     "describe it, before giving up."
+)
+INSECURE_HELP = (
+    "Allow listening on a non-loopback address without TLS (anyone who reaches the port can join the "
+    "run; PROTOCOL.md, Trust). Without it such a --listen is refused."
+)
+EXPOSED = (
+    "anyone who can reach {where} can read every candidate and result, ask for work and walk it (its "
+    "results count), give up the leases of agents whose ids it sees, and answer agents' work requests as a "
+    "fake run; use TLS for other networks (deploy/zenoh/README.md)"
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -98,11 +116,27 @@ def _run_id(name: str) -> str:
 
 
 def _network(
-    listen: list[str] | None, zenoh_config: Path | None, agents: int, lease_s: float, pace: float
+    listen: list[str] | None,
+    zenoh_config: Path | None,
+    agents: int,
+    lease_s: float,
+    pace: float,
+    insecure: bool = False,
 ) -> Network:
-    """The session's network options, validated (ProtocolError or LinkError with the reason)."""
+    """The session's network options, validated before anything is created (ProtocolError or LinkError
+    with the reason: a bad port, a host that does not resolve, a port in use, or a non-loopback plain
+    endpoint without insecure, which otherwise is warned about)."""
     settings = basestation_settings(listen, zenoh_config)
-    link.zenoh_config(settings)  # LinkError now rather than after the run directory exists
+    exposed = link.check_listen(link.listen_endpoints(settings))
+    if exposed and not insecure:
+        where = ", ".join(exposed)
+        raise link.LinkError(
+            f"listening on {where} without TLS: {EXPOSED.format(where=where)}; pass --insecure to do it "
+            "anyway"
+        )
+    if exposed:
+        warning = EXPOSED.format(where=", ".join(exposed))
+        err.print(f"[yellow]warning:[/yellow] no TLS (--insecure): {warning}", highlight=False)
     connect = local_connect_endpoint((listen or [DEFAULT_ENDPOINT])[0]) if agents else ""
     return Network(settings, agents=agents, connect=connect, agent_pace=pace, lease_s=lease_s)
 
@@ -165,10 +199,14 @@ def _ask_robot(
         raise NoRobotSpec(f"{exc}{logs}") from None
 
 
-def _drive(run: RunDir, network: Network, station: link.StationSession, agents: LocalAgents) -> None:
+def _drive(
+    run: RunDir, evolution: Evolution, network: Network, station: link.StationSession, agents: LocalAgents
+) -> None:
     """Run the evolution of a run directory with a display, over the session with its local agents; clean
-    stop on Ctrl-C / SIGTERM."""
-    evolution = Evolution(run)
+    stop on Ctrl-C / SIGTERM; a one-line error and exit 1 when every trial of a generation failed or the
+    disk refuses a write (the run resumes once that is fixed)."""
+    for line in evolution.repairs:
+        err.print(f"[yellow]repaired:[/yellow] {line}", highlight=False)
     start = evolution.status(evolution.progress.generation, 0, 0)
     config = run.config
     with make_display(out, start) as display:
@@ -187,8 +225,15 @@ def _drive(run: RunDir, network: Network, station: link.StationSession, agents: 
         except KeyboardInterrupt:
             display.message(f"stopped; the run is resumable: basestation resume {run.path}")
             raise typer.Exit(130) from None
-        except (link.LinkError, FileNotFoundError, AgentsLost) as exc:
+        except (link.LinkError, FileNotFoundError, AgentsLost, RunFailed) as exc:
             raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
+        except OSError as exc:  # the disk is full or read-only: nothing acknowledged is lost
+            what = exc.strerror or str(exc)
+            where = f" ({exc.filename})" if exc.filename else ""
+            message = (
+                f"cannot write the run directory{where}: {what}; once fixed: basestation resume {run.path}"
+            )
+            raise _fail(message, 1) from None
         except ValueError as exc:  # a run directory whose checkpoint and results disagree
             raise _fail(f"cannot continue {run.path}: {exc}") from None
     _print_results(run, summary)
@@ -263,6 +308,7 @@ def evolve(
         0.0, min=0.0, help="Local agents walk at most this many times faster than real time (0: unpaced)."
     ),
     robot_wait_s: float = typer.Option(WAIT_S, min=0.1, help=ROBOT_WAIT_HELP),
+    insecure: bool = typer.Option(False, "--insecure", help=INSECURE_HELP),
 ) -> None:
     """Evolve gaits from the default gait, with local agents unless --agents 0, into a new run directory."""
     path = run_dir or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
@@ -274,7 +320,6 @@ def evolve(
         "time_limit_s": time_limit_s,
     }
     try:
-        network = _network(listen, zenoh_config, agents, lease_s, agent_pace)
         options = parse_options(strategy_option or [])
         if population is not None:
             if "population" in options:
@@ -283,14 +328,16 @@ def evolve(
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
         RunDir.check_new(path)
+        network = _network(listen, zenoh_config, agents, lease_s, agent_pace, insecure)  # last: it binds
     except (ValueError, link.LinkError) as exc:  # ProtocolError included
         raise _fail(exc) from None
+    run: RunDir | None = None
     try:
         with _session(network, path.with_name(f".{path.name}.agents"), name.profile_dir) as (station, local):
             notes: list[str] = []
             spec = _ask_robot(station, local, name.name, robot_wait_s, notes)
             try:
-                config = new_config(
+                make_config = lambda path: new_config(  # noqa: E731
                     _run_id(path.name),
                     seed,
                     strategy,
@@ -306,19 +353,41 @@ def evolve(
                     agent_pace=agent_pace,
                     listen=listen or ([] if zenoh_config else [DEFAULT_ENDPOINT]),
                     zenoh_config=None if zenoh_config is None else str(zenoh_config),
+                    insecure=insecure,
                 )
-                run = RunDir.create(path, config)
+                run = _create(path, make_config, unique=run_dir is None)
+                evolution = Evolution(run)
             except ValueError as exc:  # ProtocolError included
                 raise _fail(exc) from None
             local.move_logs(run.path / "agents")
             for line in notes:
                 run.log(line)
-            _drive(run, network, station, local)
+            _drive(run, evolution, network, station, local)
     except KeyboardInterrupt:
         err.print("stopped before the run started", highlight=False)
         raise typer.Exit(130) from None
+    except link.OpenError as exc:
+        raise _fail(exc) from None
     except (link.LinkError, FileNotFoundError, NoRobotSpec) as exc:
         raise _fail(exc, 1) from None
+    except OSError as exc:  # the run directory cannot be made (disk full, read-only)
+        raise _fail(f"cannot create the run directory {path}: {exc.strerror or exc}", 1) from None
+    finally:
+        if run is not None:
+            run.unlock()
+
+
+def _create(path: Path, make_config: Callable[[Path], dict], unique: bool) -> RunDir:
+    """The new run directory at path with make_config(path), locked; with unique (a default name) the next
+    free name path-2, path-3, ... if another run took it, even one started at the same moment."""
+    for k in range(1, 1000):
+        candidate = path if k == 1 else path.with_name(f"{path.name}-{k}")
+        try:
+            return RunDir.create(candidate, make_config(candidate))
+        except RunExists:
+            if not unique:
+                raise
+    raise RunExists(f"no free run directory name like {path}")
 
 
 @app.command()
@@ -340,12 +409,37 @@ def resume(
     listen: list[str] | None = typer.Option(None, help=LISTEN_HELP + " Default: as the run was started."),
     zenoh_config: Path | None = typer.Option(None, help=CONFIG_HELP),
     lease_s: float | None = typer.Option(None, min=0.1, max=86400.0, help=LEASE_HELP),
+    insecure: bool | None = typer.Option(
+        None, "--insecure/--no-insecure", help=INSECURE_HELP + " Default: as the run was started."
+    ),
 ) -> None:
     """Continue a stopped or crashed run: same seed stream, same population, nothing acknowledged lost."""
     try:
         run = RunDir.open(run_dir)
+        run.lock()
+    except ValueError as exc:  # RunLocked included
+        raise _fail(f"cannot resume {run_dir}: {exc}", 1 if isinstance(exc, RunLocked) else 2) from None
+    try:
+        _resume(run, agents, listen, zenoh_config, lease_s, insecure)
+    finally:
+        run.unlock()
+
+
+def _resume(
+    run: RunDir,
+    agents: int | None,
+    listen: list[str] | None,
+    zenoh_config: Path | None,
+    lease_s: float | None,
+    insecure: bool | None,
+) -> None:
+    """resume's work on a locked run directory."""
+    try:
+        evolution = Evolution(run)
         config = run.config
-        if Evolution(run).finished:
+        if evolution.finished:
+            for line in evolution.repairs:
+                err.print(f"[yellow]repaired:[/yellow] {line}", highlight=False)
             out.print(f"run {run.path} is already complete; see basestation report {run.path}")
             return
         if zenoh_config is None and not listen and config.get("zenoh_config"):
@@ -356,15 +450,20 @@ def resume(
             config.get("agents", 2) if agents is None else agents,
             config.get("lease_s", 30.0) if lease_s is None else lease_s,
             float(config.get("agent_pace", 0.0)),
+            bool(config.get("insecure", False)) if insecure is None else insecure,
         )
-    except (ValueError, KeyError, link.LinkError) as exc:
-        raise _fail(f"cannot resume {run_dir}: {exc}") from None
+    except (ValueError, link.LinkError) as exc:
+        raise _fail(f"cannot resume {run.path}: {exc}") from None
+    except OSError as exc:  # a read-only run directory cannot even be repaired
+        raise _fail(f"cannot resume {run.path}: {exc.strerror or exc}", 1) from None
     try:
         with _session(network, run.path / "agents", config.get("robots_dir")) as (station, local):
-            _drive(run, network, station, local)
+            _drive(run, evolution, network, station, local)
     except KeyboardInterrupt:
         err.print(f"stopped; the run is resumable: basestation resume {run.path}", highlight=False)
         raise typer.Exit(130) from None
+    except link.OpenError as exc:
+        raise _fail(exc) from None
     except (link.LinkError, FileNotFoundError) as exc:
         raise _fail(f"{exc}; the run is resumable: basestation resume {run.path}", 1) from None
 
@@ -374,12 +473,23 @@ def report(run_dir: Path = typer.Argument(..., help="A finished or running run d
     """Print the per-generation table of a run and write (or refresh) its fitness.png."""
     try:
         run = RunDir.open(run_dir)
-        checkpoint = run.load_checkpoint() or {}
-        rows = checkpoint.get("rows", [])
-        records = run.results().records
         config = run.config
-    except (ValueError, KeyError) as exc:
+        check_config(config)
+        checkpoint = run.load_checkpoint()
+        if checkpoint is not None:
+            check_checkpoint(checkpoint)
+        records = run.results().records
+        checkpoint, rolled_back = resume_point(checkpoint, records)
+        checkpoint = checkpoint or {}
+        rows = checkpoint.get("rows", [])
+        summary = run.load_summary() or {}
+        failure = summary.get("failure")
+        if failure is not None and not isinstance(failure, str):
+            raise ValueError(f"{run.path / SUMMARY} 'failure' must be null or text, got {failure!r:.80}")
+    except ValueError as exc:
         raise _fail(f"cannot report on {run_dir}: {exc}") from None
+    if rolled_back:
+        err.print(f"[yellow]warning:[/yellow] {rolled_back} (on resume)", highlight=False)
     out.print(generations_table(rows, title=f"Run {config.get('run_id', run.path.name)}"))
     generation = checkpoint.get("generation", 0)
     ids = {c["candidate_id"] for c in checkpoint.get("candidates", [])}
@@ -389,6 +499,8 @@ def report(run_dir: Path = typer.Argument(..., help="A finished or running run d
         evaluations is not None and len(records) >= evaluations
     ):
         state = "complete"
+    elif failure:
+        state = f"stopped: {failure}"
     else:
         of = f" of {generations}" if generations is not None else ""
         state = f"generation {generation + 1}{of}: {recorded}/{len(ids)} candidates evaluated"

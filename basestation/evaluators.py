@@ -58,7 +58,7 @@ class Evaluator(ABC):
     @abstractmethod
     def poll(self) -> None:
         """Keep things going between waits (emit events, end leases, watch agents); AgentsLost if none is
-        left to walk."""
+        left to walk, OSError if outcomes cannot be recorded."""
 
     @abstractmethod
     def outcomes(self, candidate_ids: Iterable[str]) -> dict[str, Outcome]:
@@ -125,11 +125,14 @@ class ZenohEvaluator(Evaluator):
         self._pump(watch_agents=True)
 
     def _pump(self, watch_agents: bool) -> None:
-        """End expired leases, emit queued events, and (watch_agents) look at the local agents."""
+        """End expired leases, emit queued events, and (watch_agents) look at the local agents; raises why
+        the last write of outcomes failed (OSError: a full or read-only disk), which ends the run."""
         dispatcher = self._running()
         dispatcher.expire()
         for kind, payload in dispatcher.drain():
             self._emit(kind, payload)
+        if dispatcher.write_error is not None:
+            raise dispatcher.write_error
         if not watch_agents or self.agents is None:
             return
         for agent_id, code in self.agents.newly_exited():

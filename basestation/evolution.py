@@ -17,9 +17,21 @@ Hopeless cuts (run_config.hopeless_cut): each candidate's TrialSettings.must_bea
 must_beat() when that is a completed walk's speed (outcomes.must_beat_m_s), else None.
 
 Checkpoint (checkpoint.json): ``generation``, ``strategy`` (its state), ``candidates`` (candidate_id, params,
-seed of each), ``rows`` (generations.csv so far) and ``counters`` (redispatched, rejected_messages,
-wall_time_s of the sessions before, as of that checkpoint). Counts of a session after its last checkpoint
-are lost if it is killed; recorded outcomes never are.
+seed of each), ``rows`` (generations.csv so far), ``counters`` (redispatched, rejected_messages,
+wall_time_s of the sessions before, as of that checkpoint) and ``previous`` (the checkpoint of the
+generation before, without its own ``previous``; null in generation 0). Counts of a session after its
+last checkpoint are lost if it is killed; recorded outcomes never are.
+
+On resume the checkpoint and results.jsonl are cross-checked (``resume_point``): each told generation's
+row counts its records. A record lost from the generation before the checkpoint's (a torn last line, cut)
+rolls the run back to ``previous``, so that the candidate is walked again (the strategy then asks the same
+candidates of the later generation); any other disagreement (a checkpoint ahead of its records, records
+beyond it) is refused with what is wrong.
+
+Loud failure: when every trial of a generation (two or more) comes back as the same error report (a
+renderer missing on every agent, a model error), the run stops with RunFailed saying what failed, the
+agents' text included; those error records are taken back out of results.jsonl (they are no outcome of
+the candidates) and summary.json says why the run stopped, so a resume after the fix walks them.
 """
 
 from __future__ import annotations
@@ -36,13 +48,18 @@ from basestation.evaluators import Evaluator
 from basestation.flow_control import Pending, Stats
 from basestation.hooks import Hooks
 from basestation.outcomes import Outcome
-from basestation.run_config import budget, hopeless_cut, run_space, trial_settings
-from basestation.run_dir import RunDir
+from basestation.run_config import budget, check_config, hopeless_cut, run_space, trial_settings
+from basestation.run_dir import GENERATION_COLUMNS, RunDir
 from basestation.strategies import Strategy, make_strategy, strategy_from_state
 
 TICK_S = 0.05
 OUTPUTS_EVERY_S = 5.0  # summary, best gait and CSV while running; always at the end
 PLOT_EVERY_S = 60.0  # fitness.png while running (drawing it holds the interpreter for ~0.1 s)
+COUNTERS = ("redispatched", "rejected_messages", "wall_time_s")
+
+
+class RunFailed(RuntimeError):
+    """Every trial of a generation failed the same way: the run cannot go on until that is fixed."""
 
 
 @dataclass
@@ -58,18 +75,30 @@ class Evolution:
     """One run directory's evolution, new or resumed; run() drives it to the end of its budget."""
 
     def __init__(self, run: RunDir) -> None:
+        """The run directory's evolution; ValueError naming the file, the field and the problem for a
+        damaged config, checkpoint or results file (and for ones that disagree). Repairs the tail of
+        results.jsonl (``repairs``: what was done, for the operator) and, if a record of the generation
+        before the checkpoint's was lost, rolls back to that generation (said in ``repairs`` too)."""
         self.run_dir = run
         self.config = run.config
+        check_config(self.config)
         self.space = run_space(self.config)
         self.generations, self.budget = budget(self.config)
         self.records = run.results().records
+        checkpoint = run.load_checkpoint()
+        if checkpoint is not None:
+            check_checkpoint(checkpoint)
+        self.repairs = run.repair_results()
+        checkpoint, rolled_back = resume_point(checkpoint, self.records)
+        if rolled_back:
+            self.repairs.append(rolled_back)
+            run.log(rolled_back)
         self._best = oc.best_walk(self.records)
         self._outputs_at = -math.inf  # when outputs, and the plot, were last written (monotonic s)
         self._plotted_at = time.monotonic()
         self._by_params = {}
         for record in self.records:
             self._by_params.setdefault(self._params_key(record.params), record)
-        checkpoint = run.load_checkpoint()
         if checkpoint is None:
             self.strategy: Strategy = make_strategy(
                 self.config["strategy"],
@@ -80,9 +109,14 @@ class Evolution:
             )
             self.progress = _Progress()
         else:
-            self.strategy = strategy_from_state(self.space, checkpoint["strategy"])
+            try:
+                self.strategy = strategy_from_state(self.space, checkpoint["strategy"])
+            except (ValueError, TypeError, KeyError, AttributeError, IndexError) as exc:
+                raise ValueError(f"checkpoint.json 'strategy' is not a valid strategy state: {exc}") from None
             self.progress = _Progress(checkpoint["generation"], checkpoint["rows"], checkpoint["counters"])
         self._checkpointed = checkpoint["candidates"] if checkpoint else None
+        self._previous = checkpoint.get("previous") if checkpoint else None  # for the next checkpoint
+        self._saved: dict[str, Any] | None = None
         self._evaluator: Evaluator | None = None
         self._hooks: tuple[Hooks, ...] = ()
         self._session_start = time.monotonic()
@@ -122,6 +156,7 @@ class Evolution:
                 if time.monotonic() - self._outputs_at >= OUTPUTS_EVERY_S:
                     self._write_outputs(final=False)  # the last generation's, while agents walk this one
                 outcomes = self._wait(evaluator, batch, known)
+                self._check_failures(batch, outcomes, known)
                 self._record(batch, outcomes, known)
                 if len(batch) == len(items):
                     self._tell(vectors, items, outcomes)
@@ -214,6 +249,25 @@ class Evolution:
                 self._by_params.setdefault(self._params_key(record.params), record)
                 self._best = oc.best_walk([r for r in (self._best, record) if r is not None])
 
+    def _check_failures(
+        self, items: list[Pending], outcomes: Mapping[str, Outcome], known: Mapping[str, Outcome]
+    ) -> None:
+        """RunFailed if every trial of the generation walked in this session (two or more) came back as
+        the same error report; its records are first cut from results.jsonl and summary.json says why."""
+        new = [outcomes[i.candidate_id] for i in items if i.candidate_id not in known]
+        reasons = {(o.error_code, o.error_message) for o in new if not o.is_result}
+        if len(new) < 2 or len(reasons) != 1 or any(o.is_result for o in new):
+            return
+        code, message = reasons.pop()
+        failure = (
+            f"every trial of generation {self.progress.generation} failed on the agents with {code}: "
+            f"{message}; fix that on the agents (see their logs), then resume the run"
+        )
+        self.run_dir.drop_last_results(len(new))
+        self.run_dir.log(f"stopped: {failure} (its {len(new)} error records were taken back out)")
+        self.run_dir.write_summary({**self.summary(), "failure": failure})
+        raise RunFailed(failure)
+
     def _tell(self, vectors: list, items: list[Pending], outcomes: Mapping[str, Outcome]) -> None:
         row = self._row(items, outcomes)
         self.strategy.tell(vectors, [outcomes[i.candidate_id].fitness for i in items])
@@ -249,17 +303,21 @@ class Evolution:
         }
 
     def _checkpoint(self, items: list[Pending]) -> None:
-        self.run_dir.save_checkpoint(
-            {
-                "generation": self.progress.generation,
-                "strategy": self.strategy.state(),
-                "candidates": [
-                    {"candidate_id": i.candidate_id, "params": i.params, "seed": i.trial.seed} for i in items
-                ],
-                "rows": self.progress.rows,
-                "counters": self._counters(),
-            }
-        )
+        """Save the generation's checkpoint, with the previous generation's as ``previous``."""
+        saved = self._saved
+        if saved is not None and saved["generation"] < self.progress.generation:
+            self._previous = saved
+        checkpoint = {
+            "generation": self.progress.generation,
+            "strategy": self.strategy.state(),
+            "candidates": [
+                {"candidate_id": i.candidate_id, "params": i.params, "seed": i.trial.seed} for i in items
+            ],
+            "rows": list(self.progress.rows),
+            "counters": self._counters(),
+        }
+        self.run_dir.save_checkpoint({**checkpoint, "previous": self._previous})
+        self._saved = checkpoint
 
     def summary(self) -> dict[str, Any]:
         counters = self._counters()
@@ -327,3 +385,97 @@ class Evolution:
             redispatched=int(counters["redispatched"]),
             rejected=int(counters["rejected_messages"]),
         )
+
+
+def resume_point(
+    checkpoint: dict[str, Any] | None, records: Sequence[Outcome]
+) -> tuple[dict[str, Any] | None, str | None]:
+    """The checkpoint to resume from, cross-checked with the records, and what was done if it is the
+    previous one (a record of the generation before was lost: it is walked again). ValueError for a
+    checkpoint and records that disagree otherwise."""
+    if checkpoint is None:
+        if records:
+            raise ValueError(f"results.jsonl has {len(records)} records but the run has no checkpoint.json")
+        return None, None
+    generation, rows = checkpoint["generation"], checkpoint["rows"]
+    if not generation <= len(rows) <= generation + 1:
+        raise ValueError(
+            f"checkpoint.json is at generation {generation} but has {len(rows)} generation rows; "
+            f"it must have {generation} (or {generation + 1} with a truncated last generation)"
+        )
+    counts: dict[int, int] = {}
+    for record in records:
+        counts[record.generation] = counts.get(record.generation, 0) + 1
+    beyond = sorted(g for g in counts if g > generation)
+    if beyond:
+        raise ValueError(
+            f"results.jsonl has records of generation {beyond[0]}, beyond checkpoint.json's {generation}"
+        )
+    for row in rows:
+        g, expected = row["generation"], row["evaluations"]
+        got = counts.get(g, 0)
+        if got == expected:
+            continue
+        previous = checkpoint.get("previous")
+        if got < expected and g == generation - 1 and previous is not None and previous["generation"] == g:
+            return previous, (
+                f"results.jsonl has {got} of the {expected} records of generation {g} that checkpoint.json "
+                f"counts (a damaged last line was cut): resuming from generation {g} to walk the "
+                f"{expected - got} missing again"
+            )
+        if got < expected and g == generation:  # a truncated last generation: walked again, row redone
+            return {**checkpoint, "rows": rows[:-1]}, None
+        raise ValueError(
+            f"checkpoint.json counts {expected} records of generation {g} but results.jsonl has {got}; "
+            "the checkpoint and the records disagree"
+        )
+    return checkpoint, None
+
+
+def check_checkpoint(checkpoint: Any, where: str = "checkpoint.json", nested: bool = False) -> None:
+    """ValueError naming where, the field and the problem unless checkpoint has the fields the evolution
+    reads, of the right types (the strategy state is checked by the strategy)."""
+
+    def need(ok: bool, field: str, what: str, value: object) -> None:
+        if not ok:
+            raise ValueError(f"{where} {field} must be {what}, got {str(value)[:80]!r}")
+
+    def integer(value: object, low: int = 0) -> bool:
+        return isinstance(value, int) and not isinstance(value, bool) and value >= low
+
+    def number(value: object) -> bool:
+        return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+    for name in ("generation", "strategy", "candidates", "rows", "counters"):
+        need(name in checkpoint, repr(name), "present", "nothing")
+    need(integer(checkpoint["generation"]), "'generation'", "an integer >= 0", checkpoint["generation"])
+    need(isinstance(checkpoint["strategy"], dict), "'strategy'", "an object", checkpoint["strategy"])
+    candidates = checkpoint["candidates"]
+    need(isinstance(candidates, list), "'candidates'", "a list", candidates)
+    for k, c in enumerate(candidates):
+        ok = (
+            isinstance(c, dict)
+            and isinstance(c.get("candidate_id"), str)
+            and isinstance(c.get("params"), dict)
+            and all(number(v) for v in c["params"].values())
+            and integer(c.get("seed"))
+        )
+        need(ok, f"candidates[{k}]", "{candidate_id, params of finite numbers, seed}", c)
+    rows = checkpoint["rows"]
+    need(isinstance(rows, list), "'rows'", "a list", rows)
+    for k, row in enumerate(rows):
+        ok = isinstance(row, dict) and all(number(row.get(c)) for c in GENERATION_COLUMNS)
+        need(
+            ok and integer(row["generation"]) and integer(row["evaluations"]),
+            f"rows[{k}]",
+            f"an object of numbers {', '.join(GENERATION_COLUMNS)}",
+            row,
+        )
+        need(row["generation"] == k, f"rows[{k}].generation", f"{k}", row["generation"])
+    counters = checkpoint["counters"]
+    ok = isinstance(counters, dict) and all(number(counters.get(c)) for c in COUNTERS)
+    need(ok, "'counters'", f"an object of numbers {', '.join(COUNTERS)}", counters)
+    previous = checkpoint.get("previous")
+    if previous is not None and not nested:
+        need(isinstance(previous, dict), "'previous'", "null or a checkpoint", previous)
+        check_checkpoint(previous, f"{where} previous", nested=True)

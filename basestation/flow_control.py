@@ -197,6 +197,7 @@ class Dispatcher:
         self._leases_of: dict[str, int] = {}  # agent -> leases it holds
         self._finished = False
         self.accepted = self.redispatched = self.rejected = 0
+        self.write_error: Exception | None = None  # why the last group write failed (None: it did not)
         self._rejections_window = (-math.inf, 0, 0)  # (start s, logged in it, not logged in it)
 
     # ----- the main loop's side
@@ -493,6 +494,7 @@ class Dispatcher:
         entry, outcome = commit.entry, commit.outcome
         cid = entry.item.candidate_id
         waiting = self._committing.pop(cid)
+        self.write_error = error
         if error is not None:
             self._log(f"cannot record the outcome of {cid}: {error}")
             reply: Ack | Rejected = Rejected(f"the base station could not record the outcome: {error}")

@@ -20,7 +20,10 @@ waited for; that agent's get() times out and it submits again, and the second an
 
 from __future__ import annotations
 
+import ipaddress
 import json
+import re
+import socket
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -56,6 +59,19 @@ class LinkError(RuntimeError):
     """The Zenoh session could not be opened as configured (bad configuration, endpoint in use, ...)."""
 
 
+class OpenError(LinkError):
+    """Zenoh refused to open the session (a start-up error: nothing was created)."""
+
+
+ENCRYPTED = ("tls", "quic")  # endpoint protocols whose links are encrypted and authenticate the server
+_SOURCE_PATH = re.compile(r"\s*\bat /\S+?\.rs:\d+\.?")
+
+
+def _plain(exc: Exception) -> str:
+    """A Zenoh error's text without the library's Rust source paths (" at /root/.cargo/...rs:62")."""
+    return _SOURCE_PATH.sub("", str(exc)).strip()
+
+
 def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
     """The zenoh.Config for settings; LinkError if the JSON5 or a value is refused."""
     try:
@@ -63,8 +79,51 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
         for path, value in settings.inserts.items():
             config.insert_json5(path, json.dumps(value))
     except zenoh.ZError as exc:
-        raise LinkError(f"invalid Zenoh configuration: {exc}") from None
+        raise LinkError(f"invalid Zenoh configuration: {_plain(exc)}") from None
     return config
+
+
+def listen_endpoints(settings: ZenohSettings) -> list[str]:
+    """The endpoints a session of these settings listens on (from --listen or the configuration file)."""
+    endpoints = json.loads(zenoh_config(settings).get_json("listen/endpoints"))
+    if isinstance(endpoints, dict):  # per-mode endpoints: the base station is a peer
+        endpoints = endpoints.get("peer", [])
+    return [str(e) for e in endpoints or []]
+
+
+def check_listen(endpoints: list[str]) -> list[str]:
+    """Check each endpoint before anything is created: a port in 1-65535 (0: any free one), a host that
+    resolves, a port that is free on it. LinkError saying which endpoint and what is wrong. Returns those
+    that other machines can reach without encryption (a non-loopback address, not tls or quic)."""
+    exposed = []
+    for endpoint in endpoints:
+        proto, _, address = endpoint.partition("/")
+        address = address.split("#", 1)[0].split("?", 1)[0]  # Zenoh's endpoint metadata and config
+        host, sep, port_text = address.rpartition(":")
+        if proto not in ("tcp", "tls", "udp", "quic"):
+            continue  # other transports (unix sockets, serial, ...) are Zenoh's to check
+        if not sep or not port_text.isdigit() or not 0 <= int(port_text) <= 65535:
+            raise LinkError(f"--listen {endpoint}: the port must be a number in 0-65535, got {port_text!r}")
+        host, port = host.strip("[]"), int(port_text)
+        kind = socket.SOCK_DGRAM if proto in ("udp", "quic") else socket.SOCK_STREAM
+        try:
+            addresses = socket.getaddrinfo(host, port, type=kind)
+        except (socket.gaierror, UnicodeError) as exc:
+            reason = exc.strerror if isinstance(exc, socket.gaierror) else str(exc)
+            raise LinkError(f"--listen {endpoint}: cannot resolve host {host!r}: {reason}") from None
+        for family, _, _, _, sockaddr in addresses:
+            with socket.socket(family, kind) as probe:
+                probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                try:
+                    probe.bind(sockaddr)
+                except OSError as exc:
+                    raise LinkError(
+                        f"--listen {endpoint}: cannot listen on {sockaddr[0]} port {port}: {exc.strerror}"
+                    ) from None
+        loopback = all(ipaddress.ip_address(a[4][0].split("%")[0]).is_loopback for a in addresses)
+        if not loopback and proto not in ENCRYPTED:
+            exposed.append(endpoint)
+    return exposed
 
 
 def _payload(query: zenoh.Query) -> bytes:
@@ -91,14 +150,14 @@ class StationSession:
         try:
             self.session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
-            raise LinkError(f"cannot open the Zenoh session: {exc}") from None
+            raise OpenError(f"cannot open the Zenoh session: {_plain(exc)}") from None
         self._announced: dict[str, Announce] = {}
         self._lock = threading.Lock()
         try:
             self._announces = self.session.declare_subscriber(ANY_AGENT_ANNOUNCE, self._on_announce)
         except zenoh.ZError as exc:
             self.session.close()
-            raise LinkError(f"cannot subscribe to the agents' announcements: {exc}") from None
+            raise LinkError(f"cannot subscribe to the agents' announcements: {_plain(exc)}") from None
 
     def _on_announce(self, sample: zenoh.Sample) -> None:
         try:
@@ -127,7 +186,7 @@ class StationSession:
                 )
             )
         except zenoh.ZError as exc:
-            raise LinkError(f"cannot ask agents for robot {robot!r}: {exc}") from None
+            raise LinkError(f"cannot ask agents for robot {robot!r}: {_plain(exc)}") from None
         for reply in replies:
             replier = reply.replier_id
             who = f"the agent of session {replier.zid}" if replier is not None else "an agent"
@@ -174,7 +233,7 @@ class StationLink:
             }
         except zenoh.ZError as exc:
             self._parked.shutdown()
-            raise LinkError(f"cannot declare the base station's keys: {exc}") from None
+            raise LinkError(f"cannot declare the base station's keys: {_plain(exc)}") from None
 
     def _on_work(self, query: zenoh.Query) -> None:
         reply = self._work_reply(query, 0.0)

@@ -18,7 +18,15 @@ from datetime import UTC, datetime
 from typing import Any
 
 from basestation.strategies import check_strategy, make_strategy
-from protocol import FITNESS_KINDS, GaitSpace, RobotSpec, TrialSettings, gait_space
+from protocol import (
+    FITNESS_KINDS,
+    GaitSpace,
+    RobotSpec,
+    TrialSettings,
+    check_id,
+    gait_space,
+    space_from_map,
+)
 
 MAX_POPULATION = 10_000  # candidates per generation: the GA builds 10,000 in well under 1 s
 MAX_AGENTS = 32  # local agent processes: each takes 130-216 MB of memory
@@ -112,6 +120,55 @@ def new_config(
     }
 
 
+_CONFIG_FIELDS: dict[str, tuple[tuple[type, ...], bool]] = {  # name: (JSON types, required)
+    "run_id": ((str,), True),
+    "strategy": ((str,), True),
+    "strategy_options": ((dict,), True),
+    "seed": ((int,), True),
+    "gait_kind": ((str,), True),
+    "trial": ((dict,), True),
+    "generations": ((int, type(None)), False),
+    "evaluations": ((int, type(None)), False),
+    "reevaluate": ((int,), False),
+    "robot": ((dict, type(None)), False),
+    "gait_space": ((dict, type(None)), False),
+    "robots_dir": ((str, type(None)), False),
+    "hopeless_cut": ((bool,), False),
+    "lease_s": ((int, float), False),
+    "agents": ((int,), False),
+    "agent_pace": ((int, float), False),
+    "listen": ((list,), False),
+    "zenoh_config": ((str, type(None)), False),
+    "insecure": ((bool,), False),
+}
+
+
+def check_config(config: Mapping[str, Any], where: str = "config.json") -> None:
+    """ValueError naming where, the field and the problem unless a run's config can be run from: each
+    field of the right JSON type, a budget, the gait space, the trial settings and the robot valid."""
+    for name, (kinds, required) in _CONFIG_FIELDS.items():
+        if name not in config:
+            if required:
+                raise ValueError(f"{where} lacks {name!r}")
+            continue
+        value = config[name]
+        if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+            allowed = " or ".join("null" if k is type(None) else k.__name__ for k in kinds)
+            raise ValueError(f"{where} {name!r} must be {allowed}, got {value!r:.80}")
+    try:
+        check_id("run_id", config["run_id"])
+        for name in ("generations", "evaluations"):
+            if config.get(name) is not None and config[name] < 1:
+                raise ValueError(f"{name} must be >= 1, got {config[name]}")
+        if config["seed"] < 0:
+            raise ValueError(f"seed must be >= 0, got {config['seed']}")
+        run_space(config)
+        run_robot(config)
+        trial_settings(config, 0, None)
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:  # ProtocolError included; bad shapes
+        raise ValueError(f"{where}: {exc}") from None
+
+
 def budget(config: Mapping[str, Any]) -> tuple[int | None, int | None]:
     """(generations, evaluations) limits of a run; None where there is no such limit."""
     return config.get("generations"), config.get("evaluations")
@@ -125,7 +182,7 @@ def hopeless_cut(config: Mapping[str, Any]) -> bool:
 def run_space(config: Mapping[str, Any]) -> GaitSpace:
     """The gait space a run searches (runs made before robot profiles searched protocol's)."""
     if config.get("gait_space") is not None:
-        return GaitSpace.from_dict(config["gait_space"])
+        return space_from_map("config.json gait_space", config["gait_space"])
     return gait_space(config["gait_kind"])
 
 

@@ -13,10 +13,13 @@ Layout of a run directory:
   time), ``outcome`` ("result" or "error"), then for a result ``speed_m_s``, ``true_speed_m_s`` (m/s),
   ``fell``, ``cut_reason`` (null: it walked the whole course), ``duration_s`` and ``wall_s`` (s), for an
   error ``error_code`` and ``error_message``. Lines of older runs that lack ``must_beat_m_s`` or
-  ``recorded_at`` read as null;
+  ``recorded_at`` read as null. Every line is checked on reading (ValueError naming the file, the line,
+  the field and the problem: a NaN speed, a candidate recorded twice); a last line that is a whole record
+  without its newline is a record (repair_results() restores the newline);
 - checkpoint.json: replaced atomically; the flow control stores the strategy state taken right after ask()
   and the ids of that generation's candidates, so a resume re-dispatches only those without a result;
 - events.log: plain text, one timestamped line per event (rejected messages, lost agents, repairs);
+- run.lock: the advisory lock (flock) of the one base station writing the run, with its pid and host.
 - summary.json, generations.csv, fitness.png: written at the end, or by a report;
 - best_gait.json: the best walk's gait and the trial it was measured on, a protocol.GaitFile, so that
   ``robot-agent trial --gait best_gait.json`` walks exactly what the run measured.
@@ -28,10 +31,13 @@ fsynced, so a reader sees the old file or the new one, never half of one.
 from __future__ import annotations
 
 import csv
+import fcntl
 import io
 import json
 import math
 import os
+import re
+import socket
 import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -42,9 +48,10 @@ from typing import Any
 from rich.table import Table
 
 from basestation.outcomes import Outcome
-from protocol import GaitFile, GaitSpace, TrialSettings
+from protocol import ErrorReport, GaitFile, GaitSpace, ProtocolError, Result, TrialSettings, check_id
 
 CONFIG, RESULTS, CHECKPOINT, EVENTS = "config.json", "results.jsonl", "checkpoint.json", "events.log"
+LOCK = "run.lock"
 SUMMARY, BEST_GAIT, GENERATIONS_CSV, FITNESS_PNG = (
     "summary.json",
     "best_gait.json",
@@ -59,13 +66,22 @@ RESULT_KEYS = ("speed_m_s", "true_speed_m_s", "fell", "cut_reason", "duration_s"
 ERROR_KEYS = ("error_code", "error_message")
 
 
+class RunLocked(ValueError):
+    """Another process writes this run directory (it holds run.lock)."""
+
+
+class RunExists(ValueError):
+    """A new run directory's path is taken (by an earlier run, or one created at the same moment)."""
+
+
 @dataclass(frozen=True)
 class Results:
-    """The outcomes of results.jsonl in file order, and the torn last line that was ignored (None if the
-    file was whole)."""
+    """The outcomes of results.jsonl in file order, the torn last line that was ignored (None if the file
+    was whole), and whether the last record lacks its newline."""
 
     records: list[Outcome]
     torn_line: str | None
+    unterminated: bool = False
 
 
 def outcome_line(outcome: Outcome) -> dict[str, Any]:
@@ -88,12 +104,41 @@ def outcome_from_line(line: Mapping[str, Any], where: str) -> Outcome:
     if missing:
         raise ValueError(f"{where} is not an outcome: it lacks {', '.join(missing)}")
     values = {name: line[name] for name in needed}
+    _check_line(values, line, where)
     return Outcome(
         **values,
         must_beat_m_s=line.get("must_beat_m_s"),
         recorded_at=line.get("recorded_at"),
         kind=kind,
     )
+
+
+def _check_line(values: Mapping[str, Any], line: Mapping[str, Any], where: str) -> None:
+    """ValueError naming where and the field unless the line's values are those of a valid outcome: the
+    protocol's own checks of a Result or ErrorReport (finite speeds in bounds, ...) and the candidate's."""
+    try:
+        common = {k: values[k] for k in ("candidate_id", "agent_id")}
+        if "error_code" in values:
+            ErrorReport("r", code=values["error_code"], message=values["error_message"], **common)
+        else:
+            Result("r", attempt=values["attempt"], **common, **{k: values[k] for k in RESULT_KEYS})
+        for name, low in (("generation", 0), ("attempt", 1), ("seed", 0)):
+            value = values[name]
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ProtocolError(f"{name} must be an integer >= {low}, got {value!r}")
+        check_id("gait_kind", values["gait_kind"])
+        params = values["params"]
+        if not isinstance(params, dict) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in params.values()
+        ):
+            raise ProtocolError(f"params must be a map of names to finite numbers, got {params!r:.80}")
+        beat = line.get("must_beat_m_s")
+        if beat is not None and not (isinstance(beat, int | float) and -10.0 <= beat <= 10.0):
+            raise ProtocolError(f"must_beat_m_s must be null or a speed in [-10, 10] m/s, got {beat!r}")
+    except ProtocolError as exc:
+        problem = re.sub(r"^(Result|ErrorReport)\.", "", str(exc))
+        raise ValueError(f"{where} is not a valid outcome: {problem}") from None
 
 
 def _fsync_dir(path: Path) -> None:
@@ -128,31 +173,63 @@ def _json_bytes(obj: object, what: str, indent: int | None = 2) -> bytes:
     return text.encode()
 
 
-def _read_json(path: Path) -> Any:
+def _read_bytes(path: Path) -> bytes:
+    """A file's bytes, or ValueError naming it (a directory, no permission, a disk error)."""
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
+        return path.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+
+
+def _read_json(path: Path, what: type = dict) -> Any:
+    """A JSON file's value, which must be a what (a JSON object by default); ValueError naming the file."""
+    try:
+        value = json.loads(_read_bytes(path))
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError and bad UTF-8 are ValueErrors
         raise ValueError(f"{path} is not valid JSON: {exc}") from None
+    if not isinstance(value, what):
+        raise ValueError(f"{path} must hold a JSON object, got {type(value).__name__} {str(value)[:60]}")
+    return value
 
 
-def _parse_results(raw: bytes, path: Path) -> tuple[list[Outcome], str | None, int]:
-    """Outcomes, the torn tail (text after the last newline, or None) and the byte length before that tail.
+def _record(line: bytes, path: Path, number: int) -> Outcome:
+    """The outcome of one line of results.jsonl, or ValueError naming the file, the line and the field."""
+    try:
+        record = json.loads(line)
+    except (ValueError, RecursionError) as exc:
+        raise ValueError(f"{path} line {number} is corrupt: {exc}") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"{path} line {number} is not a JSON object: {line[:80]!r}")
+    return outcome_from_line(record, f"{path} line {number}")
 
-    Every line the writer finished ends with a newline; a tail without one is a write cut short by a crash,
-    never acknowledged, so it is not a result. A finished line that is not an outcome is corruption.
+
+def _parse_results(raw: bytes, path: Path) -> tuple[Results, int]:
+    """The records, and the byte length before a torn tail (the text after the last newline).
+
+    Every line the writer finished ends with a newline; a tail without one is a write cut short by a crash
+    and not a record, unless it is a whole valid record (only its newline was lost: it may have been
+    acknowledged, so it is kept). A finished line that is not an outcome, or a candidate recorded twice
+    (two writers), is corruption.
     """
     *lines, tail = raw.split(b"\n")
-    records = []
+    records, lines_of = [], {}
     for number, line in enumerate(lines, start=1):
+        record = _record(line, path, number)
+        if record.candidate_id in lines_of:
+            raise ValueError(
+                f"{path} records {record.candidate_id} twice (lines {lines_of[record.candidate_id]} and "
+                f"{number}): two base stations wrote this run; keep one of the lines, then resume"
+            )
+        lines_of[record.candidate_id] = number
+        records.append(record)
+    if tail:
         try:
-            record = json.loads(line)
-        except ValueError as exc:
-            raise ValueError(f"{path} line {number} is corrupt: {exc}") from None
-        if not isinstance(record, dict):
-            raise ValueError(f"{path} line {number} is not a JSON object: {line[:80]!r}")
-        records.append(outcome_from_line(record, f"{path} line {number}"))
-    torn = tail.decode(errors="replace") if tail else None
-    return records, torn, len(raw) - len(tail)
+            last = _record(tail, path, len(lines) + 1)
+        except ValueError:
+            return Results(records, tail.decode(errors="replace")), len(raw) - len(tail)
+        if last.candidate_id not in lines_of:
+            return Results([*records, last], None, unterminated=True), len(raw)
+    return Results(records, None), len(raw) - len(tail)
 
 
 class RunDir:
@@ -161,18 +238,56 @@ class RunDir:
     def __init__(self, path: Path) -> None:
         self.path = path
         self._tail_checked = False
+        self._lock_fd: int | None = None
 
     @classmethod
     def create(cls, path: str | os.PathLike[str], config: Mapping[str, Any]) -> RunDir:
-        """A new run directory with its config.json; refuses any existing path but an empty directory."""
+        """A new run directory with its config.json, locked (lock()); refuses any existing path but an
+        empty directory, also when another process creates the same one at the same time."""
         path = Path(path)
         cls.check_new(path)
         data = _json_bytes(dict(config), "run config")
         path.mkdir(parents=True, exist_ok=True)
-        _write_atomic(path / CONFIG, data)
         run = cls(path)
+        try:
+            run.lock()
+        except RunLocked:
+            raise RunExists(f"run directory {path} is being created by another process") from None
+        fd, tmp = tempfile.mkstemp(dir=path, prefix=f".{CONFIG}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.link(tmp, path / CONFIG)  # fails if another process created it first: never overwritten
+        except FileExistsError:
+            run.unlock()
+            raise RunExists(f"run directory {path} was just created by another process") from None
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+        _fsync_dir(path)
         run._append_line(RESULTS, b"")
         return run
+
+    def lock(self) -> None:
+        """Take the run's advisory lock (run.lock) for this process's life, or until unlock(): one writer per
+        run directory. RunLocked naming the holder's pid and host if another process holds it."""
+        fd = os.open(self.path / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 200).decode(errors="replace").strip() or "another process"
+            os.close(fd)
+            raise RunLocked(f"run directory {self.path} is in use by {holder}; stop it first") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on host {socket.gethostname()}\n".encode())
+        self._lock_fd = fd
+
+    def unlock(self) -> None:
+        """Release the lock (if held)."""
+        if self._lock_fd is not None:
+            fd, self._lock_fd = self._lock_fd, None
+            os.close(fd)
 
     @staticmethod
     def check_new(path: str | os.PathLike[str]) -> None:
@@ -180,7 +295,7 @@ class RunDir:
         directory)."""
         path = Path(path)
         if path.exists() and (not path.is_dir() or any(path.iterdir())):
-            raise ValueError(
+            raise RunExists(
                 f"run directory {path} already exists and is not empty; choose a new path or resume that run"
             )
 
@@ -196,6 +311,7 @@ class RunDir:
 
     @property
     def config(self) -> dict[str, Any]:
+        """config.json's object (ValueError naming the file if it is none; run_config checks the fields)."""
         return _read_json(self.path / CONFIG)
 
     def _append_line(self, name: str, data: bytes) -> None:
@@ -226,7 +342,7 @@ class RunDir:
                 raise ValueError(f"a result must be an Outcome, got {type(outcome).__name__}")
             lines.append(_json_bytes(outcome_line(outcome), "outcome", indent=None) + b"\n")
         if not self._tail_checked:
-            self._cut_torn_tail()
+            self.repair_results()
         with open(self.path / RESULTS, "ab", buffering=0) as f:
             start = f.tell()
             try:
@@ -238,26 +354,47 @@ class RunDir:
                 f.truncate(start)
                 raise
 
-    def _cut_torn_tail(self) -> None:
-        """Before the first append, truncate a torn last line left by a crash, and log what was cut."""
-        target = self.path / RESULTS
+    def repair_results(self) -> list[str]:
+        """Before appending: restore a whole last record's lost newline, or cut a torn last line (a crash
+        mid-write); each repair is logged and returned as a line for the operator."""
+        target, repairs = self.path / RESULTS, []
         if target.exists():
-            raw = target.read_bytes()
-            _, torn, whole = _parse_results(raw, target)
-            if torn is not None:
+            raw = _read_bytes(target)
+            read, whole = _parse_results(raw, target)
+            if read.unterminated:
+                self._append_line(RESULTS, b"\n")
+                repairs.append(f"restored the lost newline of the last record in {target} (kept)")
+            elif read.torn_line is not None:
                 with open(target, "r+b") as f:
                     f.truncate(whole)
                     os.fsync(f.fileno())
-                self.log(f"cut torn last line of {RESULTS} ({len(raw) - whole} bytes): {torn[:200]!r}")
+                torn = read.torn_line[:200]
+                repairs.append(f"cut the torn last line of {target} ({len(raw) - whole} bytes): {torn!r}")
+        for line in repairs:
+            self.log(line)
         self._tail_checked = True
+        return repairs
+
+    def drop_last_results(self, count: int) -> None:
+        """Cut the last count records from results.jsonl (a generation's error reports when the run stops
+        because every trial failed: no outcome of the candidates, to be walked again on resume)."""
+        target = self.path / RESULTS
+        raw = _read_bytes(target)
+        lines = raw.split(b"\n")[:-1]
+        if count > len(lines):
+            raise ValueError(f"{target} has {len(lines)} records, cannot drop {count}")
+        keep = sum(len(line) + 1 for line in lines[: len(lines) - count])
+        with open(target, "r+b") as f:
+            f.truncate(keep)
+            os.fsync(f.fileno())
 
     def results(self) -> Results:
-        """All recorded results in order; a torn last line is ignored and returned as Results.torn_line."""
+        """All recorded results in order; a torn last line is ignored and returned as Results.torn_line.
+        ValueError naming the file, the line and the problem for a damaged one."""
         target = self.path / RESULTS
         if not target.exists():
             return Results([], None)
-        records, torn, _ = _parse_results(target.read_bytes(), target)
-        return Results(records, torn)
+        return _parse_results(_read_bytes(target), target)[0]
 
     def save_checkpoint(self, checkpoint: Mapping[str, Any]) -> None:
         """Replace checkpoint.json atomically and durably (compact JSON: it is rewritten every generation)."""
@@ -266,6 +403,11 @@ class RunDir:
     def load_checkpoint(self) -> dict[str, Any] | None:
         """The last saved checkpoint, or None if the run has none yet."""
         target = self.path / CHECKPOINT
+        return _read_json(target) if target.exists() else None
+
+    def load_summary(self) -> dict[str, Any] | None:
+        """summary.json's object, or None if the run has none yet (ValueError naming the file if damaged)."""
+        target = self.path / SUMMARY
         return _read_json(target) if target.exists() else None
 
     def log(self, message: str) -> None:

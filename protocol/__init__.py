@@ -45,6 +45,7 @@ from protocol.messages import (
     RobotSpec,
     TrialSettings,
     WorkRequest,
+    space_from_map,
 )
 
 __all__ = [
@@ -96,5 +97,6 @@ __all__ = [
     "robot_from_key",
     "robot_key",
     "run_id_from_key",
+    "space_from_map",
     "work_key",
 ]

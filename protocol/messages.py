@@ -190,7 +190,7 @@ class _Spaces:
             raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
         spaces = []
         for i, item in enumerate(value):
-            space = item if isinstance(item, GaitSpace) else _space(f"{where}[{i}]", item)
+            space = item if isinstance(item, GaitSpace) else space_from_map(f"{where}[{i}]", item)
             spaces.append(space)
         kinds = [s.kind for s in spaces]
         if len(set(kinds)) != len(kinds):
@@ -198,8 +198,9 @@ class _Spaces:
         return tuple(spaces)
 
 
-def _space(where: str, value: object) -> GaitSpace:
-    """A GaitSpace from its map, checked: an id kind, 1-MAX_PARAMS parameters with id names and text."""
+def space_from_map(where: str, value: object) -> GaitSpace:
+    """A GaitSpace from its map (GaitSpace.to_dict's), checked: an id kind, 1-MAX_PARAMS parameters with
+    id names and text; ProtocolError naming where."""
     if not isinstance(value, Mapping) or set(value) != {"kind", "parameters"}:
         raise ProtocolError(f"{where} must be a {{kind, parameters}} map, got {_got(value)}")
     check_id(f"{where}.kind", value["kind"])

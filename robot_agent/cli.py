@@ -115,11 +115,11 @@ def trial(
         help="Longest walk before the trial is cut, s (default: the gait file's, else the robot's); the "
         "biped's fixed walk, ramp included.",
     ),
+    debug: bool = typer.Option(False, "--debug", help="Show the traceback of a trial that fails."),
 ) -> None:
     """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
     a run's best_gait.json is walked on the course, time limit and fitness the run measured it on."""
     _needs_simulator()
-    from robot_agent.trial import Trial
 
     try:
         walker, kind, params, settings = trial_plan(
@@ -139,11 +139,48 @@ def trial(
         for option, path in (("--video", video), ("--camera-video", camera_video)):
             if path is not None and path.suffix.lower() not in (".mp4", ".gif"):
                 raise ValueError(f"{option} must end in .mp4 or .gif, got {path.name!r}")
-        runner = Trial(walker)
-        engine = walker.engine(kind, params)
     except (ProtocolError, ValueError) as exc:  # WorldError included
         raise _fail(exc) from None
+    try:
+        result = _walk(walker, kind, params, settings, video, camera_video)
+    except (ProtocolError, ValueError) as exc:  # WorldError included
+        raise _fail(exc) from None
+    except Exception as exc:  # a renderer or simulator failure: its one useful line, unless --debug
+        if debug:
+            raise
+        err.print(
+            f"[red]error:[/red] {escape(f'{type(exc).__name__}: {exc}')} (--debug shows where)",
+            highlight=False,
+        )
+        raise typer.Exit(1) from None
+    if as_json:
+        print(json.dumps({**result.to_dict(), "trial": settings.to_map()}))
+        return
+    console = Console(soft_wrap=True)
+    status = "fell" if result.fell else (result.cut_reason or walker.completed)
+    if walker.defaults.course == "fixed_time":
+        course = f"a fixed walk of {settings.time_limit_s - settings.ramp_s:g} s"
+    else:
+        course = f"a {settings.course_m:g} m course within {settings.time_limit_s:g} s"
+    console.print(
+        f"{walker.name}, {kind} gait, fitness {settings.fitness}, {course}: "
+        f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] "
+        f"(true {result.true_speed_m_s * 100:.1f} cm/s), "
+        f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s",
+        highlight=False,
+    )
+    for path in (video, camera_video):
+        if path is not None:
+            console.print(f"video written to {path}")
+
+
+def _walk(walker, kind: str, params, settings, video: Path | None, camera_video: Path | None):
+    """One trial of the gait with the videos asked for, written; its TrialResult."""
+    from robot_agent.trial import Trial
     from robot_agent.video import CameraVideo, VideoRecorder
+
+    runner = Trial(walker)
+    engine = walker.engine(kind, params)
 
     hooks = []
     if video is not None:
@@ -166,25 +203,7 @@ def trial(
             hook.save(video)
         else:
             hook.save(camera_video, runner.perception.sightings, settings.camera_hz)
-    if as_json:
-        print(json.dumps({**result.to_dict(), "trial": settings.to_map()}))
-        return
-    console = Console(soft_wrap=True)
-    status = "fell" if result.fell else (result.cut_reason or walker.completed)
-    if walker.defaults.course == "fixed_time":
-        course = f"a fixed walk of {settings.time_limit_s - settings.ramp_s:g} s"
-    else:
-        course = f"a {settings.course_m:g} m course within {settings.time_limit_s:g} s"
-    console.print(
-        f"{walker.name}, {kind} gait, fitness {settings.fitness}, {course}: "
-        f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] "
-        f"(true {result.true_speed_m_s * 100:.1f} cm/s), "
-        f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s",
-        highlight=False,
-    )
-    for path in (video, camera_video):
-        if path is not None:
-            console.print(f"video written to {path}")
+    return result
 
 
 @app.command()

@@ -92,3 +92,20 @@ def test_the_summary_line_says_how_a_walk_that_was_not_cut_ended(args, says):
     proc = _run(*args)
     assert proc.returncode == 0, proc.stderr
     assert says in proc.stdout and "fell" not in proc.stdout, proc.stdout
+
+
+NO_RENDERER = {"MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}  # Mesa's OSMesa is not installed here
+
+
+def test_a_broken_renderer_is_one_line_and_exit_1_and_debug_shows_the_traceback():
+    import os
+
+    env = {**os.environ, **NO_RENDERER}
+    plain = subprocess.run([*AGENT, "trial"], capture_output=True, text=True, timeout=120, env=env)
+    if plain.returncode == 0:
+        pytest.skip("OSMesa is installed here: the renderer works")
+    assert plain.returncode == 1 and "Traceback" not in plain.stderr + plain.stdout
+    (line,) = plain.stderr.strip().splitlines()
+    assert line.startswith("error: RenderError: offscreen rendering failed") and "MUJOCO_GL=egl" in line
+    debug = subprocess.run([*AGENT, "trial", "--debug"], capture_output=True, text=True, timeout=120, env=env)
+    assert debug.returncode == 1 and "Traceback" in debug.stderr and "RenderError" in debug.stderr

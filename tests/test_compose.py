@@ -3,7 +3,8 @@
 Each service's command line runs as compose would run it: variables interpolated the way compose does, with
 the service's environment, in a directory standing in for its working_dir (the "runs" volume is a folder
 in it) and with the Zenoh endpoint pointed at a free loopback port. Two robot-agent processes stand for
-`--scale robot-agent=2`. The same for deploy/compose.secure.yml laid over it, with fresh certificates.
+`--scale robot-agent=2`. The same for deploy/compose.secure.yml laid over it, with fresh certificates
+(there the two are agent-1 and agent-2, each with its own).
 """
 
 from __future__ import annotations
@@ -86,10 +87,10 @@ class Local:
         values = {k: interpolate(str(v), SETTINGS) for k, v in env.items()}
         return {**os.environ, **values, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
 
-    def argv(self) -> list[str]:
+    def argv(self, **variables: str) -> list[str]:
         command = self.spec["command"]
         assert isinstance(command, list), "commands are in exec form"
-        return [self.localise(interpolate(str(arg), SETTINGS)) for arg in command]
+        return [self.localise(interpolate(str(arg), {**SETTINGS, **variables})) for arg in command]
 
     def mounts(self) -> dict[str, str]:
         """Volume target -> source."""
@@ -110,7 +111,10 @@ def run_compose(procs, tmp_path: Path, *files: str) -> Path:
         subprocess.run(make_certs, check=True, capture_output=True)
 
     proc = procs.start("basestation", *station.argv(), cwd=data, env=station.environment())
-    agents = [procs.start(f"agent{k}", *agent.argv(), cwd=data, env=agent.environment()) for k in range(2)]
+    agents = [  # as two scaled replicas, or (secure) agent-1 and agent-2, each with its own certificate
+        procs.start(f"agent{k}", *agent.argv(AGENT_ID=f"agent-{k + 1}"), cwd=data, env=agent.environment())
+        for k in (0, 1)
+    ]
     assert procs.wait(proc, 60) == 0, procs.log("basestation")
 
     run_dir = data / "runs" / SETTINGS["RUN_NAME"]

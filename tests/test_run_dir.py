@@ -71,7 +71,9 @@ def test_results_survive_reopening_and_are_fsynced(run, monkeypatch):
     synced = []
     real_fsync = os.fsync
     monkeypatch.setattr(rd.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
-    records = [outcome(0.1 * i, candidate_id=f"g000-c{i:02d}") for i in range(3)] + [outcome(error="x")]
+    records = [outcome(0.1 * i, candidate_id=f"g000-c{i:02d}") for i in range(3)] + [
+        outcome(error="x", candidate_id="g000-c03")
+    ]
     for i, record in enumerate(records):
         run.append_result(record)
         assert len(synced) >= i + 1, "append_result must fsync before returning"
@@ -124,7 +126,7 @@ def test_torn_last_line_is_ignored_then_cut_by_the_next_writer(run):
     writer.append_result(outcome(0.3, candidate_id="b"))
     read = writer.results()
     assert [r.candidate_id for r in read.records] == ["a", "b"] and read.torn_line is None
-    assert "cut torn last line of results.jsonl" in (run.path / "events.log").read_text()
+    assert "cut the torn last line of" in (run.path / "events.log").read_text()
 
 
 def test_a_corrupt_middle_line_is_an_error(run):
