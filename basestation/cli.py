@@ -419,6 +419,8 @@ def resume(
         run.lock()
     except ValueError as exc:  # RunLocked included
         raise _fail(f"cannot resume {run_dir}: {exc}", 1 if isinstance(exc, RunLocked) else 2) from None
+    except OSError as exc:  # a read-only run directory cannot be locked (nor written)
+        raise _fail(f"cannot resume {run_dir}: {exc.strerror or exc} ({exc.filename})", 1) from None
     try:
         _resume(run, agents, listen, zenoh_config, lease_s, insecure)
     finally:

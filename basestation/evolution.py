@@ -261,7 +261,7 @@ class Evolution:
         code, message = reasons.pop()
         failure = (
             f"every trial of generation {self.progress.generation} failed on the agents with {code}: "
-            f"{message}; fix that on the agents (see their logs), then resume the run"
+            f"{message}; fix that on the agents (see their logs)"
         )
         self.run_dir.drop_last_results(len(new))
         self.run_dir.log(f"stopped: {failure} (its {len(new)} error records were taken back out)")

@@ -44,7 +44,6 @@ from protocol import (
     result_key,
     robot_from_key,
     run_id_from_key,
-    work_key,
 )
 from protocol.transport import ZenohSettings
 from robot_agent.evaluation import Evaluator, Refused, evaluate
@@ -135,12 +134,11 @@ class Agent:
             submitter.join()
 
     def _serve(self) -> None:
-        run_id: str | None = None
+        """Ask every live run (the agent's work key in each: a run it knew may have been an impostor's
+        that answers only Idle), walk the Candidate that comes back, submit it to its run."""
         while not self.stop.is_set():
-            key = work_key(run_id, self.agent_id) if run_id else any_run_work(self.agent_id)
-            reply = self._get_work(key)
+            reply = self._get_work(any_run_work(self.agent_id))
             if reply is None:
-                run_id = None
                 self._pause()
                 continue
             run_id, message = reply
@@ -149,9 +147,7 @@ class Agent:
                 self._pause()
                 continue
             self._backoff = BACKOFF_S[0]
-            if isinstance(message, Idle):
-                if message.done:
-                    run_id = None
+            if isinstance(message, Idle):  # done or not: ask every run again after a while
                 self.stop.wait(min(message.retry_after_s, MAX_IDLE_S))
                 continue
             assert isinstance(message, Candidate)
@@ -166,7 +162,13 @@ class Agent:
         first unreadable reply's error; with the run id of its key. None if nothing usable came back."""
         fallback: tuple[str, Idle | ProtocolError] | None = None
         try:
-            for reply in self.session.get(key, payload=self._work_request(), timeout=GET_TIMEOUT_S):
+            replies = self.session.get(  # no consolidation: an impostor's Idle on the run's own key must not
+                key,  # replace the base station's Candidate (Zenoh keeps one reply per key by default)
+                payload=self._work_request(),
+                timeout=GET_TIMEOUT_S,
+                consolidation=zenoh.ConsolidationMode.NONE,
+            )
+            for reply in replies:
                 if reply.ok is None:
                     log.warning("error reply on %s: %s", key, _text(reply.err.payload.to_bytes()))
                     continue

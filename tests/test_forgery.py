@@ -19,6 +19,7 @@ from conftest import read_records
 from protocol import (
     ANY_AGENT_TOKEN,
     Candidate,
+    Idle,
     Result,
     agent_id_from_token_key,
     decode,
@@ -102,3 +103,28 @@ def test_an_outsider_who_listens_on_the_event_keys_forges_no_record(procs, tmp_p
     assert len(records) == 15 and {r["agent_id"] for r in records} <= {"honest-1", "honest-2"}
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["best_speed_m_s"] < 1.0 and summary["rejected_messages"] == tally["rejected"]
+
+
+def test_a_fake_work_queryable_answering_idle_does_not_stall_the_agents(procs, tmp_path):
+    """Before, each fake Idle(retry_after_s=60) put an agent to sleep for a minute (2 results in 85 s
+    instead of 15 in 3 s); now agents sleep at most 2 s on an Idle and take the run's Candidate when both
+    answer, so the run finishes in about the time it takes without the fake."""
+    run_dir = tmp_path / "stall"
+    argv = ["evolve", "--generations", "2", "--population", "10", "--agents", "0", "--fitness", "true"]
+    proc = procs.basestation(*argv, "--run-dir", str(run_dir), "--listen", procs.endpoint)
+    settings = agent_settings([procs.endpoint])
+    settings.inserts["connect/timeout_ms"] = 10_000
+    fake_idle, answered = encode(Idle(retry_after_s=60.0, done=False)), []
+
+    def fake(query: zenoh.Query) -> None:
+        with query:
+            query.reply(str(query.key_expr).replace("*", "stall"), fake_idle)
+            answered.append(1)
+
+    with zenoh.open(zenoh_config(settings)) as outsider:
+        queryable = outsider.declare_queryable("gaitevo/runs/stall/work/*", fake)
+        for name in ("honest-1", "honest-2"):
+            procs.agent(name)
+        assert procs.wait(proc, 60) == 0, procs.log("basestation")
+        queryable.undeclare()
+    assert len(answered) > 10 and len(read_records(run_dir)) == 15
