@@ -173,3 +173,11 @@ def test_compose_files_name_only_what_exists(name):
         for arg in spec["command"]:
             for path in re.findall(rf"{IMAGE_SOURCE}/[^\s\"']+", str(arg)):
                 assert (ROOT / PurePosixPath(path).relative_to(IMAGE_SOURCE)).is_file(), path
+
+
+def test_the_demo_publishes_its_port_on_loopback_unless_configured_otherwise():
+    (port,) = merged_services("docker-compose.yml")["basestation"]["ports"]
+    assert interpolate(port, {}) == "127.0.0.1:7447:7447"
+    assert interpolate(port, {"PUBLISH_ADDRESS": "0.0.0.0"}) == "0.0.0.0:7447:7447"
+    command = " ".join(merged_services("docker-compose.yml")["basestation"]["command"])
+    assert "--listen tcp/0.0.0.0:7447 --insecure" in command  # plain TCP beyond loopback: said so
