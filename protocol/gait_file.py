@@ -94,6 +94,8 @@ class GaitFile:
             data: Any = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ProtocolError(f"{where} is not valid JSON: {exc}") from None
+        except RecursionError:  # arrays or objects nested deeper than any gait file
+            raise ProtocolError(f"{where} is nested too deeply to be a gait file") from None
         return cls.from_data(data, where, default_kind)
 
 

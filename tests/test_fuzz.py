@@ -20,6 +20,7 @@ from pathlib import Path
 
 import msgpack
 import numpy as np
+import pytest
 import zenoh
 from conftest import SMALL_REMOTE_RUN, read_records, wait_until
 from hypothesis import HealthCheck, given, settings
@@ -178,6 +179,13 @@ def test_gait_files_raise_only_protocol_error(content):
         path.write_bytes(content)
         with contextlib.suppress(ProtocolError):
             GaitFile.read(path, "locus")
+
+
+def test_a_gait_file_nested_deeper_than_python_parses_is_a_protocol_error(tmp_path):
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ProtocolError, match="nested too deeply to be a gait file"):
+        GaitFile.read(path, "locus")
 
 
 # ----- the dispatcher's handlers: whatever arrives, only the documented answers come out
