@@ -191,3 +191,19 @@ def test_a_generation_whose_every_trial_failed_the_same_way_stops_the_run_and_re
     resume(resumed)
     assert walked(resumed) == reference[0]
     assert "failure" not in json.loads((run.path / "summary.json").read_text())
+
+
+def test_resume_prints_every_repair(tmp_path):
+    from typer.testing import CliRunner
+
+    from basestation.cli import app
+
+    run = new_run(tmp_path / "run", evaluations=12)
+    Evolution(run).run(PoolEvaluator(analytic_walk))
+    run.unlock()
+    results = run.path / "results.jsonl"
+    results.write_bytes(results.read_bytes()[:-1])  # the last record loses its newline
+    result = CliRunner().invoke(app, ["resume", str(run.path)])
+    text = " ".join(result.output.split())
+    assert result.exit_code == 0 and "repaired: restored the lost newline of the last record" in text
+    assert "already complete" in text and results.read_bytes().endswith(b"}\n")
