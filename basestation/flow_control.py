@@ -371,7 +371,7 @@ class Dispatcher:
         if attempt > 1:
             self.redispatched += 1
         candidate = item.candidate(self.run_id, attempt, self.lease_s, lease)
-        self._events.append(("candidate", item.candidate(self.run_id, attempt, self.lease_s)))  # no secret
+        self._events.append(("candidate", candidate.replace(lease="")))  # events never carry the secret
         return candidate
 
     def submit(self, payload: bytes, answer: Answer, asker: str | None = None) -> None:
