@@ -415,6 +415,7 @@ class Dispatcher:
         arrives later gets Rejected (the agent submits it again, to the next base-station session)."""
         with self._lock:
             self._closed = True
+            self._sum_up_rejections(now_or_never=True)  # the last second's count, before the final drain
             self._to_write.notify_all()
             committer = self._committer
         if committer is not None:
@@ -569,11 +570,12 @@ class Dispatcher:
             quiet += 1
         self._rejections_window = (start, logged, quiet)
 
-    def _sum_up_rejections(self) -> None:
-        """Once a second of rejections is over, log how many were not logged in it and start a new one."""
+    def _sum_up_rejections(self, now_or_never: bool = False) -> None:
+        """Once a second of rejections is over (or at close: now_or_never), log how many were not logged in
+        it and start a new one."""
         now = time.monotonic()
         start, _, quiet = self._rejections_window
-        if now - start >= 1.0:
+        if now - start >= 1.0 or now_or_never:
             if quiet:
                 self._log(f"rejected {quiet} more messages in {now - start:.1f} s (not logged one by one)")
             self._rejections_window = (now, 0, 0)

@@ -134,7 +134,9 @@ def _check_line(values: Mapping[str, Any], line: Mapping[str, Any], where: str) 
         ):
             raise ProtocolError(f"params must be a map of names to finite numbers, got {params!r:.80}")
         beat = line.get("must_beat_m_s")
-        if beat is not None and not (isinstance(beat, int | float) and -10.0 <= beat <= 10.0):
+        if beat is not None and (
+            isinstance(beat, bool) or not (isinstance(beat, int | float) and -10 <= beat <= 10)
+        ):
             raise ProtocolError(f"must_beat_m_s must be null or a speed in [-10, 10] m/s, got {beat!r}")
     except ProtocolError as exc:
         problem = re.sub(r"^(Result|ErrorReport)\.", "", str(exc))

@@ -252,6 +252,14 @@ def test_a_flood_of_rejections_is_counted_in_full_and_logged_at_a_bounded_rate(s
     assert len(logs) == REJECTIONS_LOGGED_PER_S + 1
     assert all(len(line) <= REASON_CHARS + 10 for line in logs)
     assert logs[-1].startswith(f"rejected {1000 - REJECTIONS_LOGGED_PER_S} more messages in")
+    for _ in range(REJECTIONS_LOGGED_PER_S + 5):  # a last burst, then the session ends within the second
+        dispatcher.handle_submission(encode(flood))
+    dispatcher.close()
+    last = [line for kind, line in dispatcher.drain() if kind == "log"][-1]
+    assert (
+        last.startswith("rejected 5 more messages in")
+        and dispatcher.rejected == 1000 + REJECTIONS_LOGGED_PER_S + 5
+    )
 
 
 def test_error_reports_are_recorded_or_requeued_by_code(setup):
