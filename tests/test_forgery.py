@@ -46,12 +46,16 @@ def forged_records(run_dir: Path) -> list[dict]:
 
 
 def submit(session: zenoh.Session, key: str, payload: bytes, tally: dict, timeout_s: float = 2.0) -> None:
-    """One forged submission; tally counts how it was answered."""
+    """One forged submission; tally counts how it was answered ("no reply" also for Zenoh's own timeout
+    error reply: nobody answered)."""
+    status = "no reply"
     for reply in session.get(key, payload=payload, timeout=timeout_s):
-        status = decode(reply.ok.payload.to_bytes()).status if reply.ok is not None else "error reply"
-        tally[status] = tally.get(status, 0) + 1
-        return
-    tally["no reply"] = tally.get("no reply", 0) + 1
+        if reply.ok is not None:
+            status = decode(reply.ok.payload.to_bytes()).status
+        elif reply.err.payload.to_bytes() != b"Timeout":
+            status = "error reply"
+        break
+    tally[status] = tally.get(status, 0) + 1
 
 
 def test_an_outsider_who_listens_on_the_event_keys_forges_no_record(procs, tmp_path):

@@ -343,7 +343,8 @@ def test_under_access_control_another_agents_credentials_forge_no_record(
         while proc.poll() is None:
             for victim in victims:
                 request = encode(WorkRequest(victim, announce[victim]))
-                stolen += list(attacker.get(work_key("secure", victim), payload=request, timeout=0.2))
+                replies = attacker.get(work_key("secure", victim), payload=request, timeout=0.2)
+                stolen += [r for r in replies if r.ok is not None]  # Zenoh's timeout is an error reply
                 for cid in GUESSES[:2] + GUESSES[10:12]:  # the ids this run hands out
                     payload = forged("secure", cid, 1, victim)
                     submit(attacker, result_key("secure", victim), payload, tally, 0.2)  # the victim's key
