@@ -20,7 +20,10 @@ waited for; that agent's get() times out and it submits again, and the second an
 
 from __future__ import annotations
 
+import ipaddress
 import json
+import re
+import socket
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -39,6 +42,7 @@ from protocol import (
     ProtocolError,
     RobotSpec,
     agent_id_from_token_key,
+    check_id,
     decode,
     encode,
     event_key,
@@ -56,6 +60,19 @@ class LinkError(RuntimeError):
     """The Zenoh session could not be opened as configured (bad configuration, endpoint in use, ...)."""
 
 
+class OpenError(LinkError):
+    """Zenoh refused to open the session (a start-up error: nothing was created)."""
+
+
+ENCRYPTED = ("tls", "quic")  # endpoint protocols whose links are encrypted and authenticate the server
+_SOURCE_PATH = re.compile(r"\s*\bat /\S+?\.rs:\d+\.?")
+
+
+def _plain(exc: Exception) -> str:
+    """A Zenoh error's text without the library's Rust source paths (" at /root/.cargo/...rs:62")."""
+    return _SOURCE_PATH.sub("", str(exc)).strip()
+
+
 def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
     """The zenoh.Config for settings; LinkError if the JSON5 or a value is refused."""
     try:
@@ -63,12 +80,64 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
         for path, value in settings.inserts.items():
             config.insert_json5(path, json.dumps(value))
     except zenoh.ZError as exc:
-        raise LinkError(f"invalid Zenoh configuration: {exc}") from None
+        raise LinkError(f"invalid Zenoh configuration: {_plain(exc)}") from None
     return config
+
+
+def listen_endpoints(settings: ZenohSettings) -> list[str]:
+    """The endpoints a session of these settings listens on (from --listen or the configuration file)."""
+    endpoints = json.loads(zenoh_config(settings).get_json("listen/endpoints"))
+    if isinstance(endpoints, dict):  # per-mode endpoints: the base station is a peer
+        endpoints = endpoints.get("peer", [])
+    return [str(e) for e in endpoints or []]
+
+
+def check_listen(endpoints: list[str]) -> list[str]:
+    """Check each endpoint before anything is created: a port in 1-65535 (0: any free one), a host that
+    resolves, a port that is free on it. LinkError saying which endpoint and what is wrong. Returns those
+    that other machines can reach without encryption (a non-loopback address, not tls or quic)."""
+    exposed = []
+    for endpoint in endpoints:
+        proto, _, address = endpoint.partition("/")
+        address = address.split("#", 1)[0].split("?", 1)[0]  # Zenoh's endpoint metadata and config
+        host, sep, port_text = address.rpartition(":")
+        if proto not in ("tcp", "tls", "udp", "quic"):
+            continue  # other transports (unix sockets, serial, ...) are Zenoh's to check
+        if not sep or not port_text.isdigit() or not 0 <= int(port_text) <= 65535:
+            raise LinkError(f"--listen {endpoint}: the port must be a number in 0-65535, got {port_text!r}")
+        host, port = host.strip("[]"), int(port_text)
+        kind = socket.SOCK_DGRAM if proto in ("udp", "quic") else socket.SOCK_STREAM
+        try:
+            addresses = socket.getaddrinfo(host, port, type=kind)
+        except (socket.gaierror, UnicodeError) as exc:
+            reason = exc.strerror if isinstance(exc, socket.gaierror) else str(exc)
+            raise LinkError(f"--listen {endpoint}: cannot resolve host {host!r}: {reason}") from None
+        for family, _, _, _, sockaddr in addresses:
+            with socket.socket(family, kind) as probe:
+                probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                try:
+                    probe.bind(sockaddr)
+                except OSError as exc:
+                    raise LinkError(
+                        f"--listen {endpoint}: cannot listen on {sockaddr[0]} port {port}: {exc.strerror}"
+                    ) from None
+        loopback = all(ipaddress.ip_address(a[4][0].split("%")[0]).is_loopback for a in addresses)
+        if not loopback and proto not in ENCRYPTED:
+            exposed.append(endpoint)
+    return exposed
 
 
 def _payload(query: zenoh.Query) -> bytes:
     return query.payload.to_bytes() if query.payload is not None else b""
+
+
+def _asker(query: zenoh.Query) -> str:
+    """The agent id that ends a work or result query's key (Rejected if it is no id, e.g. a wildcard)."""
+    chunk = str(query.key_expr).rpartition("/")[2]
+    try:
+        return check_id("the agent id in the query's key", chunk)
+    except ProtocolError as exc:
+        raise Rejected(str(exc)) from None
 
 
 RobotAnswer = tuple[str, RobotSpec | str]  # (who answered, their spec or why it is not one)
@@ -82,14 +151,14 @@ class StationSession:
         try:
             self.session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
-            raise LinkError(f"cannot open the Zenoh session: {exc}") from None
+            raise OpenError(f"cannot open the Zenoh session: {_plain(exc)}") from None
         self._announced: dict[str, Announce] = {}
         self._lock = threading.Lock()
         try:
             self._announces = self.session.declare_subscriber(ANY_AGENT_ANNOUNCE, self._on_announce)
         except zenoh.ZError as exc:
             self.session.close()
-            raise LinkError(f"cannot subscribe to the agents' announcements: {exc}") from None
+            raise LinkError(f"cannot subscribe to the agents' announcements: {_plain(exc)}") from None
 
     def _on_announce(self, sample: zenoh.Sample) -> None:
         try:
@@ -118,7 +187,7 @@ class StationSession:
                 )
             )
         except zenoh.ZError as exc:
-            raise LinkError(f"cannot ask agents for robot {robot!r}: {exc}") from None
+            raise LinkError(f"cannot ask agents for robot {robot!r}: {_plain(exc)}") from None
         for reply in replies:
             replier = reply.replier_id
             who = f"the agent of session {replier.zid}" if replier is not None else "an agent"
@@ -165,7 +234,7 @@ class StationLink:
             }
         except zenoh.ZError as exc:
             self._parked.shutdown()
-            raise LinkError(f"cannot declare the base station's keys: {exc}") from None
+            raise LinkError(f"cannot declare the base station's keys: {_plain(exc)}") from None
 
     def _on_work(self, query: zenoh.Query) -> None:
         reply = self._work_reply(query, 0.0)
@@ -181,15 +250,16 @@ class StationLink:
         self._finish_work(query, self._work_reply(query, PARK_S - (time.monotonic() - since)))
 
     def _finish_work(self, query: zenoh.Query, reply: Candidate | Idle | None) -> None:
-        """Send the reply (None: an error reply went already, or nothing can be said) and finalise."""
+        """Send the reply on the asker's work key (None: an error reply went already, or nothing can be
+        said) and finalise."""
         with query:
             if reply is not None:
-                query.reply(self._work_key, encode(reply))
+                query.reply(work_key(self.dispatcher.run_id, _asker(query)), encode(reply))
 
     def _work_reply(self, query: zenoh.Query, wait_s: float) -> Candidate | Idle | None:
         """The dispatcher's reply to a work query, or None once an error reply is sent or a failure logged."""
         try:
-            return self.dispatcher.handle_work(_payload(query), wait_s)
+            return self.dispatcher.handle_work(_payload(query), wait_s, _asker(query))
         except Rejected as exc:
             query.reply_err(str(exc).encode())
         except Exception as exc:  # a callback must never raise into Zenoh: log and carry on
@@ -198,18 +268,28 @@ class StationLink:
 
     def _on_result(self, query: zenoh.Query) -> None:
         try:
-            self.dispatcher.submit(_payload(query), lambda answer: self._answer_result(query, answer))
+            asker = _asker(query)
+        except Rejected as exc:
+            with query:
+                query.reply_err(str(exc).encode())
+            return
+        try:
+            self.dispatcher.submit(
+                _payload(query), lambda answer: self._answer_result(query, answer, asker), asker
+            )
         except Exception as exc:  # a callback must never raise into Zenoh: log, and the agent submits again
             query.drop()
             self.dispatcher.note(f"result query failed: {type(exc).__name__}: {exc}")
 
-    def _answer_result(self, query: zenoh.Query, answer: Ack | Rejected) -> None:
-        """Reply to a submission with its Ack, or an error reply for Rejected, and finalise the query."""
+    def _answer_result(self, query: zenoh.Query, answer: Ack | Rejected, asker: str) -> None:
+        """Reply to a submission with its Ack on the asker's result key, or an error reply for Rejected,
+        and finalise the query."""
         with query:
             if isinstance(answer, Rejected):
                 query.reply_err(str(answer).encode())
             else:  # dropped, not waited for, if the agent's link is congested: it submits again (duplicate)
-                query.reply(self._result_key, encode(answer), congestion_control=zenoh.CongestionControl.DROP)
+                key = result_key(self.dispatcher.run_id, asker)
+                query.reply(key, encode(answer), congestion_control=zenoh.CongestionControl.DROP)
 
     def _on_token(self, sample: zenoh.Sample) -> None:
         try:

@@ -25,6 +25,7 @@ PROTOCOL_VERSION = 5
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
+LEASE_BYTES = 16  # a lease secret: this many random bytes, as 32 hex digits
 MAX_HOLDING = 8  # outcomes an agent may still be submitting when it asks for more work
 INT_MAX = 2**63 - 1
 CUT_REASONS = ("fall", "course", "time", "hopeless", "lost", "diverged")
@@ -189,7 +190,7 @@ class _Spaces:
             raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
         spaces = []
         for i, item in enumerate(value):
-            space = item if isinstance(item, GaitSpace) else _space(f"{where}[{i}]", item)
+            space = item if isinstance(item, GaitSpace) else space_from_map(f"{where}[{i}]", item)
             spaces.append(space)
         kinds = [s.kind for s in spaces]
         if len(set(kinds)) != len(kinds):
@@ -197,8 +198,9 @@ class _Spaces:
         return tuple(spaces)
 
 
-def _space(where: str, value: object) -> GaitSpace:
-    """A GaitSpace from its map, checked: an id kind, 1-MAX_PARAMS parameters with id names and text."""
+def space_from_map(where: str, value: object) -> GaitSpace:
+    """A GaitSpace from its map (GaitSpace.to_dict's), checked: an id kind, 1-MAX_PARAMS parameters with
+    id names and text; ProtocolError naming where."""
     if not isinstance(value, Mapping) or set(value) != {"kind", "parameters"}:
         raise ProtocolError(f"{where} must be a {{kind, parameters}} map, got {_got(value)}")
     check_id(f"{where}.kind", value["kind"])
@@ -255,6 +257,7 @@ SPEED = _Number(-10.0, 10.0, "m/s")
 DURATION = _Number(0.0, 3600.0, "s")
 COUNT = _Number(0, 2**31 - 1, integer=True)
 ATTEMPT = _Number(1, 2**31 - 1, integer=True)
+LEASE = _Text(2 * LEASE_BYTES)  # a lease secret, or "" where it is withheld (event keys, no lease)
 
 
 def _meta(check: Any) -> dict[str, Any]:
@@ -426,7 +429,9 @@ class Candidate(Message):
     """One gait to evaluate, handed to exactly one agent under a lease of lease_s seconds.
 
     params are the gait kind's parameters in SI units (the agent validates them against its gait space);
-    attempt counts dispatches of this candidate, from 1, and is echoed in the Result.
+    attempt counts dispatches of this candidate, from 1, and is echoed in the Result. lease is the secret
+    of this dispatch, sent only to the agent it is leased to (empty on the event keys); its outcome must
+    carry it back.
     """
 
     TYPE: ClassVar[str] = "candidate"
@@ -438,6 +443,7 @@ class Candidate(Message):
     trial: TrialSettings = field(metadata=_meta(_Nested(TrialSettings)))
     attempt: int = field(metadata=_meta(ATTEMPT))
     lease_s: float = field(metadata=_meta(_Number(0.0, 86400.0, "s", open_low=True)))
+    lease: str = field(default="", metadata=_meta(LEASE))
 
 
 @dataclass(frozen=True)
@@ -459,7 +465,8 @@ class Result(Message):
     speed_m_s is the measured fitness speed and true_speed_m_s the simulator's ground truth (both m/s);
     duration_s is the simulated walking time and wall_s the wall-clock time the trial took (both s); cpu_s
     the CPU time the agent's evaluating thread spent on it (s; 0: not measured), what a run's efficiency
-    (summary.json's trial_cpu_s over wall time and agent cores) is made of.
+    (summary.json's trial_cpu_s over wall time and agent cores) is made of; lease is the Candidate's
+    (empty on the event keys).
     """
 
     TYPE: ClassVar[str] = "result"
@@ -474,11 +481,13 @@ class Result(Message):
     duration_s: float = field(metadata=_meta(DURATION))
     wall_s: float = field(metadata=_meta(DURATION))
     cpu_s: float = field(default=0.0, metadata=_meta(DURATION))
+    lease: str = field(default="", metadata=_meta(LEASE))
 
 
 @dataclass(frozen=True)
 class ErrorReport(Message):
-    """Sent instead of a Result when an agent refuses or fails a candidate; code is a short machine tag."""
+    """Sent instead of a Result when an agent refuses or fails a candidate; code is a short machine tag, lease
+    the Candidate's ("" when it could not be read)."""
 
     TYPE: ClassVar[str] = "error"
     run_id: str = field(metadata=_meta(ID))
@@ -486,6 +495,7 @@ class ErrorReport(Message):
     agent_id: str = field(metadata=_meta(ID))
     code: str = field(metadata=_meta(ID))
     message: str = field(metadata=_meta(LONG_TEXT))
+    lease: str = field(default="", metadata=_meta(LEASE))
 
 
 @dataclass(frozen=True)
