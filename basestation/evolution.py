@@ -487,12 +487,15 @@ def check_checkpoint(checkpoint: Any, where: str = "checkpoint.json", nested: bo
         need(ok, f"candidates[{k}]", "{candidate_id, params of finite numbers, seed}", c)
     rows = checkpoint["rows"]
     need(isinstance(rows, list), "'rows'", "a list", rows)
+    speeds = [c for c in GENERATION_COLUMNS if c.endswith("_speed_m_s")]  # null: a generation without one
     for k, row in enumerate(rows):
-        ok = isinstance(row, dict) and all(number(row.get(c)) for c in GENERATION_COLUMNS)
+        ok = isinstance(row, dict) and all(
+            number(row.get(c)) or (c in speeds and c in row and row[c] is None) for c in GENERATION_COLUMNS
+        )
         need(
             ok and integer(row["generation"]) and integer(row["evaluations"]),
             f"rows[{k}]",
-            f"an object of numbers {', '.join(GENERATION_COLUMNS)}",
+            f"an object of numbers {', '.join(GENERATION_COLUMNS)} (speeds null where no trial walked)",
             row,
         )
         need(row["generation"] == k, f"rows[{k}].generation", f"{k}", row["generation"])

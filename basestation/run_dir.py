@@ -124,8 +124,8 @@ def _check_line(values: Mapping[str, Any], line: Mapping[str, Any], where: str) 
         if "error_code" in values:
             ErrorReport("r", code=values["error_code"], message=values["error_message"], **common)
         else:
-            keys = (*RESULT_KEYS, *OPTIONAL_RESULT_KEYS)
-            measured = {k: values[k] for k in keys if values.get(k) is not None}
+            measured = {k: values[k] for k in RESULT_KEYS}
+            measured.update((k, values[k]) for k in OPTIONAL_RESULT_KEYS if values.get(k) is not None)
             Result("r", attempt=values["attempt"], **common, **measured)
         for name, low in (("generation", 0), ("attempt", 1), ("seed", 0)):
             value = values[name]

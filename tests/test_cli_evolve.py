@@ -95,7 +95,7 @@ def test_a_robot_no_agent_walks_is_given_up_after_the_wait(tmp_path, procs):
 def test_population_and_agents_have_upper_bounds(tmp_path, option, bound):
     run_dir = tmp_path / "run"
     result = runner.invoke(app, ["evolve", "--agents", "0", option, bound, "--run-dir", str(run_dir)])
-    assert result.exit_code == 2 and option in result.output and "less than or equal to" in result.output
+    assert result.exit_code == 2 and option in result.output and f"got {bound}" in result.output
     assert not run_dir.exists()
 
 

@@ -62,9 +62,11 @@ def test_the_report_footer_numbers_the_generation_under_way_like_the_table(tmp_p
 
 
 def only_errors_first(candidate: Candidate) -> Result | ErrorReport:
-    """Generation 0 is refused whole; later ones are walked."""
+    """Generation 0 is refused whole, each candidate for a reason of its own (the same reason for all would
+    stop the run: a loud failure); later ones are walked."""
     if candidate.generation == 0:
-        return ErrorReport(candidate.run_id, candidate.candidate_id, "local", "bad_gait", "knee out of range")
+        why = f"knee out of range at {candidate.candidate_id}"
+        return ErrorReport(candidate.run_id, candidate.candidate_id, "local", "bad_gait", why)
     return analytic_walk(candidate)
 
 
@@ -81,7 +83,7 @@ def test_a_generation_of_only_errors_has_no_speed_and_the_report_lists_its_error
     records = run.results().records
     walked = [r for r in records if r.is_result]
     assert "4 error reports: 4 bad_gait" in text
-    assert "g000-c00 on local: bad_gait: knee out of range" in text
+    assert "g000-c00 on local: bad_gait: knee out of range at g000-c00" in text
     ended = re.search(r"how trials ended: (\d+) completed(?:; cut: (.*))?", text)
     assert ended is not None, text
     cuts = dict((name, int(n)) for n, name in re.findall(r"(\d+) (\w+)", ended.group(2) or ""))

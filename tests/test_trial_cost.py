@@ -69,7 +69,7 @@ def test_a_results_cpu_s_is_the_walking_threads_cpu_time_not_its_wall_time():
     busy, waiting = (evaluate(Waiting(b), candidate(), "a") for b in (True, False))
     assert isinstance(busy, Result) and isinstance(waiting, Result)
     assert busy.wall_s >= BUSY_S and waiting.wall_s >= BUSY_S
-    assert BUSY_S <= busy.cpu_s <= busy.wall_s
+    assert BUSY_S <= busy.cpu_s <= busy.wall_s + 0.01  # two clocks: a tick apart at most
     assert waiting.cpu_s < 0.2 * BUSY_S  # sleeping costs no CPU
 
 
