@@ -3,7 +3,8 @@
 The evolution loop (basestation.evolution) hands an evaluator a generation's candidates (``add``), waits
 until each has an outcome (``wait``, ``poll`` between waits) and reads them back (``outcomes``). Every
 outcome is recorded durably (``record``, e.g. RunDir.append_results) before it counts. What happens on the
-way is told to ``emit(kind, payload)``: ("candidate", Candidate) when one is handed out, ("result", Result)
+way is told to ``emit(kind, payload)``: ("candidate", (Candidate, agent id or None)) when one is handed out
+(to that agent; None: to no agent, e.g. a pool worker), ("result", Result)
 once one is recorded, ("log", str) for the run's log; the loop passes them on to its hooks.
 
 - ``ZenohEvaluator``: robot agents over Zenoh: flow control's Dispatcher (leases, re-dispatch, rejections,
@@ -31,7 +32,7 @@ from basestation.outcomes import Outcome
 from protocol import Candidate, ErrorReport, Result
 
 Record = Callable[[list[Outcome]], None]  # stores outcomes durably (all or raise)
-Emit = Callable[[str, Any], None]  # ("candidate", Candidate) | ("result", Result) | ("log", str)
+Emit = Callable[[str, Any], None]  # ("candidate", (Candidate, agent)) | ("result", Result) | ("log", str)
 Evaluate = Callable[[Candidate], Result | ErrorReport]
 DEFAULT_LEASE_S = 30.0
 
@@ -167,11 +168,11 @@ class ZenohEvaluator(Evaluator):
                     if kind == "log":
                         self._emit("log", line)
 
-    def publish(self, kind: str, message: object) -> None:
-        """Put a Candidate ("candidate") or Result ("result") on the run's event key (while the link is
-        open)."""
+    def publish(self, kind: str, message: object, agent_id: str | None = None) -> None:
+        """Put a Candidate ("candidate", with the id of the agent it is leased to) or Result ("result") on
+        the run's event key (while the link is open)."""
         if self.link is not None:
-            self.link.publish(kind, message)
+            self.link.publish(kind, message, agent_id)
 
 
 class EventPublisher(Hooks):
@@ -180,8 +181,8 @@ class EventPublisher(Hooks):
     def __init__(self, evaluator: ZenohEvaluator) -> None:
         self.evaluator = evaluator
 
-    def after_dispatch(self, candidate: Candidate) -> None:
-        self.evaluator.publish("candidate", candidate)
+    def after_dispatch(self, candidate: Candidate, agent_id: str | None) -> None:
+        self.evaluator.publish("candidate", candidate, agent_id)
 
     def after_result(self, result: Result) -> None:
         self.evaluator.publish("result", result)
@@ -228,7 +229,7 @@ class PoolEvaluator(Evaluator):
                 continue
             candidate = item.candidate(self._run_id, 1, self.lease_s)
             self._open += 1
-            self._emit("candidate", candidate)
+            self._emit("candidate", (candidate, None))
             if self._pool is None:
                 self._queued.append(candidate)
             else:

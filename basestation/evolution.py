@@ -139,13 +139,13 @@ class Evolution:
         return self._write_outputs()
 
     def _emit(self, kind: str, payload: Any) -> None:
-        """Pass an evaluator's event to every hook: ("log", str), ("candidate", Candidate) or ("result",
-        Result)."""
+        """Pass an evaluator's event to every hook: ("log", str), ("candidate", (Candidate, agent id or
+        None)) or ("result", Result)."""
         for hook in self._hooks:
             if kind == "log":
                 hook.on_log(payload)
             elif kind == "candidate":
-                hook.after_dispatch(payload)
+                hook.after_dispatch(*payload)
             else:
                 hook.after_result(payload)
 

@@ -248,7 +248,8 @@ class Dispatcher:
             self._log(line)
 
     def drain(self) -> list[tuple[str, Any]]:
-        """Queued events, oldest first: ("candidate", Candidate), ("result", Result) or ("log", str)."""
+        """Queued events, oldest first: ("candidate", (Candidate, the agent it is leased to)), ("result",
+        Result) or ("log", str)."""
         with self._lock:
             events = list(self._events)
             self._events.clear()
@@ -344,7 +345,7 @@ class Dispatcher:
         if attempt > 1:
             self.redispatched += 1
         candidate = item.candidate(self.run_id, attempt, self.lease_s)
-        self._events.append(("candidate", candidate))
+        self._events.append(("candidate", (candidate, agent)))
         return candidate
 
     def submit(self, payload: bytes, answer: Answer) -> None:

@@ -4,7 +4,8 @@ The evolution loop (basestation.evolution) calls every hook it was given at thes
 the methods it needs (each does nothing by default) and must return quickly (the loop waits for it):
 
 - ``on_log(line)``: a line for the run's log (session start and end, a lost agent, an expired lease, ...);
-- ``after_dispatch(candidate)``: a candidate was handed to an evaluator (an agent, a pool worker);
+- ``after_dispatch(candidate, agent_id)``: a candidate was handed to an evaluator (the agent of that id;
+  None: a pool worker);
 - ``after_result(result)``: a Result was recorded durably;
 - ``while_waiting(status)``: every tick (about 20 a second) while a generation is being evaluated;
 - ``after_generation(status)``: every outcome of a generation is recorded (and the strategy told).
@@ -26,8 +27,9 @@ class Hooks:
     def on_log(self, line: str) -> None:
         """A line for the run's log."""
 
-    def after_dispatch(self, candidate: Candidate) -> None:
-        """A candidate was handed out (candidate.attempt > 1: again, after a lease ended)."""
+    def after_dispatch(self, candidate: Candidate, agent_id: str | None) -> None:
+        """A candidate was handed out to agent_id, None for no agent (candidate.attempt > 1: again, after
+        a lease ended)."""
 
     def after_result(self, result: Result) -> None:
         """A Result was recorded."""

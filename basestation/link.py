@@ -221,9 +221,11 @@ class StationLink:
         else:
             self.dispatcher.agent_down(agent_id)
 
-    def publish(self, kind: str, message: object) -> None:
-        """Put a dispatched Candidate ("candidate") or accepted Result ("result") on its event key."""
-        self._publishers[kind].put(encode(message))
+    def publish(self, kind: str, message: object, agent_id: str | None = None) -> None:
+        """Put a dispatched Candidate ("candidate") or accepted Result ("result") on its event key; a
+        Candidate's put carries the id of the agent it was leased to as its attachment (PROTOCOL.md)."""
+        attachment = None if agent_id is None else agent_id.encode()
+        self._publishers[kind].put(encode(message), attachment=attachment)
 
     def close(self) -> None:
         """Undeclare everything (an open session with callbacks hangs the exit; the session's owner closes

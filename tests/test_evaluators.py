@@ -72,7 +72,7 @@ class Counting(Hooks):
     def __init__(self) -> None:
         self.dispatched, self.results, self.generations, self.ticks, self.lines = [], [], [], 0, []
 
-    def after_dispatch(self, candidate):
+    def after_dispatch(self, candidate, agent_id):
         self.dispatched.append(candidate.candidate_id)
 
     def after_result(self, result):
