@@ -11,8 +11,20 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[sim,test]'
 	touch $@
 
+# Debian's Chromium and its driver, for the dashboard's browser test (tests/test_dashboard_browser.py):
+# installed when missing and this runs as root (CI, the development machines); else it says what to run.
+.PHONY: browser-packages
+browser-packages:
+	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \
+		if [ "$$(id -u)" = 0 ]; then \
+			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; \
+		else \
+			echo "the browser test needs: sudo apt-get install chromium chromium-driver"; \
+		fi; \
+	fi
+
 .PHONY: setup demo test test-fast lint
-setup: $(BIN)/.installed
+setup: $(BIN)/.installed browser-packages
 
 demo: setup
 	$(BIN)/basestation evolve --agents 2 --generations 8

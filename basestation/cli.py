@@ -1,4 +1,5 @@
-"""The ``basestation`` command: evolve gaits with robot agents over Zenoh, resume a run, report on one."""
+"""The ``basestation`` command: evolve gaits with robot agents over Zenoh, resume a run, report on one, watch
+runs in a browser."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import json
 import re
 import signal
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -15,6 +16,7 @@ from types import FrameType
 import typer
 from rich.console import Console
 
+from basestation import dashboard as web
 from basestation import link
 from basestation.display import make_display
 from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
@@ -26,7 +28,13 @@ from basestation.run_config import check_choices, new_config
 from basestation.run_dir import BEST_GAIT, FITNESS_PNG, GENERATIONS_CSV, SUMMARY, RunDir, generations_table
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
-from protocol.transport import DEFAULT_ENDPOINT, ZenohSettings, basestation_settings, local_connect_endpoint
+from protocol.transport import (
+    DEFAULT_ENDPOINT,
+    ZenohSettings,
+    agent_settings,
+    basestation_settings,
+    local_connect_endpoint,
+)
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 out = Console(soft_wrap=True)
@@ -60,6 +68,10 @@ ROBOT_HELP = (
 ROBOT_WAIT_HELP = (
     "Seconds to wait for an agent that walks the robot (local agents starting, or remote ones) to "
     "describe it, before giving up."
+)
+DASHBOARD_HELP = (
+    "Serve the live dashboard of the run's directory (basestation dashboard) on 127.0.0.1, in a process of "
+    "its own, while the run lasts."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -127,6 +139,20 @@ def _session(
             agents.stop()
         finally:
             station.close()
+
+
+@contextmanager
+def _dashboard(run: RunDir, network: Network, port: int) -> Iterator[None]:
+    """The dashboard of the run's parent directory in a process of its own, connected to this session's
+    first endpoint, for the block's duration."""
+    connect = local_connect_endpoint(_endpoints(network)[0])
+    beside = web.Beside(run.path.parent, port, connect, run.path / "dashboard.log")
+    beside.start()
+    out.print(f"dashboard: {beside.url} (its log: {beside.log})", highlight=False)
+    try:
+        yield
+    finally:
+        beside.stop()
 
 
 def _ask_robot(
@@ -259,6 +285,10 @@ def evolve(
         0.0, min=0.0, help="Local agents walk at most this many times faster than real time (0: unpaced)."
     ),
     robot_wait_s: float = typer.Option(WAIT_S, min=0.1, help=ROBOT_WAIT_HELP),
+    dashboard: bool = typer.Option(False, "--dashboard", help=DASHBOARD_HELP),
+    dashboard_port: int = typer.Option(
+        web.DEFAULT_PORT, min=1, max=65535, help="The --dashboard's port on 127.0.0.1."
+    ),
 ) -> None:
     """Evolve gaits from the default gait, with local agents unless --agents 0, into a new run directory."""
     path = run_dir or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
@@ -279,6 +309,11 @@ def evolve(
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
         RunDir.check_new(path)
+        if dashboard and zenoh_config is not None:
+            raise ValueError(
+                "--dashboard joins the run over plain TCP; with --zenoh-config, run `basestation dashboard "
+                "--zenoh-config` with a monitor's configuration (deploy/zenoh/monitor-mtls.json5) instead"
+            )
     except (ValueError, link.LinkError) as exc:  # ProtocolError included
         raise _fail(exc) from None
     try:
@@ -309,7 +344,8 @@ def evolve(
             local.move_logs(run.path / "agents")
             for line in notes:
                 run.log(line)
-            _drive(run, network, station, local)
+            with _dashboard(run, network, dashboard_port) if dashboard else nullcontext():
+                _drive(run, network, station, local)
     except KeyboardInterrupt:
         err.print("stopped before the run started", highlight=False)
         raise typer.Exit(130) from None
@@ -393,3 +429,40 @@ def report(run_dir: Path = typer.Argument(..., help="A finished or running run d
         out.print(f"table: {run.path / GENERATIONS_CSV}", highlight=False)
     if (run.path / BEST_GAIT).exists():
         out.print(f"best gait: {run.path / BEST_GAIT}", highlight=False)
+
+
+@app.command(name="dashboard")
+def dashboard_command(
+    runs_dir: Path = typer.Argument(Path("runs"), help="The directory of the run directories to show."),
+    port: int = typer.Option(web.DEFAULT_PORT, min=0, max=65535, help="Port to serve the page on (0: any)."),
+    host: str = typer.Option(
+        "127.0.0.1",
+        help="Address to serve the page on: 127.0.0.1 for this machine only; another address makes the "
+        "read-only page visible to everyone who can reach it (there is no login).",
+    ),
+    connect: list[str] | None = typer.Option(
+        None, help=f"Zenoh endpoint of the base station (repeatable); default {DEFAULT_ENDPOINT}."
+    ),
+    zenoh_config: Path | None = typer.Option(
+        None,
+        help="Zenoh JSON5 configuration file, used as is: a monitor's credentials on a secured network "
+        "(deploy/zenoh/monitor-mtls.json5); --connect replaces its endpoints.",
+    ),
+    exit_with_parent: bool = typer.Option(False, hidden=True),
+) -> None:
+    """Serve a live, read-only web page of the runs in RUNS_DIR: their curves, agents, best gaits, events."""
+    try:
+        settings = agent_settings(connect, zenoh_config)  # a monitor connects as an agent does
+        link.zenoh_config(settings)
+    except (ValueError, link.LinkError) as exc:
+        raise _fail(exc) from None
+
+    def ready(url: str) -> None:
+        out.print(f"dashboard of {runs_dir} on {url} (Ctrl-C to stop)", highlight=False)
+
+    try:
+        web.serve(runs_dir, settings, host, port, ready, exit_with_parent)
+    except OSError as exc:
+        raise _fail(f"cannot serve on {host}:{port}: {exc.strerror or exc}", 1) from None
+    except link.LinkError as exc:
+        raise _fail(exc, 1) from None

@@ -4,6 +4,7 @@ on the run's two queryables, the agents' liveliness and the event publishers.
 The only module of the base station that imports zenoh. ``StationSession`` is the session of one
 `basestation evolve` or `resume`: opened before local agents start, it asks agents about a robot
 (``robot_answers``) before the run directory exists, then serves the run (``serve``: a StationLink).
+``MonitorSession`` is a monitor's (`basestation dashboard`): it only subscribes.
 
 Work callbacks decode, ask the Dispatcher and reply at once when there is work (queries are always
 dropped, via ``with query``); a request with nothing to hand out yet is parked on one of PARK_THREADS
@@ -24,6 +25,7 @@ import json
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
+from typing import Protocol
 
 import zenoh
 
@@ -31,13 +33,17 @@ from basestation.flow_control import Dispatcher, Rejected
 from protocol import (
     ANY_AGENT_ANNOUNCE,
     ANY_AGENT_TOKEN,
+    ANY_RUN_EVENTS,
     Ack,
     Announce,
     Candidate,
+    ErrorReport,
     Idle,
     ProtocolError,
+    Result,
     RobotSpec,
     agent_id_from_token_key,
+    check_id,
     decode,
     encode,
     event_key,
@@ -237,3 +243,88 @@ class StationLink:
             entity.undeclare()
         self._parked.shutdown(wait=True)  # answer the parked work requests (Idle, or done)
         self.dispatcher.close()  # write and answer the submissions already taken
+
+
+class Watcher(Protocol):
+    """What a MonitorSession tells (from Zenoh's threads: return quickly)."""
+
+    def candidate(self, candidate: Candidate, agent_id: str | None) -> None: ...
+    def result(self, result: Result) -> None: ...
+    def error(self, report: ErrorReport) -> None: ...
+    def agent_up(self, agent_id: str) -> None: ...
+    def agent_down(self, agent_id: str) -> None: ...
+    def announce(self, announce: Announce) -> None: ...
+
+
+MONITORED_EVENTS = {"candidate": Candidate, "result": Result, "error": ErrorReport}
+
+
+class MonitorSession:
+    """A monitor (PROTOCOL.md, Roles): subscribes to every run's event keys, the agents' liveliness tokens
+    (with history: the agents already up) and their announcements, and tells a Watcher; it publishes and
+    queries nothing, so under deploy/zenoh/basestation-acl.json5 the monitor's rights are enough. Every
+    payload is decoded and checked first; what does not decode is counted (``dropped``) and dropped. Of
+    the event kinds, "candidate" (its attachment: the agent it was leased to), "result" and "error"
+    (accepted ErrorReports, where a base station publishes them) are told; others are ignored.
+    LinkError if the session cannot be opened; close() when done."""
+
+    def __init__(self, settings: ZenohSettings, watcher: Watcher) -> None:
+        self.watcher = watcher
+        self.dropped = 0
+        try:
+            self.session = zenoh.open(zenoh_config(settings))
+        except zenoh.ZError as exc:
+            raise LinkError(f"cannot open the Zenoh session: {exc}") from None
+        try:
+            self._declared = [
+                self.session.declare_subscriber(ANY_AGENT_ANNOUNCE, self._on_announce),
+                self.session.liveliness().declare_subscriber(ANY_AGENT_TOKEN, self._on_token, history=True),
+                self.session.declare_subscriber(ANY_RUN_EVENTS, self._on_event),
+            ]
+        except zenoh.ZError as exc:
+            self.session.close()
+            raise LinkError(f"cannot subscribe to the runs' events: {exc}") from None
+
+    def _on_event(self, sample: zenoh.Sample) -> None:
+        expected = MONITORED_EVENTS.get(str(sample.key_expr).rsplit("/", 1)[-1])
+        if expected is None:
+            return
+        try:
+            message = decode(sample.payload.to_bytes(), expected)
+            holder = sample.attachment
+            if holder is not None:
+                holder = check_id("agent_id", holder.to_bytes().decode(errors="replace"))
+        except ProtocolError:
+            self.dropped += 1
+            return
+        if isinstance(message, Candidate):
+            self.watcher.candidate(message, holder)
+        elif isinstance(message, Result):
+            self.watcher.result(message)
+        elif isinstance(message, ErrorReport):
+            self.watcher.error(message)
+
+    def _on_token(self, sample: zenoh.Sample) -> None:
+        try:
+            agent_id = agent_id_from_token_key(str(sample.key_expr))
+        except ProtocolError:
+            self.dropped += 1
+            return
+        if sample.kind == zenoh.SampleKind.PUT:
+            self.watcher.agent_up(agent_id)
+        else:
+            self.watcher.agent_down(agent_id)
+
+    def _on_announce(self, sample: zenoh.Sample) -> None:
+        try:
+            announce = decode(sample.payload.to_bytes(), Announce)
+        except ProtocolError:
+            self.dropped += 1
+            return
+        assert isinstance(announce, Announce)
+        self.watcher.announce(announce)
+
+    def close(self) -> None:
+        for entity in self._declared:
+            entity.undeclare()
+        self.session.close()

@@ -1,0 +1,257 @@
+"""What the dashboard knows of one run: its directory as it stands and the outcomes that arrived since, as
+plain JSON-ready data for the page. No network, no threads (the hub, basestation.dashboard.hub, locks).
+
+A ``RunState`` reads a run directory incrementally (``sync``: only the bytes of results.jsonl and
+events.log appended since the last read, summary.json when its modification time changed) and takes
+outcomes from the network (``add``); the first outcome of a candidate wins, as in flow control, so an
+outcome read from the file after it came over the network is not counted twice.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections import deque
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from basestation.outcomes import Outcome, best_walk, generation_row
+from basestation.run_config import run_space
+from basestation.run_dir import (
+    BEST_GAIT,
+    CONFIG,
+    EVENTS,
+    FITNESS_PNG,
+    GENERATIONS_CSV,
+    RESULTS,
+    SUMMARY,
+    outcome_from_line,
+)
+from protocol import GaitSpace
+
+LOG_LINES = 100  # recent events.log lines kept per run
+LIVE_S = 60.0  # a run with no sign of life for this long and no final summary is "stopped"
+FILES = (RESULTS, GENERATIONS_CSV, BEST_GAIT, SUMMARY, CONFIG, EVENTS, FITNESS_PNG)  # linked when present
+VIDEO_SUFFIXES = (".mp4", ".webm")
+
+
+def kind_of(outcome: Outcome) -> str:
+    """How the page draws an outcome: "completed", "cut" (hopeless, time, course), "failed" (fell, lost,
+    diverged) or "error" (an error report, no speed)."""
+    if not outcome.is_result:
+        return "error"
+    if not outcome.is_walk:
+        return "failed"
+    return "completed" if outcome.completed else "cut"
+
+
+class RunState:
+    """One run: its directory (path None for a run seen only on the network) and what came over the
+    network; ``sync`` before reading a directory's state."""
+
+    def __init__(self, run_id: str, path: Path | None = None) -> None:
+        self.run_id, self.path = run_id, path
+        self.config: dict[str, Any] = {}
+        self.space: GaitSpace | None = None
+        self.outcomes: list[Outcome] = []
+        self._index: dict[str, tuple[int, int]] = {}  # candidate id -> (position, position in generation)
+        self._per_generation: dict[int, list[Outcome]] = {}
+        self.summary: dict[str, Any] | None = None
+        self.log: deque[str] = deque(maxlen=LOG_LINES)
+        self.last_seen = 0.0  # time.time() of the last sign of life (an event, a file that grew)
+        self._offsets = {RESULTS: 0, EVENTS: 0}
+        self._summary_mtime = 0.0
+        self._told = (0, 0.0)  # events.log's size and summary.json's time at the last sync
+
+    # ----- taking in
+
+    def add(self, outcome: Outcome) -> bool:
+        """Take an outcome (False if its candidate has one already)."""
+        if outcome.candidate_id in self._index:
+            return False
+        generation = self._per_generation.setdefault(outcome.generation, [])
+        self._index[outcome.candidate_id] = (len(self.outcomes), len(generation))
+        self.outcomes.append(outcome)
+        generation.append(outcome)
+        return True
+
+    def sync(self) -> tuple[list[Outcome], list[str], bool]:
+        """Read what the directory gained since the last sync: (new outcomes, new log lines, whether the
+        summary changed). ValueError for a corrupt results file."""
+        if self.path is None:
+            return [], [], False
+        if not self.config:
+            self.config = json.loads((self.path / CONFIG).read_text())
+            self.space = run_space(self.config) if self.config.get("gait_kind") else None
+        new = [o for o in map(self._outcome_line, self._appended(RESULTS)) if self.add(o)]
+        lines = [line.decode(errors="replace") for line in self._appended(EVENTS)]
+        self.log.extend(lines)
+        summary_changed = False
+        mtime = self._mtime_of(SUMMARY)
+        if mtime != self._summary_mtime:
+            self._summary_mtime, summary_changed = mtime, True
+            self.summary = json.loads((self.path / SUMMARY).read_text()) if mtime else None
+        if new or lines or summary_changed:
+            self.last_seen = max(self.last_seen, self._mtime_of(RESULTS))
+        self._told = self._signs()
+        return new, lines, summary_changed
+
+    def told(self) -> bool:
+        """Whether the directory said something since the last sync: events.log grew (an error report, a
+        rejection, an expired lease, an agent lost) or summary.json was rewritten (a generation ended)."""
+        return self.path is not None and self._signs() != self._told
+
+    def _signs(self) -> tuple[int, float]:
+        try:
+            size = (self.path / EVENTS).stat().st_size  # type: ignore[operator]
+        except FileNotFoundError:
+            size = 0
+        return size, self._mtime_of(SUMMARY)
+
+    def _appended(self, name: str) -> list[bytes]:
+        """The whole lines appended to a file since the last call (a line still being written waits)."""
+        try:
+            with open(self.path / name, "rb") as f:  # type: ignore[operator]  # path is set
+                f.seek(self._offsets[name])
+                data = f.read()
+        except FileNotFoundError:
+            return []
+        end = data.rfind(b"\n") + 1
+        self._offsets[name] += end
+        return data[:end].splitlines()
+
+    def _outcome_line(self, line: bytes) -> Outcome:
+        return outcome_from_line(json.loads(line), f"{self.path}/{RESULTS}")
+
+    def _mtime_of(self, name: str) -> float:
+        """A file's modification time, s (0 for none)."""
+        try:
+            return (self.path / name).stat().st_mtime_ns / 1e9  # type: ignore[operator]
+        except FileNotFoundError:
+            return 0.0
+
+    # ----- giving out
+
+    @property
+    def status(self) -> str:
+        """ "finished" (its summary says so), "running" (a sign of life within LIVE_S) or "stopped"."""
+        if self.summary is not None and self.summary.get("finished"):
+            return "finished"
+        return "running" if time.time() - self.last_seen < LIVE_S else "stopped"
+
+    def row(self, name: str) -> dict[str, Any]:
+        """The runs table's row of this run (name: its directory's name, or its run id)."""
+        best = best_walk(self.outcomes)
+        summary = self.summary or {}
+        trial = self.config.get("trial", {})
+        return {
+            "name": name,
+            "run_id": self.run_id,
+            "status": self.status,
+            "robot": trial.get("robot"),
+            "strategy": self.config.get("strategy"),
+            "seed": self.config.get("seed"),
+            "gait_kind": self.config.get("gait_kind"),
+            "evaluations": len(self.outcomes),
+            "best_speed_m_s": None if best is None else best.speed_m_s,
+            "wall_time_s": summary.get("wall_time_s", self._recorded_span_s()),
+            "created_at": self.config.get("created_at"),
+        }
+
+    def _recorded_span_s(self) -> float | None:
+        """Seconds from the first to the last recorded outcome (a run without a summary yet)."""
+        stamps = [o.recorded_at for o in (self.outcomes[:1] + self.outcomes[-1:]) if o.recorded_at]
+        if len(stamps) < 2:
+            return None
+        first, last = (datetime.fromisoformat(s) for s in stamps)
+        return round((last - first).total_seconds(), 3)
+
+    def point(self, outcome: Outcome) -> dict[str, Any]:
+        """One evaluation for the page: where it goes on the curve and what hovering it tells."""
+        names = self.space.names if self.space is not None else tuple(outcome.params)
+        i, k = self._index[outcome.candidate_id]
+        return {
+            "i": i,
+            "generation": outcome.generation,
+            "k": k,
+            "kind": kind_of(outcome),
+            "speed_m_s": outcome.speed_m_s,
+            "true_speed_m_s": outcome.true_speed_m_s,
+            "cut_reason": outcome.cut_reason,
+            "fell": outcome.fell,
+            "error_code": outcome.error_code,
+            "candidate_id": outcome.candidate_id,
+            "attempt": outcome.attempt,
+            "agent_id": outcome.agent_id,
+            "params": [outcome.params.get(name) for name in names],
+        }
+
+    def generation(self, generation: int) -> dict[str, Any]:
+        """The curve's row of a generation: best walk and mean speed over its own evaluations (m/s)."""
+        outcomes = self._per_generation[generation]
+        return generation_row(generation, outcomes, len(outcomes))
+
+    def best(self) -> dict[str, Any] | None:
+        """The best walk so far with its parameters, units and bounds (None before any walk)."""
+        best = best_walk(self.outcomes)
+        if best is None:
+            return None
+        if self.space is not None:
+            parameters = [
+                {"name": p.name, "unit": p.unit, "low": p.low, "high": p.high, "default": p.default}
+                for p in self.space.parameters
+            ]
+        else:
+            parameters = [{"name": name} for name in best.params]
+        for parameter in parameters:
+            parameter["value"] = best.params.get(parameter["name"])
+        return {
+            "candidate_id": best.candidate_id,
+            "speed_m_s": best.speed_m_s,
+            "true_speed_m_s": best.true_speed_m_s,
+            "parameters": parameters,
+        }
+
+    def files(self) -> list[str]:
+        """The run's files the page links to, those present (videos included)."""
+        if self.path is None:
+            return []
+        present = [name for name in FILES if (self.path / name).is_file()]
+        videos = sorted(p.name for p in self.path.iterdir() if p.suffix in VIDEO_SUFFIXES and p.is_file())
+        return present + videos
+
+    def snapshot(self, name: str) -> dict[str, Any]:
+        """Everything the run's page shows, but the live agents (the hub adds them)."""
+        names = list(self.space.names) if self.space is not None else []
+        options = self.config.get("strategy_options", {})
+        return {
+            "run": self.row(name),
+            "config": {
+                "fitness": self.config.get("trial", {}).get("fitness"),
+                "generations": self.config.get("generations"),
+                "evaluations": self.config.get("evaluations"),
+                "population": options.get("population") or options.get("t"),
+            },
+            "param_names": names,
+            "points": [self.point(o) for o in self.outcomes],
+            "generations": [self.generation(g) for g in sorted(self._per_generation)],
+            "best": self.best(),
+            "summary": self.summary if self.status == "finished" else None,
+            "files": self.files(),
+            "log": list(self.log),
+        }
+
+
+def is_run_dir(path: Path) -> bool:
+    return path.is_dir() and (path / CONFIG).is_file()
+
+
+def run_dirs(runs_dir: Path) -> list[Path]:
+    """The run directories directly under runs_dir, newest first (by config.json's modification time)."""
+    try:
+        entries = [p for p in runs_dir.iterdir() if is_run_dir(p)]
+    except FileNotFoundError:
+        return []
+    return sorted(entries, key=lambda p: os.stat(p / CONFIG).st_mtime, reverse=True)
