@@ -144,7 +144,7 @@ class RunState:
     def row(self, name: str) -> dict[str, Any]:
         """The runs table's row of this run (name: its directory's name, or its run id)."""
         best = best_walk(self.outcomes)
-        summary = self.summary or {}
+        summary = self.summary or {}  # written at generations' ends too: its wall time only once finished
         trial = self.config.get("trial", {})
         return {
             "name": name,
@@ -156,7 +156,7 @@ class RunState:
             "gait_kind": self.config.get("gait_kind"),
             "evaluations": len(self.outcomes),
             "best_speed_m_s": None if best is None else best.speed_m_s,
-            "wall_time_s": summary.get("wall_time_s", self._recorded_span_s()),
+            "wall_time_s": summary["wall_time_s"] if self.status == "finished" else self._recorded_span_s(),
             "created_at": self.config.get("created_at"),
         }
 

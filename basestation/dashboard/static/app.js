@@ -186,7 +186,7 @@ function openRun(runId) {
       }
       columns[0].push(e.x);
       columns.forEach((col, s) => s > 0 && col.push(s === e.series ? e.y : null));
-      at.push(e.p ?? null);
+      at.push(e.p ? { p: e.p, x: e.x, y: e.y } : null);
     }
     return { columns, at };
   }
@@ -208,7 +208,7 @@ function openRun(runId) {
         width: Math.min(900, window.innerWidth - 420),
         height: 360,
         scales: { x: { time: false } },
-        axes: [{ label: "generation" }, { label: "speed (cm/s)" }],
+        axes: [{ label: "generation", incrs: [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000] }, { label: "speed (cm/s)" }],
         cursor: { points: { size: 9 } },
         legend: { live: false },
         series: [
@@ -227,8 +227,23 @@ function openRun(runId) {
     );
   }
 
+  // the evaluation nearest the cursor on the canvas, among those near its x
+  function nearest(u) {
+    const idx = u.cursor.idx;
+    if (idx === null || idx === undefined) return null;
+    let best = null;
+    let bestDistance = Infinity;
+    for (let k = Math.max(0, idx - 60); k < Math.min(at.length, idx + 60); k++) {
+      if (!at[k]) continue;
+      const dx = u.valToPos(at[k].x, "x") - u.cursor.left;
+      const dy = u.valToPos(at[k].y, "y") - u.cursor.top;
+      if (dx * dx + dy * dy < bestDistance) [best, bestDistance] = [at[k].p, dx * dx + dy * dy];
+    }
+    return best;
+  }
+
   function showHover(u) {
-    const p = u.cursor.idx === null || u.cursor.idx === undefined ? null : at[u.cursor.idx];
+    const p = nearest(u);
     if (!p) return;
     const lines = [
       `${p.candidate_id} (attempt ${p.attempt}) by ${p.agent_id}`,

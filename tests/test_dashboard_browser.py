@@ -1,0 +1,170 @@
+"""The dashboard in a real browser: Debian's headless Chromium, driven by selenium, follows a live run of a
+real base station and real robot-agent processes (the treadmill evaluator: the point here is the page, not
+the physics) through `basestation dashboard`, from the runs table to the finished run's summary.
+
+The test saves screenshots in its tmp_path: dashboard-live.png (the run's page mid-run, also copied to
+$DASHBOARD_SCREENSHOT when that is set: docs/dashboard.png was made so) and dashboard-finished.png.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import time
+from datetime import datetime
+from pathlib import Path
+
+import msgpack
+import pytest
+import zenoh
+from conftest import read_records, wait_until
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.action_chains import ActionChains
+from selenium.webdriver.common.by import By
+
+from basestation.link import zenoh_config
+from protocol import result_key
+from protocol.transport import agent_settings
+
+CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--window-size=1400,1500",
+)
+TREADMILL = Path(__file__).parents[1] / "examples" / "evaluators" / "treadmill.py"
+EVALUATIONS = 80
+MARKUP = "<b id=injected>x</b>"  # an agent id no agent may have: the rejection's reason quotes it
+
+
+@pytest.fixture
+def browser(tmp_path):
+    if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
+        pytest.fail(
+            "the browser test needs Debian's chromium and chromium-driver: make setup installs them as root"
+        )
+    options = webdriver.ChromeOptions()
+    options.binary_location = str(CHROMIUM)
+    for flag in (*FLAGS, f"--user-data-dir={tmp_path / 'chromium'}"):
+        options.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def served(port: int) -> bool:
+    with socket.socket() as s:
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def js(browser, script: str, *args):
+    """Run script in the page (read in one go: its tables are redrawn as messages arrive)."""
+    return browser.execute_script(script, *args)
+
+
+def rows(browser, table: str, key: str) -> list[str]:
+    """The data-KEY of each row of a table, in order."""
+    return js(
+        browser,
+        "return [...document.querySelectorAll(`#${arguments[0]} tr[data-${arguments[1]}]`)]"
+        ".map((tr) => tr.dataset[arguments[1]])",
+        table,
+        key,
+    )
+
+
+def text(browser, element_id: str) -> str:
+    return js(
+        browser, "const e = document.getElementById(arguments[0]); return e ? e.innerText : ''", element_id
+    )
+
+
+def points(browser) -> int:
+    return int(js(browser, "return document.getElementById('chart')?.dataset.points || '0'"))
+
+
+def reject_a_submission_quoting_markup(endpoint: str, run_id: str) -> None:
+    """Submit a Result whose agent id is markup: the base station rejects it and logs the reason."""
+    bad = {"v": 4, "type": "result", "run_id": run_id, "candidate_id": "g000-c00", "attempt": 1}
+    bad.update(agent_id=MARKUP, speed_m_s=0.1, true_speed_m_s=0.1, fell=False, cut_reason=None)
+    bad.update(duration_s=1.0, wall_s=0.1)
+    with zenoh.open(zenoh_config(agent_settings([endpoint]))) as session:
+        list(session.get(result_key(run_id), payload=msgpack.packb(bad), timeout=5.0))
+
+
+def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path, procs, browser):
+    runs, web = tmp_path / "runs", free_port()
+    runs.mkdir()
+    procs.basestation(
+        "dashboard", str(runs), "--port", str(web), "--connect", procs.endpoint, name="dashboard"
+    )
+    run = ["--robot", "treadmill", "--agents", "0", "--evaluations", str(EVALUATIONS), "--population", "6"]
+    station = procs.basestation("evolve", *run, "--run-dir", str(runs / "live"), "--listen", procs.endpoint)
+    walkers = {
+        name: procs.agent(name, "--evaluator", f"{TREADMILL}:make", "--pace", "15") for name in ("w1", "w2")
+    }
+    wait_until(lambda: served(web), 30, "the dashboard's port")
+
+    browser.get(f"http://127.0.0.1:{web}/")  # the runs table lists the run, running
+    wait_until(lambda: rows(browser, "runs", "run") == ["live"], 30, "the run in the runs table")
+    assert "running" in js(browser, "return document.querySelector('tr[data-run=\"live\"]').innerText")
+    browser.get(f"http://127.0.0.1:{web}/#/run/live")
+
+    first = wait_until(lambda: points(browser), 30, "the first points of the curve")
+    wait_until(lambda: points(browser) >= first + 5, 30, "the curve to gain points as results arrive")
+    for _ in range(5):  # every result recorded more than a second ago is on the page
+        before = time.time() - 1.0
+        shown = points(browser)
+        recorded = [datetime.fromisoformat(r["recorded_at"]) for r in read_records(runs / "live")]
+        assert shown >= sum(1 for t in recorded if t.timestamp() < before)
+        time.sleep(0.3)
+
+    wait_until(lambda: set(rows(browser, "agents", "agent")) == {"w1", "w2"}, 15, "both agents")
+    os.killpg(walkers["w2"].pid, signal.SIGKILL)
+    wait_until(lambda: rows(browser, "agents", "agent") == ["w1"], 15, "the killed agent to leave")
+    assert points(browser) < EVALUATIONS, "the run ended before the agent was killed: slow the agents down"
+
+    plot = browser.find_element(By.CSS_SELECTOR, "#chart .u-over")  # hovering tells an evaluation
+    ActionChains(browser).move_to_element(plot).move_by_offset(20, 0).perform()
+    hover = wait_until(lambda: "period_s = " in text(browser, "hover") and text(browser, "hover"), 5, "hover")
+    assert " by w" in hover and "speed " in hover and "true speed " in hover
+    if os.environ.get("DASHBOARD_SCREENSHOT"):  # the picture for the docs: a fuller curve
+        wait_until(lambda: points(browser) >= EVALUATIONS // 2, 60, "half the run")
+    shot = tmp_path / "dashboard-live.png"
+    browser.save_screenshot(str(shot))
+    if os.environ.get("DASHBOARD_SCREENSHOT"):
+        shutil.copyfile(shot, os.environ["DASHBOARD_SCREENSHOT"])
+
+    reject_a_submission_quoting_markup(procs.endpoint, "live")
+    wait_until(lambda: MARKUP in text(browser, "log"), 15, "the rejection in the events")
+    assert browser.find_elements(By.ID, "injected") == []  # shown as text, not made an element
+
+    assert procs.wait(station, 120) == 0, procs.log("basestation")
+    wait_until(
+        lambda: browser.find_element(By.ID, "summary").is_displayed(), 15, "the finished run's summary"
+    )
+    table = browser.find_element(By.ID, "summary-table").text
+    assert f"evaluations {EVALUATIONS}" in table
+    links = [a.text for a in browser.find_elements(By.CSS_SELECTOR, "#files a")]
+    assert {"results.jsonl", "generations.csv", "best_gait.json", "summary.json"} <= set(links)
+    wait_until(lambda: points(browser) == EVALUATIONS, 5, "every evaluation on the curve")
+    assert "finished" in text(browser, "run-facts")
+
+    browser.save_screenshot(str(tmp_path / "dashboard-finished.png"))
