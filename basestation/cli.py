@@ -460,9 +460,10 @@ def dashboard_command(
     def ready(url: str) -> None:
         out.print(f"dashboard of {runs_dir} on {url} (Ctrl-C to stop)", highlight=False)
 
+    def say(line: str) -> None:
+        out.print(line, highlight=False)
+
     try:
-        web.serve(runs_dir, settings, host, port, ready, exit_with_parent)
+        web.serve(runs_dir, settings, host, port, ready, exit_with_parent, say)
     except OSError as exc:
         raise _fail(f"cannot serve on {host}:{port}: {exc.strerror or exc}", 1) from None
-    except link.LinkError as exc:
-        raise _fail(exc, 1) from None

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from basestation.dashboard.hub import Hub
 from basestation.dashboard.server import DashboardServer
-from basestation.link import MonitorSession
+from basestation.link import LinkError, MonitorSession
 from protocol.transport import ZenohSettings
 
 DEFAULT_PORT = 8470
@@ -36,31 +36,47 @@ def serve(
     port: int = DEFAULT_PORT,
     ready: Callable[[str], None] = lambda url: None,
     exit_with_parent: bool = False,
+    say: Callable[[str], None] = lambda line: None,
 ) -> None:
     """Serve the dashboard of runs_dir on (host, port), live from the Zenoh network of settings, until
     Ctrl-C or SIGTERM (or, with exit_with_parent, until the process that started this one is gone); ready
-    is told the page's URL once it is up. LinkError if the session cannot be opened, OSError if the port
-    cannot be bound."""
+    is told the page's URL once it is up, say what becomes of the network. The page serves the run
+    directories at once: the session opens on a thread of its own (a client's open waits until it
+    connects to a base station). OSError if the port cannot be bound."""
     hub = Hub(runs_dir)
     stop = threading.Event()
-    monitor = MonitorSession(settings, hub)
-    try:
-        server = DashboardServer(hub, host, port)
+    monitor: list[MonitorSession] = []
+
+    def join() -> None:
         try:
-            server.start()
-            shown = f"[{host}]" if ":" in host else host
-            ready(f"http://{shown}:{server.port}/")
-            signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
-            parent = os.getppid()
-            while not stop.wait(0.5):
-                if exit_with_parent and os.getppid() != parent:
-                    break
-        except KeyboardInterrupt:
-            pass
-        finally:
-            server.close()
+            session = MonitorSession(settings, hub)
+        except LinkError as exc:
+            say(f"not live: {exc}")
+            return
+        if stop.is_set():
+            session.close()
+        else:
+            monitor.append(session)
+            say("live: connected to the Zenoh network")
+
+    server = DashboardServer(hub, host, port)
+    try:
+        server.start()
+        threading.Thread(target=join, name="dashboard-zenoh", daemon=True).start()
+        shown = f"[{host}]" if ":" in host else host
+        ready(f"http://{shown}:{server.port}/")
+        signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
+        parent = os.getppid()
+        while not stop.wait(0.5):
+            if exit_with_parent and os.getppid() != parent:
+                break
+    except KeyboardInterrupt:
+        pass
     finally:
-        monitor.close()
+        stop.set()
+        server.close()
+        for session in monitor:
+            session.close()
 
 
 class Beside:
