@@ -76,10 +76,15 @@ def test_a_run_directory_reads_as_points_told_apart_generations_and_the_best_gai
     new, _, _ = state.sync()
     assert len(new) == 4
     snapshot = state.snapshot("r1")
-    assert [p["kind"] for p in snapshot["points"]] == ["completed", "cut", "failed", "error"]
-    assert [p["k"] for p in snapshot["points"]] == [0, 1, 2, 3]
+    points = snapshot["points"]  # as columns
+    assert points["count"] == 4 and points["kind"] == ["completed", "cut", "failed", "error"]
+    assert points["k"] == [0, 1, 2, 3] and points["speed_m_s"] == [0.30, 0.10, 0.20, None]
     assert snapshot["param_names"] == list(LOCUS.names)
-    assert snapshot["points"][0]["params"] == [LOCUS.defaults[n] for n in LOCUS.names]
+    assert points["params"][0] == [LOCUS.defaults[n] for n in LOCUS.names]
+    assert state.point(state.outcomes[1]) == {
+        "i": 1,
+        **{name: values[1] for name, values in points.items() if name != "count"},
+    }
     (row,) = snapshot["generations"]
     assert row["best_speed_m_s"] == 0.30 and row["mean_speed_m_s"] == pytest.approx(0.2)
     best = snapshot["best"]
@@ -130,7 +135,7 @@ def test_a_result_event_is_a_point_at_once_and_tells_who_holds_what(tmp_path):
     hub.agent_up("a")
     page = hub.watch("r1")
     (snapshot,) = messages(page)
-    assert snapshot["type"] == "snapshot" and snapshot["points"] == []
+    assert snapshot["type"] == "snapshot" and snapshot["points"]["count"] == 0
     assert [a["agent_id"] for a in snapshot["agents"]] == ["a"]
     hub.candidate(candidate("r1", "g001-c00"), "a")
     hub.tick()
@@ -267,7 +272,7 @@ def test_the_api_lists_runs_and_streams_a_snapshot(server):
     first = stream.readline()
     assert first.startswith(b"data: ")
     snapshot = json.loads(first[len(b"data: ") :])
-    assert snapshot["type"] == "snapshot" and len(snapshot["points"]) == 4
+    assert snapshot["type"] == "snapshot" and snapshot["points"]["count"] == 4
     assert snapshot["log"][-1].endswith("got '<img src=x onerror=alert(1)>'")  # data, shown as text
     stream.close()
 

@@ -17,7 +17,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from basestation.outcomes import Outcome, best_walk, generation_row
+from basestation.outcomes import Outcome, generation_row
 from basestation.run_config import run_space
 from basestation.run_dir import (
     BEST_GAIT,
@@ -35,6 +35,20 @@ LOG_LINES = 100  # recent events.log lines kept per run
 LIVE_S = 60.0  # a run with no sign of life for this long and no final summary is "stopped"
 FILES = (RESULTS, GENERATIONS_CSV, BEST_GAIT, SUMMARY, CONFIG, EVENTS, FITNESS_PNG)  # linked when present
 VIDEO_SUFFIXES = (".mp4", ".webm")
+COLUMNS = (  # what the page knows of each evaluation (a snapshot sends them as columns)
+    "generation",
+    "k",  # its place in its generation, in arrival order
+    "kind",
+    "speed_m_s",
+    "true_speed_m_s",
+    "cut_reason",
+    "fell",
+    "error_code",
+    "candidate_id",
+    "attempt",
+    "agent_id",
+    "params",  # in the gait space's order
+)
 
 
 def kind_of(outcome: Outcome) -> str:
@@ -58,6 +72,10 @@ class RunState:
         self.outcomes: list[Outcome] = []
         self._index: dict[str, tuple[int, int]] = {}  # candidate id -> (position, position in generation)
         self._per_generation: dict[int, list[Outcome]] = {}
+        self._rows: dict[int, dict[str, Any]] = {}  # generation -> its curve row, until it gains an outcome
+        self._columns: dict[str, list[Any]] = {name: [] for name in COLUMNS}
+        self._column_lists = [self._columns[name] for name in COLUMNS]
+        self._best: Outcome | None = None
         self.summary: dict[str, Any] | None = None
         self.log: deque[str] = deque(maxlen=LOG_LINES)
         self.last_seen = 0.0  # time.time() of the last sign of life (an event, a file that grew)
@@ -73,8 +91,29 @@ class RunState:
             return False
         generation = self._per_generation.setdefault(outcome.generation, [])
         self._index[outcome.candidate_id] = (len(self.outcomes), len(generation))
+        self._rows.pop(outcome.generation, None)
+        names = self.space.names if self.space is not None else tuple(outcome.params)
+        params = outcome.params
+        values = (
+            outcome.generation,
+            len(generation),
+            kind_of(outcome),
+            outcome.speed_m_s,
+            outcome.true_speed_m_s,
+            outcome.cut_reason,
+            outcome.fell,
+            outcome.error_code,
+            outcome.candidate_id,
+            outcome.attempt,
+            outcome.agent_id,
+            [params.get(name) for name in names],
+        )
+        for column, value in zip(self._column_lists, values, strict=True):
+            column.append(value)
         self.outcomes.append(outcome)
         generation.append(outcome)
+        if outcome.is_walk and (self._best is None or outcome.fitness > self._best.fitness):
+            self._best = outcome  # as outcomes.best_walk: the first of the fittest
         return True
 
     def sync(self) -> tuple[list[Outcome], list[str], bool]:
@@ -85,6 +124,9 @@ class RunState:
         if not self.config:
             self.config = json.loads((self.path / CONFIG).read_text())
             self.space = run_space(self.config) if self.config.get("gait_kind") else None
+            if self.outcomes and self.space is not None:  # from the network before the directory: reorder
+                names = self.space.names
+                self._columns["params"][:] = [[o.params.get(n) for n in names] for o in self.outcomes]
         new = [o for o in map(self._outcome_line, self._appended(RESULTS)) if self.add(o)]
         lines = [line.decode(errors="replace") for line in self._appended(EVENTS)]
         self.log.extend(lines)
@@ -143,7 +185,7 @@ class RunState:
 
     def row(self, name: str) -> dict[str, Any]:
         """The runs table's row of this run (name: its directory's name, or its run id)."""
-        best = best_walk(self.outcomes)
+        best = self._best
         summary = self.summary or {}  # written at generations' ends too: its wall time only once finished
         trial = self.config.get("trial", {})
         return {
@@ -169,33 +211,22 @@ class RunState:
         return round((last - first).total_seconds(), 3)
 
     def point(self, outcome: Outcome) -> dict[str, Any]:
-        """One evaluation for the page: where it goes on the curve and what hovering it tells."""
-        names = self.space.names if self.space is not None else tuple(outcome.params)
-        i, k = self._index[outcome.candidate_id]
-        return {
-            "i": i,
-            "generation": outcome.generation,
-            "k": k,
-            "kind": kind_of(outcome),
-            "speed_m_s": outcome.speed_m_s,
-            "true_speed_m_s": outcome.true_speed_m_s,
-            "cut_reason": outcome.cut_reason,
-            "fell": outcome.fell,
-            "error_code": outcome.error_code,
-            "candidate_id": outcome.candidate_id,
-            "attempt": outcome.attempt,
-            "agent_id": outcome.agent_id,
-            "params": [outcome.params.get(name) for name in names],
-        }
+        """One evaluation for the page (COLUMNS and "i", its place in the run): where it goes on the curve
+        and what hovering it tells."""
+        i = self._index[outcome.candidate_id][0]
+        return {"i": i, **{name: values[i] for name, values in self._columns.items()}}
 
     def generation(self, generation: int) -> dict[str, Any]:
         """The curve's row of a generation: best walk and mean speed over its own evaluations (m/s)."""
-        outcomes = self._per_generation[generation]
-        return generation_row(generation, outcomes, len(outcomes))
+        row = self._rows.get(generation)
+        if row is None:
+            outcomes = self._per_generation[generation]
+            row = self._rows[generation] = generation_row(generation, outcomes, len(outcomes))
+        return row
 
     def best(self) -> dict[str, Any] | None:
         """The best walk so far with its parameters, units and bounds (None before any walk)."""
-        best = best_walk(self.outcomes)
+        best = self._best
         if best is None:
             return None
         if self.space is not None:
@@ -224,7 +255,10 @@ class RunState:
 
     def snapshot(self, name: str) -> dict[str, Any]:
         """Everything the run's page shows, but the live agents (the hub adds them)."""
-        names = list(self.space.names) if self.space is not None else []
+        if self.space is not None:
+            names = list(self.space.names)
+        else:  # a run seen only on the network: its candidates' own order
+            names = list(self.outcomes[0].params) if self.outcomes else []
         options = self.config.get("strategy_options", {})
         return {
             "run": self.row(name),
@@ -235,7 +269,7 @@ class RunState:
                 "population": options.get("population") or options.get("t"),
             },
             "param_names": names,
-            "points": [self.point(o) for o in self.outcomes],
+            "points": {"count": len(self.outcomes), **self._columns},
             "generations": [self.generation(g) for g in sorted(self._per_generation)],
             "best": self.best(),
             "summary": self.summary if self.status == "finished" else None,

@@ -120,6 +120,12 @@ function openRun(runId) {
     const message = JSON.parse(event.data);
     if (message.type === "snapshot") {
       data = message;
+      const columns = message.points;
+      data.points = Array.from({ length: columns.count }, (_, i) => {
+        const point = { i };
+        for (const name of Object.keys(columns)) if (name !== "count") point[name] = columns[name][i];
+        return point;
+      });
       data.genRows = new Map(message.generations.map((g) => [g.generation, g]));
     } else if (!data) {
       return;
