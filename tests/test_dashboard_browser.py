@@ -24,6 +24,7 @@ from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
+from test_dashboard import make_run, walks
 
 from basestation.link import zenoh_config
 from protocol import result_key
@@ -112,6 +113,9 @@ def reject_a_submission_quoting_markup(endpoint: str, run_id: str) -> None:
 def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path, procs, browser):
     runs, web = tmp_path / "runs", free_port()
     runs.mkdir()
+    earlier = make_run(runs, "earlier")  # a finished run beside it, to compare with
+    earlier.append_results(walks())
+    earlier.write_summary({"finished": True, "evaluations": 4, "wall_time_s": 1.0})
     procs.basestation(
         "dashboard", str(runs), "--port", str(web), "--connect", procs.endpoint, name="dashboard"
     )
@@ -123,7 +127,9 @@ def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path
     wait_until(lambda: served(web), 30, "the dashboard's port")
 
     browser.get(f"http://127.0.0.1:{web}/")  # the runs table lists the run, running
-    wait_until(lambda: rows(browser, "runs", "run") == ["live"], 30, "the run in the runs table")
+    wait_until(
+        lambda: set(rows(browser, "runs", "run")) == {"live", "earlier"}, 30, "the runs in the runs table"
+    )
     assert "running" in js(browser, "return document.querySelector('tr[data-run=\"live\"]').innerText")
     browser.get(f"http://127.0.0.1:{web}/#/run/live")
 
@@ -168,3 +174,16 @@ def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path
     assert "finished" in text(browser, "run-facts")
 
     browser.save_screenshot(str(tmp_path / "dashboard-finished.png"))
+
+    browser.get(f"http://127.0.0.1:{web}/#/")  # several runs' curves in one plot
+    wait_until(
+        lambda: "finished" in text(browser, "runs") and "running" not in text(browser, "runs"), 10, "both"
+    )
+    for run_id in ("live", "earlier"):
+        browser.find_element(By.CSS_SELECTOR, f'tr[data-run="{run_id}"] input[type="checkbox"]').click()
+    browser.find_element(By.ID, "compare-button").click()
+    wait_until(
+        lambda: js(browser, "return document.getElementById('compare-chart').dataset.series") == "2", 10, "2"
+    )
+    legend = text(browser, "compare-view")
+    assert "live (ga, seed 0)" in legend and "earlier (ga, seed 1)" in legend

@@ -8,6 +8,7 @@ const KINDS = [
   { kind: "cut", label: "cut walk (hopeless, time, course)", color: "#d08700" },
   { kind: "failed", label: "fall, lost or diverged", color: "#cf222e" },
 ];
+const RENDER_MS = 250; // a watched run's page is redrawn at most this often (the run's pace is not the page's)
 const COLORS = ["#0969da", "#cf222e", "#1a7f37", "#8250df", "#d08700", "#57606a", "#bf3989"];
 
 const $ = (id) => document.getElementById(id);
@@ -136,9 +137,9 @@ function openRun(runId) {
     } else if (message.type === "state") {
       for (const key of ["run", "summary", "files", "log", "best", "agents", "notes"]) data[key] = message[key];
     }
-    if (!pending) {
+    if (!pending) {  // at most one redraw per RENDER_MS, however fast results come
       pending = true;
-      requestAnimationFrame(render);
+      setTimeout(() => requestAnimationFrame(render), message.type === "snapshot" ? 0 : RENDER_MS);
     }
   };
 
