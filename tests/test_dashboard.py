@@ -301,3 +301,12 @@ def test_the_page_puts_network_text_in_the_document_only_as_text():
     script = (STATIC / "app.js").read_text()
     for sink in ("innerHTML", "outerHTML", "insertAdjacentHTML", "document.write", "eval("):
         assert sink not in script
+
+
+def test_a_corrupt_run_directory_is_left_out_not_a_failure(tmp_path):
+    make_run(tmp_path, "good")
+    bad = make_run(tmp_path, "bad")
+    (bad.path / "results.jsonl").write_bytes(b"not json\n")
+    hub = Hub(tmp_path)
+    assert [r["run_id"] for r in hub.runs()] == ["good"]
+    assert hub.watch("bad") is None and hub.compare(["bad", "good"])[0]["run"]["run_id"] == "good"

@@ -147,7 +147,10 @@ class Hub:
                 state = self._runs.get(run_id)
                 if state is None:
                     continue
-                state.sync()
+                try:
+                    state.sync()
+                except (ValueError, OSError):  # unreadable: left out, as from the runs table
+                    continue
                 best, speeds = None, []
                 for outcome in state.outcomes:
                     if outcome.is_walk and (best is None or outcome.fitness > best.fitness):
@@ -168,13 +171,17 @@ class Hub:
     # ----- pages
 
     def watch(self, run_id: str) -> Page | None:
-        """A page watching the run (None: no such run), its first message the snapshot."""
+        """A page watching the run (None: no such run, or its directory cannot be read), its first message
+        the snapshot."""
         with self._lock:
             self._scan()
             state = self._runs.get(run_id)
             if state is None:
                 return None
-            state.sync()
+            try:
+                state.sync()
+            except (ValueError, OSError):
+                return None
             page = Page(run_id)
             page.send("snapshot", {**state.snapshot(run_id), **self._live(run_id)})
             self._pages.append(page)
@@ -236,16 +243,14 @@ class Hub:
     def _took(self, run_id: str, state: RunState, outcome: Outcome) -> None:
         """Tell the pages of a new outcome (added to state) and end its hold (lock held)."""
         self._release(run_id, outcome.candidate_id)
-        self._send(
-            run_id,
-            "outcome",
-            {
-                "point": state.point(outcome),
-                "generation": state.generation(outcome.generation),
-                "run": state.row(run_id),
-                "best": state.best(),
-            },
-        )
+        body = {
+            "point": state.point(outcome),
+            "generation": state.generation(outcome.generation),
+            "run": state.row(run_id),
+        }
+        if state.best_is(outcome):  # the best gait only when it changed
+            body["best"] = state.best()
+        self._send(run_id, "outcome", body)
         self._dirty.add(run_id)
 
     # ----- the network's side

@@ -20,6 +20,7 @@ import mimetypes
 import queue
 import sys
 import threading
+import time
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
@@ -31,6 +32,7 @@ from protocol.keys import ID_RE
 
 STATIC = Path(__file__).with_name("static")
 KEEPALIVE_S = 15.0  # an idle stream sends a comment this often, so that a closed page is noticed
+BATCH_S = 0.1  # a stream sends what came within this long of a message with it, in one write
 TICK_S = 0.5
 LOOPBACK_NAMES = {"localhost", "127.0.0.1", "[::1]"}
 SECURITY_HEADERS = {
@@ -141,6 +143,8 @@ class Handler(BaseHTTPRequestHandler):
                     self.wfile.flush()
                     continue
                 batch = [message]
+                if message is not None:
+                    time.sleep(BATCH_S)  # a fast run's results go out a few at a time, not one by one
                 while message is not None:  # whatever else is queued goes in the same write
                     try:
                         message = page.messages.get_nowait()

@@ -127,8 +127,13 @@ class RunState:
             if self.outcomes and self.space is not None:  # from the network before the directory: reorder
                 names = self.space.names
                 self._columns["params"][:] = [[o.params.get(n) for n in names] for o in self.outcomes]
-        new = [o for o in map(self._outcome_line, self._appended(RESULTS)) if self.add(o)]
-        lines = [line.decode(errors="replace") for line in self._appended(EVENTS)]
+        lines, end = self._appended(RESULTS)
+        parsed = [self._outcome_line(line) for line in lines]  # ValueError before anything is taken
+        self._offsets[RESULTS] += end
+        new = [o for o in parsed if self.add(o)]
+        lines, end = self._appended(EVENTS)
+        self._offsets[EVENTS] += end
+        lines = [line.decode(errors="replace") for line in lines]
         self.log.extend(lines)
         summary_changed = False
         mtime = self._mtime_of(SUMMARY)
@@ -152,17 +157,17 @@ class RunState:
             size = 0
         return size, self._mtime_of(SUMMARY)
 
-    def _appended(self, name: str) -> list[bytes]:
-        """The whole lines appended to a file since the last call (a line still being written waits)."""
+    def _appended(self, name: str) -> tuple[list[bytes], int]:
+        """The whole lines appended to a file since the offset taken (a line still being written waits),
+        and their length in bytes, to add to the offset once they are taken."""
         try:
             with open(self.path / name, "rb") as f:  # type: ignore[operator]  # path is set
                 f.seek(self._offsets[name])
                 data = f.read()
         except FileNotFoundError:
-            return []
+            return [], 0
         end = data.rfind(b"\n") + 1
-        self._offsets[name] += end
-        return data[:end].splitlines()
+        return data[:end].splitlines(), end
 
     def _outcome_line(self, line: bytes) -> Outcome:
         return outcome_from_line(json.loads(line), f"{self.path}/{RESULTS}")
@@ -223,6 +228,10 @@ class RunState:
             outcomes = self._per_generation[generation]
             row = self._rows[generation] = generation_row(generation, outcomes, len(outcomes))
         return row
+
+    def best_is(self, outcome: Outcome) -> bool:
+        """Whether the outcome is the best walk so far."""
+        return self._best is outcome
 
     def best(self) -> dict[str, Any] | None:
         """The best walk so far with its parameters, units and bounds (None before any walk)."""

@@ -133,7 +133,8 @@ function openRun(runId) {
     } else if (message.type === "outcome") {
       data.points[message.point.i] = message.point;
       data.genRows.set(message.generation.generation, message.generation);
-      Object.assign(data, { run: message.run, best: message.best });
+      data.run = message.run;
+      if (message.best) data.best = message.best;
     } else if (message.type === "state") {
       for (const key of ["run", "summary", "files", "log", "best", "agents", "notes"]) data[key] = message[key];
     }
