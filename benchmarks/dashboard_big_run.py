@@ -9,10 +9,13 @@ append_results, one fsync per generation): ``--evaluations`` outcomes of the loc
 A real `basestation dashboard` process serves it (no base station: a finished run is read from its
 directory), and Debian's headless Chromium (selenium) opens it, each time in a fresh browser profile:
 
-- ``runs_table_s``: from navigating to the runs table until the run's row is shown (each time a fresh
-  dashboard process, which reads the run directory then);
-- ``run_page_s``: from navigating to the run's page until every evaluation is drawn (the chart's
-  data-points equals the evaluations that have a speed), i.e. the server's snapshot built, sent and drawn;
+- ``run_page_cold_s``: from navigating to the run's page, as soon as a fresh dashboard process serves, until
+  every evaluation is drawn (the chart's data-points equals the evaluations that have a speed): the run
+  directory read, the snapshot built, sent and drawn (``dashboard_cpu_for_it_s``: the dashboard process's
+  CPU time meanwhile, a figure the machine's load does not inflate);
+- ``runs_table_s``: then from navigating to the runs table until the run's row is shown;
+- ``run_page_s``: then the run's page again, loaded anew (the dashboard has read the run: snapshot, send,
+  draw);
 - ``hover_ms``: the page's own time to handle one mouse move over the chart (uPlot's cursor and the
   dashboard's hover panel: the nearest evaluation found and its parameters shown), median and worst of 200
   moves across the plot, measured in the page with performance.now();
@@ -122,6 +125,12 @@ def synthesise(path: Path, evaluations: int, population: int) -> int:
     return drawn
 
 
+def cpu_s(pid: int) -> float:
+    """User and system CPU seconds of a process so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -146,29 +155,50 @@ def until(predicate, timeout_s: float = 60.0, every_s: float = 0.01) -> float:
     return time.perf_counter() - start
 
 
-def measure(profile: Path, port: int, drawn: int) -> dict[str, float]:
-    """One fresh browser's times: the runs table, the run's page, hovering."""
+def measure(profile: Path, runs: Path, drawn: int) -> dict[str, float]:
+    """One fresh browser's times on a dashboard started once the browser is up: the run's page opened
+    as soon as the dashboard serves (it reads the run directory then), the runs table, the run's page
+    again, hovering."""
     driver = browser(profile)
+    driver.get("about:blank")
+    port = free_port()
+    server = subprocess.Popen(
+        [*DASHBOARD, str(runs), "--port", str(port), "--connect", f"tcp/127.0.0.1:{free_port()}"]
+    )
     try:
-        t0 = time.perf_counter()
-        driver.get(f"http://127.0.0.1:{port}/")
-        until(lambda: driver.execute_script("return !!document.querySelector('tr[data-run=\"big\"]')"))
-        runs_table_s = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        driver.get(f"http://127.0.0.1:{port}/#/run/big")
-        until(
-            lambda: (
-                driver.execute_script("return document.getElementById('chart').dataset.points") == str(drawn)
-            )
-        )
-        run_page_s = time.perf_counter() - t0
-        times, shown = driver.execute_script(HOVER)
-        assert shown > 100, "the hover panel shows nothing"
+        until(lambda: _served(port), 30)
+        return _times(driver, port, drawn, server.pid)
     finally:
         driver.quit()
+        server.terminate()
+        server.wait(10)
+
+
+def _times(driver: webdriver.Chrome, port: int, drawn: int, server: int) -> dict[str, float]:
+    """The figures of one dashboard (process id server) in one browser."""
+    drawn_script = "return document.getElementById('chart').dataset.points"
+
+    def page_s(url: str, done: str) -> float:
+        driver.get("about:blank")  # each time a page loaded anew
+        t0 = time.perf_counter()
+        driver.get(url)
+        until(lambda: driver.execute_script(done))
+        return time.perf_counter() - t0
+
+    run_page = f"http://127.0.0.1:{port}/#/run/big"
+    drawn_done = f"return document.getElementById('chart').dataset.points === '{drawn}'"
+    cpu = cpu_s(server)
+    cold = page_s(run_page, drawn_done)
+    cold_cpu = cpu_s(server) - cpu
+    table = page_s(f"http://127.0.0.1:{port}/", "return !!document.querySelector('tr[data-run=\"big\"]')")
+    warm = page_s(run_page, drawn_done)
+    times, shown = driver.execute_script(HOVER)
+    assert shown > 100 and driver.execute_script(drawn_script) == str(drawn), "the page is not whole"
     result = {
-        "runs_table_s": round(runs_table_s, 3),
-        "run_page_s": round(run_page_s, 3),
+        "run_page_cold_s": round(cold, 3),
+        "dashboard_cpu_for_it_s": round(cold_cpu, 3),
+        "runs_table_s": round(table, 3),
+        "run_page_s": round(warm, 3),
         "hover_ms_median": round(statistics.median(times), 3),
         "hover_ms_worst": round(max(times), 3),
     }
@@ -190,23 +220,7 @@ def main() -> None:
         print(f"synthesised {args.evaluations} evaluations in {time.perf_counter() - started:.1f} s")
         results = []
         for repeat in range(args.repeats):  # each time a fresh dashboard (it reads the run anew) and browser
-            port = free_port()
-            server = subprocess.Popen(
-                [
-                    *DASHBOARD,
-                    str(work / "runs"),
-                    "--port",
-                    str(port),
-                    "--connect",
-                    f"tcp/127.0.0.1:{free_port()}",
-                ]
-            )
-            try:
-                until(lambda: _served(port), 30)  # noqa: B023  (called at once)
-                results.append(measure(work / f"profile-{repeat}", port, drawn))
-            finally:
-                server.terminate()
-                server.wait(10)
+            results.append(measure(work / f"profile-{repeat}", work / "runs", drawn))
         snapshot_bytes = _snapshot_bytes(work / "runs")
         report = {
             "evaluations": args.evaluations,

@@ -76,7 +76,7 @@ def test_a_run_directory_reads_as_points_told_apart_generations_and_the_best_gai
     new, _, _ = state.sync()
     assert len(new) == 4
     snapshot = state.snapshot("r1")
-    points = snapshot["points"]  # as columns
+    points = json.loads(state.points_json())  # as columns
     assert points["count"] == 4 and points["kind"] == ["completed", "cut", "failed", "error"]
     assert points["k"] == [0, 1, 2, 3] and points["speed_m_s"] == [0.30, 0.10, 0.20, None]
     assert snapshot["param_names"] == list(LOCUS.names)
@@ -310,3 +310,25 @@ def test_a_corrupt_run_directory_is_left_out_not_a_failure(tmp_path):
     hub = Hub(tmp_path)
     assert [r["run_id"] for r in hub.runs()] == ["good"]
     assert hub.watch("bad") is None and hub.compare(["bad", "good"])[0]["run"]["run_id"] == "good"
+
+
+def test_a_finished_run_is_listed_from_its_summary_and_read_when_its_page_opens(tmp_path):
+    run = make_run(tmp_path)
+    run.append_results(walks())
+    run.write_summary({"finished": True, "evaluations": 4, "best_speed_m_s": 0.3, "wall_time_s": 2.0})
+    hub = Hub(tmp_path)
+    (row,) = hub.runs()
+    assert (row["evaluations"], row["best_speed_m_s"], row["status"]) == (4, 0.3, "finished")
+    assert hub._runs["r1"].outcomes == []  # not read for the table
+    (snapshot,) = messages(hub.watch("r1"))
+    assert snapshot["points"]["count"] == 4 and snapshot["summary"]["evaluations"] == 4
+
+
+def test_preload_reads_every_run_directory_before_a_page_asks(tmp_path):
+    for name in ("r1", "r2"):
+        run = make_run(tmp_path, name)
+        run.append_results(walks())
+        run.write_summary({"finished": True, "evaluations": 4, "wall_time_s": 2.0})
+    hub = Hub(tmp_path)
+    hub.preload()
+    assert [len(hub._runs[name].outcomes) for name in ("r1", "r2")] == [4, 4]

@@ -63,6 +63,7 @@ def serve(
     try:
         server.start()
         threading.Thread(target=join, name="dashboard-zenoh", daemon=True).start()
+        threading.Thread(target=hub.preload, name="dashboard-preload", daemon=True).start()
         shown = f"[{host}]" if ":" in host else host
         ready(f"http://{shown}:{server.port}/")
         signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())

@@ -76,11 +76,15 @@ class Page:
         self.run_id = run_id
         self.messages: queue.Queue[str | None] = queue.Queue()
 
-    def send(self, kind: str, body: dict[str, Any]) -> bool:
-        """Queue a message (False, and nothing queued, if QUEUE_MESSAGES wait already)."""
+    def send(self, kind: str, body: dict[str, Any], encoded: dict[str, str] | None = None) -> bool:
+        """Queue a message of body's fields and those of encoded (already JSON text); False, and nothing
+        queued, if QUEUE_MESSAGES wait already."""
         if self.messages.qsize() >= QUEUE_MESSAGES:
             return False
-        self.messages.put(json.dumps({"type": kind, **body}, allow_nan=False))
+        text = json.dumps({"type": kind, **body}, allow_nan=False)
+        for name, value in (encoded or {}).items():
+            text = f"{text[:-1]}, {json.dumps(name)}: {value}}}"
+        self.messages.put(text)
         return True
 
 
@@ -132,11 +136,26 @@ class Hub:
             rows = []
             for run_id, state in self._runs.items():
                 try:
-                    state.sync()
+                    state.sync(results=False)
                 except (ValueError, OSError):  # a run directory being created, or corrupt: not listed
                     continue
                 rows.append(state.row(run_id))
         return sorted(rows, key=lambda r: r["created_at"] or "~", reverse=True)
+
+    def preload(self) -> None:
+        """Read every run directory now, newest first, one at a time (the lock is let go between runs),
+        so that a big run's page opens without waiting for its directory to be read."""
+        if self.runs_dir is None:
+            return
+        with self._lock:
+            self._scan()
+            by_path = {state.path: state for state in self._runs.values()}
+        for state in [by_path[path] for path in run_dirs(self.runs_dir) if path in by_path]:
+            with self._lock:
+                try:
+                    state.sync()
+                except (ValueError, OSError):
+                    continue
 
     def compare(self, run_ids: list[str]) -> list[dict[str, Any]]:
         """Per run, the best walk's speed after each evaluation (m/s; None before the first walk)."""
@@ -183,7 +202,9 @@ class Hub:
             except (ValueError, OSError):
                 return None
             page = Page(run_id)
-            page.send("snapshot", {**state.snapshot(run_id), **self._live(run_id)})
+            page.send(
+                "snapshot", {**state.snapshot(run_id), **self._live(run_id)}, {"points": state.points_json()}
+            )
             self._pages.append(page)
             return page
 

@@ -143,7 +143,7 @@ class Handler(BaseHTTPRequestHandler):
                     self.wfile.flush()
                     continue
                 batch = [message]
-                if message is not None:
+                if message is not None and not message.startswith('{"type": "snapshot"'):
                     time.sleep(BATCH_S)  # a fast run's results go out a few at a time, not one by one
                 while message is not None:  # whatever else is queued goes in the same write
                     try:

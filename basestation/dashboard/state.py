@@ -76,12 +76,14 @@ class RunState:
         self._columns: dict[str, list[Any]] = {name: [] for name in COLUMNS}
         self._column_lists = [self._columns[name] for name in COLUMNS]
         self._best: Outcome | None = None
+        self._points_json = (-1, "")
         self.summary: dict[str, Any] | None = None
         self.log: deque[str] = deque(maxlen=LOG_LINES)
         self.last_seen = 0.0  # time.time() of the last sign of life (an event, a file that grew)
         self._offsets = {RESULTS: 0, EVENTS: 0}
         self._summary_mtime = 0.0
         self._told = (0, 0.0)  # events.log's size and summary.json's time at the last sync
+        self.results_read = False  # results.jsonl read (else a finished run's row is its summary's)
 
     # ----- taking in
 
@@ -116,9 +118,11 @@ class RunState:
             self._best = outcome  # as outcomes.best_walk: the first of the fittest
         return True
 
-    def sync(self) -> tuple[list[Outcome], list[str], bool]:
+    def sync(self, results: bool = True) -> tuple[list[Outcome], list[str], bool]:
         """Read what the directory gained since the last sync: (new outcomes, new log lines, whether the
-        summary changed). ValueError for a corrupt results file."""
+        summary changed). With results False, a finished run whose results were never read is left
+        unread (its row comes from its summary: a big run is listed without reading it). ValueError for a
+        corrupt results file."""
         if self.path is None:
             return [], [], False
         if not self.config:
@@ -127,19 +131,22 @@ class RunState:
             if self.outcomes and self.space is not None:  # from the network before the directory: reorder
                 names = self.space.names
                 self._columns["params"][:] = [[o.params.get(n) for n in names] for o in self.outcomes]
-        lines, end = self._appended(RESULTS)
-        parsed = [self._outcome_line(line) for line in lines]  # ValueError before anything is taken
-        self._offsets[RESULTS] += end
-        new = [o for o in parsed if self.add(o)]
-        lines, end = self._appended(EVENTS)
-        self._offsets[EVENTS] += end
-        lines = [line.decode(errors="replace") for line in lines]
-        self.log.extend(lines)
         summary_changed = False
         mtime = self._mtime_of(SUMMARY)
         if mtime != self._summary_mtime:
             self._summary_mtime, summary_changed = mtime, True
             self.summary = json.loads((self.path / SUMMARY).read_text()) if mtime else None
+        new: list[Outcome] = []
+        if results or self.results_read or self.status != "finished":
+            lines, end = self._appended(RESULTS)
+            parsed = [self._outcome_line(line) for line in lines]  # ValueError before anything is taken
+            self._offsets[RESULTS] += end
+            self.results_read = True
+            new = [o for o in parsed if self.add(o)]
+        lines, end = self._appended(EVENTS)
+        self._offsets[EVENTS] += end
+        lines = [line.decode(errors="replace") for line in lines]
+        self.log.extend(lines)
         if new or lines or summary_changed:
             self.last_seen = max(self.last_seen, self._mtime_of(RESULTS))
         self._told = self._signs()
@@ -190,8 +197,11 @@ class RunState:
 
     def row(self, name: str) -> dict[str, Any]:
         """The runs table's row of this run (name: its directory's name, or its run id)."""
-        best = self._best
+        best = None if self._best is None else self._best.speed_m_s
         summary = self.summary or {}  # written at generations' ends too: its wall time only once finished
+        evaluations = len(self.outcomes)
+        if not self.results_read and self.path is not None:  # a finished run not read yet
+            evaluations, best = summary.get("evaluations", 0), summary.get("best_speed_m_s")
         trial = self.config.get("trial", {})
         return {
             "name": name,
@@ -201,8 +211,8 @@ class RunState:
             "strategy": self.config.get("strategy"),
             "seed": self.config.get("seed"),
             "gait_kind": self.config.get("gait_kind"),
-            "evaluations": len(self.outcomes),
-            "best_speed_m_s": None if best is None else best.speed_m_s,
+            "evaluations": evaluations,
+            "best_speed_m_s": best,
             "wall_time_s": summary["wall_time_s"] if self.status == "finished" else self._recorded_span_s(),
             "created_at": self.config.get("created_at"),
         }
@@ -262,8 +272,17 @@ class RunState:
         videos = sorted(p.name for p in self.path.iterdir() if p.suffix in VIDEO_SUFFIXES and p.is_file())
         return present + videos
 
+    def points_json(self) -> str:
+        """The snapshot's evaluations, as columns (COLUMNS and their "count"), in JSON: kept until the run
+        gains one (a big finished run is encoded once, however many pages open it)."""
+        if self._points_json[0] != len(self.outcomes):
+            text = json.dumps({"count": len(self.outcomes), **self._columns}, allow_nan=False)
+            self._points_json = (len(self.outcomes), text)
+        return self._points_json[1]
+
     def snapshot(self, name: str) -> dict[str, Any]:
-        """Everything the run's page shows, but the live agents (the hub adds them)."""
+        """Everything the run's page shows, but its evaluations (points_json) and the live agents (the
+        hub adds them)."""
         if self.space is not None:
             names = list(self.space.names)
         else:  # a run seen only on the network: its candidates' own order
@@ -278,7 +297,6 @@ class RunState:
                 "population": options.get("population") or options.get("t"),
             },
             "param_names": names,
-            "points": {"count": len(self.outcomes), **self._columns},
             "generations": [self.generation(g) for g in sorted(self._per_generation)],
             "best": self.best(),
             "summary": self.summary if self.status == "finished" else None,
