@@ -170,12 +170,7 @@ class Hub:
                     state.sync()
                 except (ValueError, OSError):  # unreadable: left out, as from the runs table
                     continue
-                best, speeds = None, []
-                for outcome in state.outcomes:
-                    if outcome.is_walk and (best is None or outcome.fitness > best.fitness):
-                        best = outcome
-                    speeds.append(None if best is None else best.speed_m_s)
-                curves.append({"run": state.row(run_id), "best_m_s": speeds})
+                curves.append({"run": state.row(run_id), "best_m_s": state.best_so_far})
         return curves
 
     def run_file(self, run_id: str, name: str) -> Path | None:

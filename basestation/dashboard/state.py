@@ -76,6 +76,7 @@ class RunState:
         self._columns: dict[str, list[Any]] = {name: [] for name in COLUMNS}
         self._column_lists = [self._columns[name] for name in COLUMNS]
         self._best: Outcome | None = None
+        self.best_so_far: list[float | None] = []  # the best walk's speed after each outcome, m/s
         self._points_json = (-1, "")
         self.summary: dict[str, Any] | None = None
         self.log: deque[str] = deque(maxlen=LOG_LINES)
@@ -116,6 +117,7 @@ class RunState:
         generation.append(outcome)
         if outcome.is_walk and (self._best is None or outcome.fitness > self._best.fitness):
             self._best = outcome  # as outcomes.best_walk: the first of the fittest
+        self.best_so_far.append(None if self._best is None else self._best.speed_m_s)
         return True
 
     def sync(self, results: bool = True) -> tuple[list[Outcome], list[str], bool]:
