@@ -16,7 +16,7 @@ from basestation.dashboard.server import DashboardServer
 from basestation.dashboard.state import RunState
 from basestation.run_config import new_config
 from basestation.run_dir import RunDir
-from protocol import LOCUS, Candidate, Result, RobotSpec, TrialSettings
+from protocol import LOCUS, Candidate, ErrorReport, Result, RobotSpec, TrialSettings
 
 SPEC = RobotSpec(
     name="analytic",
@@ -332,3 +332,16 @@ def test_preload_reads_every_run_directory_before_a_page_asks(tmp_path):
     hub = Hub(tmp_path)
     hub.preload()
     assert [len(hub._runs[name].outcomes) for name in ("r1", "r2")] == [4, 4]
+
+
+def test_an_error_report_event_is_a_note_and_its_outcome_comes_from_the_directory(tmp_path):
+    run = make_run(tmp_path)
+    hub = Hub(tmp_path)
+    page = hub.watch("r1")
+    run.append_results(walks()[3:])  # the error's outcome, recorded before it is published
+    hub.error(ErrorReport("r1", "g000-c03", "a", "unsafe_gait", "<i>knee</i> beyond its limit"))
+    hub.tick()
+    found = messages(page)
+    assert [m["point"]["kind"] for m in found if m["type"] == "outcome"] == ["error"]
+    (state,) = [m for m in found if m["type"] == "state"]
+    assert state["notes"][-1]["text"] == "a reported g000-c03: unsafe_gait: <i>knee</i> beyond its limit"

@@ -27,7 +27,7 @@ from selenium.webdriver.common.by import By
 from test_dashboard import make_run, walks
 
 from basestation.link import zenoh_config
-from protocol import result_key
+from protocol import Result, encode, result_key
 from protocol.transport import agent_settings
 
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
@@ -103,11 +103,10 @@ def points(browser) -> int:
 
 def reject_a_submission_quoting_markup(endpoint: str, run_id: str) -> None:
     """Submit a Result whose agent id is markup: the base station rejects it and logs the reason."""
-    bad = {"v": 4, "type": "result", "run_id": run_id, "candidate_id": "g000-c00", "attempt": 1}
-    bad.update(agent_id=MARKUP, speed_m_s=0.1, true_speed_m_s=0.1, fell=False, cut_reason=None)
-    bad.update(duration_s=1.0, wall_s=0.1)
+    fields = msgpack.unpackb(encode(Result(run_id, "g000-c00", 1, "w1", 0.1, 0.1, False, None, 1.0, 0.1)))
+    fields["agent_id"] = MARKUP
     with zenoh.open(zenoh_config(agent_settings([endpoint]))) as session:
-        list(session.get(result_key(run_id), payload=msgpack.packb(bad), timeout=5.0))
+        list(session.get(result_key(run_id), payload=msgpack.packb(fields), timeout=5.0))
 
 
 def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path, procs, browser):
