@@ -162,12 +162,9 @@ def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path
     assert browser.find_elements(By.ID, "injected") == []  # shown as text, not made an element
 
     assert procs.wait(station, 120) == 0, procs.log("basestation")
-    wait_until(
-        lambda: browser.find_element(By.ID, "summary").is_displayed(), 15, "the finished run's summary"
-    )
-    table = browser.find_element(By.ID, "summary-table").text
-    assert f"evaluations {EVALUATIONS}" in table
-    links = [a.text for a in browser.find_elements(By.CSS_SELECTOR, "#files a")]
+    wait_until(lambda: not js(browser, "return document.getElementById('summary').hidden"), 15, "the summary")
+    assert f"evaluations\t{EVALUATIONS}" in text(browser, "summary-table")
+    links = js(browser, "return [...document.querySelectorAll('#files a')].map((a) => a.textContent)")
     assert {"results.jsonl", "generations.csv", "best_gait.json", "summary.json"} <= set(links)
     wait_until(lambda: points(browser) == EVALUATIONS, 5, "every evaluation on the curve")
     assert "finished" in text(browser, "run-facts")
@@ -179,7 +176,7 @@ def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path
         lambda: "finished" in text(browser, "runs") and "running" not in text(browser, "runs"), 10, "both"
     )
     for run_id in ("live", "earlier"):
-        browser.find_element(By.CSS_SELECTOR, f'tr[data-run="{run_id}"] input[type="checkbox"]').click()
+        js(browser, "document.querySelector(`tr[data-run='${arguments[0]}'] input`).click()", run_id)
     browser.find_element(By.ID, "compare-button").click()
     wait_until(
         lambda: js(browser, "return document.getElementById('compare-chart').dataset.series") == "2", 10, "2"
