@@ -11,12 +11,23 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[sim,test]'
 	touch $@
 
-.PHONY: setup system-packages demo test test-fast lint
-setup: system-packages $(BIN)/.installed
+.PHONY: setup system-packages browser-packages demo test test-fast lint
+setup: system-packages browser-packages $(BIN)/.installed
 
 # the Debian packages offscreen rendering needs, installed if missing (as root; else it says what to run)
 system-packages:
 	sh deploy/system-packages.sh
+
+# Debian's Chromium and its driver, for the dashboard's browser test (tests/test_dashboard_browser.py):
+# installed when missing and this runs as root (CI, the development machines); else it says what to run.
+browser-packages:
+	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \
+		if [ "$$(id -u)" = 0 ]; then \
+			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; \
+		else \
+			echo "the browser test needs: sudo apt-get install chromium chromium-driver"; \
+		fi; \
+	fi
 
 demo: setup
 	$(BIN)/basestation evolve --agents 2 --generations 8

@@ -1,4 +1,5 @@
-"""The basestation command: evolve gaits with robot agents over Zenoh, resume a run, report on one."""
+"""The basestation command: evolve gaits with robot agents over Zenoh, resume a run, report on one, watch
+runs in a browser."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import re
 import signal
 from collections import Counter
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -16,6 +17,7 @@ from types import FrameType
 import typer
 from rich.console import Console
 
+from basestation import dashboard as web
 from basestation import link
 from basestation.display import make_display
 from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
@@ -39,7 +41,13 @@ from basestation.run_dir import (
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
 from protocol.cli import App, check_trial_options
-from protocol.transport import DEFAULT_ENDPOINT, ZenohSettings, basestation_settings, local_connect_endpoint
+from protocol.transport import (
+    DEFAULT_ENDPOINT,
+    ZenohSettings,
+    agent_settings,
+    basestation_settings,
+    local_connect_endpoint,
+)
 
 app = App(__doc__)
 AS_STARTED = "as the run was started"
@@ -82,6 +90,10 @@ EXPOSED = (
     "anyone who can reach {where} can read every candidate and result, ask for work and walk it (its "
     "results count), give up the leases of agents whose ids it sees, and answer agents' work requests as a "
     "fake run; use TLS for other networks (deploy/zenoh/README.md)"
+)
+DASHBOARD_HELP = (
+    "Serve the live dashboard of the run's directory (basestation dashboard) on 127.0.0.1, in a process of "
+    "its own, while the run lasts."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -186,6 +198,20 @@ def _session(
             agents.stop()
         finally:
             station.close()
+
+
+@contextmanager
+def _dashboard(run: RunDir, network: Network, port: int) -> Iterator[None]:
+    """The dashboard of the run's parent directory in a process of its own, connected to this session's
+    first endpoint, for the block's duration."""
+    connect = local_connect_endpoint(_endpoints(network)[0])
+    beside = web.Beside(run.path.parent, port, connect, run.path / "dashboard.log")
+    beside.start()
+    out.print(f"dashboard: {beside.url} (its log: {beside.log})", highlight=False)
+    try:
+        yield
+    finally:
+        beside.stop()
 
 
 def _ask_robot(
@@ -381,6 +407,13 @@ def evolve(
     ),
     robot_wait_s: float = typer.Option(WAIT_S, metavar="S", callback=_within(0.1), help=ROBOT_WAIT_HELP),
     insecure: bool = typer.Option(False, "--insecure", help=INSECURE_HELP),
+    dashboard: bool = typer.Option(False, "--dashboard", help=DASHBOARD_HELP),
+    dashboard_port: int = typer.Option(
+        web.DEFAULT_PORT,
+        metavar="PORT",
+        callback=_within(1, 65535),
+        help="The --dashboard's port on 127.0.0.1.",
+    ),
 ) -> None:
     """Evolve gaits from the default gait, with local agents unless --agents 0, into a new run directory."""
     path = run_dir or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-seed{seed}"
@@ -401,6 +434,11 @@ def evolve(
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
         RunDir.check_new(path)
+        if dashboard and zenoh_config is not None:
+            raise ValueError(
+                "--dashboard joins the run over plain TCP; with --zenoh-config, run `basestation dashboard "
+                "--zenoh-config` with a monitor's configuration (deploy/zenoh/monitor-mtls.json5) instead"
+            )
         network = _network(listen, zenoh_config, agents, lease_s, agent_pace, insecure)  # last: it binds
     except (ValueError, link.LinkError) as exc:  # ProtocolError included
         raise _fail(exc) from None
@@ -435,7 +473,8 @@ def evolve(
             local.move_logs(run.path / "agents")
             for line in notes:
                 run.log(line)
-            _drive(run, evolution, network, station, local)
+            with _dashboard(run, network, dashboard_port) if dashboard else nullcontext():
+                _drive(run, evolution, network, station, local)
     except KeyboardInterrupt:
         err.print("stopped before the run started", highlight=False)
         raise typer.Exit(130) from None
@@ -623,3 +662,41 @@ def report(
         out.print(f"table: {run.path / GENERATIONS_CSV}", highlight=False)
     if (run.path / BEST_GAIT).exists():
         out.print(f"best gait: {run.path / BEST_GAIT}", highlight=False)
+
+
+@app.command(name="dashboard")
+def dashboard_command(
+    runs_dir: Path = typer.Argument(Path("runs"), help="The directory of the run directories to show."),
+    port: int = typer.Option(web.DEFAULT_PORT, min=0, max=65535, help="Port to serve the page on (0: any)."),
+    host: str = typer.Option(
+        "127.0.0.1",
+        help="Address to serve the page on: 127.0.0.1 for this machine only; another address makes the "
+        "read-only page visible to everyone who can reach it (there is no login).",
+    ),
+    connect: list[str] | None = typer.Option(
+        None, help=f"Zenoh endpoint of the base station (repeatable); default {DEFAULT_ENDPOINT}."
+    ),
+    zenoh_config: Path | None = typer.Option(
+        None,
+        help="Zenoh JSON5 configuration file, used as is: a monitor's credentials on a secured network "
+        "(deploy/zenoh/monitor-mtls.json5); --connect replaces its endpoints.",
+    ),
+    exit_with_parent: bool = typer.Option(False, hidden=True),
+) -> None:
+    """Serve a live, read-only web page of the runs in RUNS_DIR: their curves, agents, best gaits, events."""
+    try:
+        settings = agent_settings(connect, zenoh_config)  # a monitor connects as an agent does
+        link.zenoh_config(settings)
+    except (ValueError, link.LinkError) as exc:
+        raise _fail(exc) from None
+
+    def ready(url: str) -> None:
+        out.print(f"dashboard of {runs_dir} on {url} (Ctrl-C to stop)", highlight=False)
+
+    def say(line: str) -> None:
+        out.print(line, highlight=False)
+
+    try:
+        web.serve(runs_dir, settings, host, port, ready, exit_with_parent, say)
+    except OSError as exc:
+        raise _fail(f"cannot serve on {host}:{port}: {exc.strerror or exc}", 1) from None

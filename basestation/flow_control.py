@@ -265,8 +265,8 @@ class Dispatcher:
             self._log(line)
 
     def drain(self) -> list[tuple[str, Any]]:
-        """Queued events, oldest first: ("candidate", Candidate), ("result", Result), ("error",
-        ErrorReport) or ("log", str)."""
+        """Queued events, oldest first: ("candidate", (Candidate, the agent it is leased to)), ("result",
+        Result), ("error", ErrorReport) or ("log", str)."""
         with self._lock:
             self._sum_up_rejections()
             events = list(self._events)
@@ -377,7 +377,9 @@ class Dispatcher:
         if attempt > 1:
             self.redispatched += 1
         candidate = item.candidate(self.run_id, attempt, self.lease_s, lease)
-        self._events.append(("candidate", candidate.replace(lease="")))  # events never carry the secret
+        self._events.append(
+            ("candidate", (candidate.replace(lease=""), agent))
+        )  # events never carry the secret
         return candidate
 
     def submit(self, payload: bytes, answer: Answer, asker: str | None = None) -> None:
