@@ -666,20 +666,33 @@ def report(
 
 @app.command(name="dashboard")
 def dashboard_command(
-    runs_dir: Path = typer.Argument(Path("runs"), help="The directory of the run directories to show."),
-    port: int = typer.Option(web.DEFAULT_PORT, min=0, max=65535, help="Port to serve the page on (0: any)."),
+    runs_dir: Path = typer.Argument(
+        Path("runs"), metavar="RUNS_DIR", help="The directory of the run directories to show."
+    ),
+    port: int = typer.Option(
+        web.DEFAULT_PORT,
+        metavar="PORT",
+        callback=_within(0, 65535),
+        help="Port to serve the page on (0: any).",
+    ),
     host: str = typer.Option(
         "127.0.0.1",
+        metavar="ADDRESS",
         help="Address to serve the page on: 127.0.0.1 for this machine only; another address makes the "
         "read-only page visible to everyone who can reach it (there is no login).",
     ),
     connect: list[str] | None = typer.Option(
-        None, help=f"Zenoh endpoint of the base station (repeatable); default {DEFAULT_ENDPOINT}."
+        None,
+        metavar="ENDPOINT",
+        help="Zenoh endpoint of the base station (repeatable).",
+        show_default=DEFAULT_ENDPOINT,
     ),
     zenoh_config: Path | None = typer.Option(
         None,
+        metavar="FILE",
         help="Zenoh JSON5 configuration file, used as is: a monitor's credentials on a secured network "
         "(deploy/zenoh/monitor-mtls.json5); --connect replaces its endpoints.",
+        show_default="none",
     ),
     exit_with_parent: bool = typer.Option(False, hidden=True),
 ) -> None:

@@ -208,7 +208,7 @@ def test_an_outcome_needs_the_secret_of_its_lease_which_no_event_carries(setup):
     dispatcher.add([pending(0)])
     cand = dispatcher.handle_work(request("a"))
     events = dispatcher.drain()
-    published = [c for kind, c in events if kind == "candidate"]
+    published = [payload[0] for kind, payload in events if kind == "candidate"]  # (candidate, agent)
     assert len(cand.lease) == 32 and [c.lease for c in published] == [""]
     good = msgpack.unpackb(result(cand, "a"))
     for lease in ("", "0" * 32, cand.lease[:-1] + "x"):
