@@ -522,7 +522,7 @@ class Dispatcher:
                 self._events.append(("result", outcome.replace(lease="")))
             else:
                 self._log(f"{cid} failed on {outcome.agent_id}: {outcome.code}: {outcome.message}")
-                self._events.append(("error", outcome))
+                self._events.append(("error", outcome.replace(lease="")))  # events never carry the secret
             reply = Ack(candidate_id=cid, status="accepted", reason="")
         answers = [(commit.answer, reply)]
         for again, answer in waiting:

@@ -106,7 +106,7 @@ def reject_a_submission_quoting_markup(endpoint: str, run_id: str) -> None:
     fields = msgpack.unpackb(encode(Result(run_id, "g000-c00", 1, "w1", 0.1, 0.1, False, None, 1.0, 0.1)))
     fields["agent_id"] = MARKUP
     with zenoh.open(zenoh_config(agent_settings([endpoint]))) as session:
-        list(session.get(result_key(run_id), payload=msgpack.packb(fields), timeout=5.0))
+        list(session.get(result_key(run_id, "w1"), payload=msgpack.packb(fields), timeout=5.0))
 
 
 def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path, procs, browser):

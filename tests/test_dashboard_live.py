@@ -107,7 +107,7 @@ def test_under_access_control_the_dashboard_joins_as_a_monitor_and_follows_the_e
     procs.start("dashboard", *argv, "--connect", endpoint, cwd=secrets)
     wait_until(lambda: served(web), 30, "the dashboard")
     wait_until(lambda: (run_dir / "events.log").exists(), 15, "the run")
-    agent(procs, secrets, "honest", EXAMPLES / "agent-mtls.json5", endpoint)
+    agent(procs, secrets, "agent-1", EXAMPLES / "agent-mtls.json5", endpoint)  # its certificate's id
     assert procs.wait(proc, 60) == 0, procs.log("basestation")
     # its run directory is not in the dashboard's RUNS_DIR: what it shows came over the network
     row = wait_until(lambda: runs_table(web).get("secure"), 10, "the run, from its events")

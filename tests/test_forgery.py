@@ -37,7 +37,7 @@ PACE = ("--pace", "10")  # honest agents take long enough over a walk for the fo
 
 def forged(run_id: str, cid: str, attempt: int, agent_id: str, lease: str = "") -> bytes:
     return encode(
-        Result(run_id, cid, attempt, agent_id, FORGED_SPEED, FORGED_SPEED, False, None, 1.0, 0.1, lease)
+        Result(run_id, cid, attempt, agent_id, FORGED_SPEED, FORGED_SPEED, False, None, 1.0, 0.1, lease=lease)
     )
 
 

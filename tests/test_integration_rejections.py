@@ -145,21 +145,24 @@ def test_a_recorded_error_report_is_published_on_the_runs_error_event_key(tmp_pa
         seen = []
         session.declare_subscriber(event_key(RUN_ID, "error"), lambda s: seen.append(s.payload.to_bytes()))
         wait_until(
-            lambda: list(session.get(work_key(RUN_ID), payload=PROBE, timeout=1.0)), 15, "the queryable"
+            lambda: list(session.get(work_key(RUN_ID, "refuser"), payload=PROBE, timeout=1.0)),
+            15,
+            "the queryable",
         )
 
         def handed_out():  # Idle until the run has queued its first generation
-            reply = decode(ask(session, work_key(RUN_ID), request).ok.payload.to_bytes(), (Candidate, Idle))
+            answer = ask(session, work_key(RUN_ID, "refuser"), request).ok.payload.to_bytes()
+            reply = decode(answer, (Candidate, Idle))
             return reply if isinstance(reply, Candidate) else None
 
         candidate = wait_until(handed_out, 15, "a candidate for the hand-written agent")
-        report = encode(
-            ErrorReport(RUN_ID, candidate.candidate_id, "refuser", "bad_gait", "stride_m out of range")
+        refusal = ErrorReport(
+            RUN_ID, candidate.candidate_id, "refuser", "bad_gait", "stride_m out of range", candidate.lease
         )
-        ack = decode(ask(session, result_key(RUN_ID), report).ok.payload.to_bytes(), Ack)
+        ack = decode(ask(session, result_key(RUN_ID, "refuser"), encode(refusal)).ok.payload.to_bytes(), Ack)
         assert (ack.status, ack.candidate_id) == ("accepted", candidate.candidate_id)
         wait_until(lambda: seen, 5, "the error event")
-        assert seen == [report]
+        assert seen == [encode(refusal.replace(lease=""))]  # published without the lease's secret
         procs.agent("honest")
         assert procs.wait(station, 25) == 0, procs.log("basestation")
     records = [json.loads(line) for line in (run_dir / "results.jsonl").read_text().splitlines()]
