@@ -33,9 +33,8 @@ from basestation.outcomes import Outcome
 from protocol import Candidate, ErrorReport, Result
 
 Record = Callable[[list[Outcome]], None]  # stores outcomes durably (all or raise)
-Emit = Callable[
-    [str, Any], None
-]  # ("candidate", (Candidate, agent)) | ("result" | "error", message) | ("log", str)
+# ("candidate", (Candidate, agent id or None)) | ("result", Result) | ("error", ErrorReport) | ("log", str)
+Emit = Callable[[str, Any], None]
 Evaluate = Callable[[Candidate], Result | ErrorReport]
 DEFAULT_LEASE_S = 30.0
 
