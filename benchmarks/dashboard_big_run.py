@@ -39,25 +39,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from headless_chromium import browser
 from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
 
 from basestation.outcomes import Outcome, candidate_id
 from basestation.run_config import new_config
 from basestation.run_dir import RunDir
 from protocol import LOCUS, RobotSpec
 
-FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--window-size=1400,1200",
-)
 SPEC = RobotSpec("synthetic", (LOCUS,), ("true",), "distance", 1.0, 1.0, 12.0, 1.0, "a synthesised run")
 DASHBOARD = [str(Path(sys.executable).with_name("basestation")), "dashboard"]
 HOVER = """
@@ -135,14 +124,6 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def browser(profile: Path) -> webdriver.Chrome:
-    options = webdriver.ChromeOptions()
-    options.binary_location = "/usr/bin/chromium"
-    for flag in (*FLAGS, f"--user-data-dir={profile}"):
-        options.add_argument(flag)
-    return webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
 
 
 def until(predicate, timeout_s: float = 60.0, every_s: float = 0.01) -> float:

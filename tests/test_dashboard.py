@@ -10,30 +10,20 @@ from pathlib import Path
 
 import pytest
 from conftest import outcome
+from test_evaluators import ANALYTIC
 
 from basestation.dashboard.hub import Hub
 from basestation.dashboard.server import DashboardServer
 from basestation.dashboard.state import RunState
 from basestation.run_config import new_config
 from basestation.run_dir import RunDir
-from protocol import LOCUS, Candidate, ErrorReport, Result, RobotSpec, TrialSettings
+from protocol import LOCUS, Candidate, ErrorReport, Result, TrialSettings
 
-SPEC = RobotSpec(
-    name="analytic",
-    gait_spaces=(LOCUS,),
-    fitnesses=("true",),
-    course="distance",
-    course_m=1.0,
-    vision_course_m=1.0,
-    time_limit_s=12.0,
-    ramp_s=1.0,
-    doc="a made-up robot",
-)
 STATIC = Path(__file__).parents[1] / "basestation" / "dashboard" / "static"
 
 
 def make_run(runs: Path, name: str = "r1", **options) -> RunDir:
-    config = new_config(name, 1, "ga", {"population": 4, **options}, robot=SPEC, generations=3)
+    config = new_config(name, 1, "ga", {"population": 4, **options}, robot=ANALYTIC, generations=3)
     return RunDir.create(runs / name, config)
 
 

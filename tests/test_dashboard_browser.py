@@ -12,6 +12,7 @@ import os
 import shutil
 import signal
 import socket
+import sys
 import time
 from datetime import datetime
 from pathlib import Path
@@ -20,8 +21,6 @@ import msgpack
 import pytest
 import zenoh
 from conftest import read_records, wait_until
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from test_dashboard import make_run, walks
@@ -30,18 +29,9 @@ from basestation.link import zenoh_config
 from protocol import Result, encode, result_key
 from protocol.transport import agent_settings
 
-CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
-FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--window-size=1400,1500",
-)
+sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+import headless_chromium
+
 TREADMILL = Path(__file__).parents[1] / "examples" / "evaluators" / "treadmill.py"
 EVALUATIONS = 80
 MARKUP = "<b id=injected>x</b>"  # an agent id no agent may have: the rejection's reason quotes it
@@ -49,15 +39,11 @@ MARKUP = "<b id=injected>x</b>"  # an agent id no agent may have: the rejection'
 
 @pytest.fixture
 def browser(tmp_path):
-    if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
+    if not (headless_chromium.CHROMIUM.exists() and headless_chromium.CHROMEDRIVER.exists()):
         pytest.fail(
             "the browser test needs Debian's chromium and chromium-driver: make setup installs them as root"
         )
-    options = webdriver.ChromeOptions()
-    options.binary_location = str(CHROMIUM)
-    for flag in (*FLAGS, f"--user-data-dir={tmp_path / 'chromium'}"):
-        options.add_argument(flag)
-    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
+    driver = headless_chromium.browser(tmp_path / "chromium", window="1400,1500")
     try:
         yield driver
     finally:
