@@ -17,6 +17,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from robot_agent.jit import njit
 from robot_agent.vision import Observation
 
 GATE_CHI2 = 13.8  # 99.9% of a two-dimensional chi-square: beyond this an observation is an outlier
@@ -24,9 +25,59 @@ LOST_AFTER_REJECTIONS = 6  # this many outliers in a row mean the estimate, not 
 LOST_SD_M, LOST_SD_RAD = 0.3, 0.3  # uncertainty added when lost
 
 
+@njit
 def wrap(angle: float) -> float:
-    """An angle in (-pi, pi]."""
+    """An angle in [-pi, pi)."""
     return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+@njit
+def _predict(
+    mean: np.ndarray, cov: np.ndarray, forward_m: float, turn_rad: float, dt_s: float, drifts: np.ndarray
+) -> None:
+    """PoseFilter.predict in place; ``drifts`` = odometry noise, turn and scale drift."""
+    x, y, th, k = mean[0], mean[1], mean[2], mean[3]
+    c, s = math.cos(th), math.sin(th)
+    step = k * forward_m
+    mean[0], mean[1], mean[2] = x + c * step, y + s * step, wrap(th + turn_rad)
+    jac = np.eye(4)
+    jac[0, 2], jac[1, 2] = -s * step, c * step
+    jac[0, 3], jac[1, 3] = c * forward_m, s * forward_m
+    var_step = (drifts[0] * step) ** 2 + 1e-10
+    moved = jac @ cov @ jac.T
+    for i, variance in enumerate((var_step, var_step, drifts[1] ** 2 * dt_s, drifts[2] ** 2 * dt_s)):
+        moved[i, i] += variance
+    cov[:, :] = moved
+
+
+@njit
+def _update(
+    mean: np.ndarray,
+    cov: np.ndarray,
+    landmark_xy: tuple[float, float],
+    measured: tuple[float, float, float, float],
+) -> bool:
+    """PoseFilter.update's correction in place, unless the observation (distance m, bearing rad and their
+    sds) lies beyond GATE_CHI2: then False and nothing changes."""
+    dx, dy = landmark_xy[0] - mean[0], landmark_xy[1] - mean[1]
+    q = dx * dx + dy * dy
+    r = math.sqrt(q)
+    jac = np.zeros((2, 4))
+    jac[0, 0], jac[0, 1], jac[1, 0], jac[1, 1], jac[1, 2] = -dx / r, -dy / r, dy / q, -dx / q, -1.0
+    distance_m, bearing_rad, distance_sd_m, bearing_sd_rad = measured
+    innovation = np.array([distance_m - r, wrap(bearing_rad - wrap(math.atan2(dy, dx) - mean[2]))])
+    s = jac @ cov @ jac.T
+    s[0, 0] += distance_sd_m**2
+    s[1, 1] += bearing_sd_rad**2
+    s_inv = np.linalg.inv(s)
+    if innovation @ s_inv @ innovation > GATE_CHI2:
+        return False
+    gain = cov @ jac.T @ s_inv
+    mean += gain @ innovation
+    mean[2] = wrap(mean[2])
+    corrected = (np.eye(4) - gain @ jac) @ cov
+    cov[:, :] = 0.5 * (corrected + corrected.T)
+    return True
 
 
 class PoseFilter:
@@ -48,9 +99,7 @@ class PoseFilter:
         self.landmarks = dict(landmarks)
         self.mean = np.array([*pose, 1.0], dtype=float)
         self.cov = np.diag(np.square([*sd, scale_sd])).astype(float)
-        self.odometry_noise = odometry_noise
-        self.scale_drift = scale_drift_per_s
-        self.turn_drift = turn_drift_rad_per_s
+        self._drifts = np.array([odometry_noise, turn_drift_rad_per_s, scale_drift_per_s])
         self.accepted = 0
         self.rejected = 0
         self._rejected_in_a_row = 0
@@ -72,33 +121,18 @@ class PoseFilter:
 
     def predict(self, forward_m: float, turn_rad: float, dt_s: float) -> None:
         """Move the estimate by the odometry's forward step (m, scaled by k) and the gyro's turn (rad) over
-        dt_s seconds."""
-        x, y, th, k = self.mean
-        c, s = math.cos(th), math.sin(th)
-        step = k * forward_m
-        self.mean = np.array([x + c * step, y + s * step, wrap(th + turn_rad), k])
-        jac = np.eye(4)
-        jac[0, 2], jac[1, 2] = -s * step, c * step
-        jac[0, 3], jac[1, 3] = c * forward_m, s * forward_m
-        var_step = (self.odometry_noise * step) ** 2 + 1e-10
-        noise = np.diag([var_step, var_step, self.turn_drift**2 * dt_s, self.scale_drift**2 * dt_s])
-        self.cov = jac @ self.cov @ jac.T + noise
+        dt_s seconds. (Compiled, as is update: the filter runs at every control step.)"""
+        _predict(self.mean, self.cov, forward_m, turn_rad, dt_s, self._drifts)
 
     def update(self, observation: Observation) -> bool:
         """Correct with one range-and-bearing observation; False if it was gated out as an outlier."""
-        lx, ly = self.landmarks[observation.landmark]
-        x, y, th, _ = self.mean
-        dx, dy = lx - x, ly - y
-        q = dx * dx + dy * dy
-        r = math.sqrt(q)
-        predicted = np.array([r, wrap(math.atan2(dy, dx) - th)])
-        jac = np.array([[-dx / r, -dy / r, 0.0, 0.0], [dy / q, -dx / q, -1.0, 0.0]])
-        noise = np.diag([observation.distance_sd_m**2, observation.bearing_sd_rad**2])
-        innovation = np.array(
-            [observation.distance_m - predicted[0], wrap(observation.bearing_rad - predicted[1])]
+        measured = (
+            observation.distance_m,
+            observation.bearing_rad,
+            observation.distance_sd_m,
+            observation.bearing_sd_rad,
         )
-        s = jac @ self.cov @ jac.T + noise
-        if float(innovation @ np.linalg.solve(s, innovation)) > GATE_CHI2:
+        if not _update(self.mean, self.cov, self.landmarks[observation.landmark], measured):
             self.rejected += 1
             self._rejected_in_a_row += 1
             if self._rejected_in_a_row >= LOST_AFTER_REJECTIONS:  # lost: widen the belief, look again
@@ -106,10 +140,5 @@ class PoseFilter:
                 self._rejected_in_a_row = 0
             return False
         self._rejected_in_a_row = 0
-        gain = self.cov @ jac.T @ np.linalg.inv(s)
-        self.mean = self.mean + gain @ innovation
-        self.mean[2] = wrap(self.mean[2])
-        self.cov = (np.eye(4) - gain @ jac) @ self.cov
-        self.cov = 0.5 * (self.cov + self.cov.T)
         self.accepted += 1
         return True

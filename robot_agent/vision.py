@@ -14,8 +14,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
+from robot_agent.jit import njit
 from sim_field import ProfileWorld, field
 from sim_field.camera import HEAD_CAMERA_PX
 
@@ -68,12 +68,21 @@ COLOUR_TABLE = _build_table()
 _FLAT_TABLE = COLOUR_TABLE.reshape(-1)
 
 
+@njit
+def _segment(frame: np.ndarray, table: np.ndarray) -> np.ndarray:
+    height, width = frame.shape[0], frame.shape[1]
+    classes = np.empty((height, width), np.uint8)
+    for i in range(height):
+        for j in range(width):
+            r, g, b = np.int32(frame[i, j, 0]), np.int32(frame[i, j, 1]), np.int32(frame[i, j, 2])
+            classes[i, j] = table[((r >> 3) << 10) | ((g >> 3) << 5) | (b >> 3)]
+    return classes
+
+
 def segment(frame: np.ndarray) -> np.ndarray:
-    """Colour class of every pixel of an RGB uint8 frame (h, w, 3) -> (h, w) uint8."""
-    r = frame[..., 0].astype(np.uint16) >> 3
-    g = frame[..., 1].astype(np.uint16) >> 3
-    index = (r << 10) | (g << 5) | (frame[..., 2] >> 3)  # one flat index: faster than three index arrays
-    return _FLAT_TABLE[index]
+    """Colour class of every pixel of an RGB uint8 frame (h, w, 3) -> (h, w) uint8 (compiled: a pixel
+    loop costs a quarter of numpy's whole-frame passes)."""
+    return _segment(frame, _FLAT_TABLE)
 
 
 @dataclass(frozen=True)
@@ -101,41 +110,85 @@ class Blob:
         return (self.left + self.right + 1) / 2, (self.top + self.bottom + 1) / 2
 
 
-_EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
+def _box(stats: np.ndarray, colour: int) -> Blob:
+    count, top, bottom, left, right = stats
+    return Blob(colour, int(top), int(bottom), int(left), int(right), int(count))
 
 
-def _box(rows: np.ndarray, cols: np.ndarray, colour: int) -> Blob:
-    return Blob(colour, int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max()), int(rows.size))
+@njit
+def _root(parent: np.ndarray, p: int) -> int:
+    while parent[p] != p:
+        parent[p] = parent[parent[p]]  # path halving
+        p = parent[p]
+    return p
+
+
+@njit
+def _label(classes: np.ndarray, low: int, high: int) -> np.ndarray:
+    """8-connected regions of the pixels whose class lies in [low, high], in the raster order of their
+    first pixels (scipy.ndimage.label's order): one row per region, its pixel count, then for each class
+    low..high its pixel count and bounding box (count, top, bottom, left, right; an empty class has count
+    0). One pass joins each pixel to its labelled neighbours above and to the left (union-find, the root
+    of a region always its first pixel), one more over the labelled pixels gathers the statistics."""
+    height, width = classes.shape
+    parent = np.empty(height * width, np.int32)
+    pixels = np.empty(height * width, np.int32)
+    n = 0
+    for i in range(height):
+        for j in range(width):
+            c = classes[i, j]
+            if c < low or c > high:
+                parent[i * width + j] = -1
+                continue
+            p = i * width + j
+            parent[p] = p
+            pixels[n] = p
+            n += 1
+            for di, dj in ((-1, -1), (-1, 0), (-1, 1), (0, -1)):
+                ii, jj = i + di, j + dj
+                if ii < 0 or jj < 0 or jj >= width or parent[ii * width + jj] < 0:
+                    continue
+                a, b = _root(parent, p), _root(parent, ii * width + jj)
+                if a < b:
+                    parent[b] = a
+                elif b < a:
+                    parent[a] = b
+    colours = high - low + 1
+    stats = np.zeros((n, 1 + 5 * colours), np.int64)
+    region = np.empty(height * width, np.int32)
+    regions = 0
+    for k in range(n):
+        p = pixels[k]
+        root = _root(parent, p)
+        if root == p:  # a region's first pixel
+            region[p] = regions
+            regions += 1
+        row, i, j = stats[region[root]], p // width, p % width
+        row[0] += 1
+        box = 1 + 5 * (classes[i, j] - low)
+        if row[box] == 0:
+            row[box + 1], row[box + 2], row[box + 3], row[box + 4] = i, i, j, j
+        else:
+            row[box + 1], row[box + 2] = min(row[box + 1], i), max(row[box + 2], i)
+            row[box + 3], row[box + 4] = min(row[box + 3], j), max(row[box + 4], j)
+        row[box] += 1
+    return stats[:regions]
 
 
 def landmark_regions(classes: np.ndarray) -> list[dict[int, Blob]]:
     """Connected regions (8-connected) of the landmark colours (yellow, sky-blue, pink) taken together, each
-    as the bounding box of every colour in it with at least MIN_BLOB_PIXELS pixels. A beacon's two bands
-    touch, so a beacon is one region holding pink and a goal colour."""
-    mask = (classes >= YELLOW) & (classes <= PINK)
-    rows_any, cols_any = mask.any(axis=1), mask.any(axis=0)
-    if not rows_any.any():
-        return []
-    # label only the rows and columns that hold landmark colours: most of a frame is carpet and sky
-    r0, r1 = np.flatnonzero(rows_any)[[0, -1]]
-    c0, c1 = np.flatnonzero(cols_any)[[0, -1]]
-    crop = mask[r0 : r1 + 1, c0 : c1 + 1]
-    crop_classes = classes[r0 : r1 + 1, c0 : c1 + 1]
-    labels, _ = ndimage.label(crop, structure=_EIGHT_CONNECTED)
+    as the bounding box of every colour in it with at least MIN_BLOB_PIXELS pixels, in the raster order of
+    their first pixels. A beacon's two bands touch, so a beacon is one region holding pink and a goal
+    colour. (Compiled labelling: scipy's label and a mask per region cost four times as much.)"""
     regions = []
-    for i, sl in enumerate(ndimage.find_objects(labels), start=1):
-        if sl is None:
+    for stats in _label(classes, YELLOW, PINK):
+        if stats[0] < MIN_BLOB_PIXELS:
             continue
-        rows, cols = np.nonzero(labels[sl] == i)
-        if rows.size < MIN_BLOB_PIXELS:
-            continue
-        colours = crop_classes[sl][rows, cols]
-        rows, cols = rows + sl[0].start + r0, cols + sl[1].start + c0
         region = {}
         for colour in (YELLOW, SKYBLUE, PINK):
-            take = colours == colour
-            if np.count_nonzero(take) >= MIN_BLOB_PIXELS:
-                region[colour] = _box(rows[take], cols[take], colour)
+            box = stats[1 + 5 * (colour - YELLOW) : 6 + 5 * (colour - YELLOW)]
+            if box[0] >= MIN_BLOB_PIXELS:
+                region[colour] = _box(box, colour)
         if region:
             regions.append(region)
     return regions

@@ -4,6 +4,10 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy import ndimage
 
 from protocol import LOCUS
 from robot_agent import vision
@@ -46,6 +50,39 @@ def test_colour_table_names_the_field_colours():
             assert vision.segment(pixel)[0, 0] == cls, (name, shade)
     assert vision.segment(np.full((1, 1, 3), 240, np.uint8))[0, 0] == vision.WHITE
     assert vision.segment(np.zeros((1, 1, 3), np.uint8))[0, 0] == vision.UNKNOWN
+
+
+def _regions_by_scipy(classes):
+    """landmark_regions as scipy labels it: the reference the compiled labelling must match."""
+    landmark = (classes >= vision.YELLOW) & (classes <= vision.PINK)
+    labels, _ = ndimage.label(landmark, structure=np.ones((3, 3)))
+    regions = []
+    for i, found in enumerate(ndimage.find_objects(labels), start=1):
+        rows, cols = np.nonzero(labels[found] == i)
+        if rows.size < vision.MIN_BLOB_PIXELS:
+            continue
+        rows, cols = rows + found[0].start, cols + found[1].start
+        colours, region = classes[rows, cols], {}
+        for colour in (vision.YELLOW, vision.SKYBLUE, vision.PINK):
+            r, c = rows[colours == colour], cols[colours == colour]
+            if r.size >= vision.MIN_BLOB_PIXELS:
+                region[colour] = vision.Blob(colour, r.min(), r.max(), c.min(), c.max(), r.size)
+        if region:
+            regions.append(region)
+    return regions
+
+
+@settings(max_examples=150, deadline=None)
+@given(arrays(np.uint8, st.tuples(st.integers(1, 24), st.integers(1, 24)), elements=st.integers(0, 6)))
+def test_landmark_regions_are_scipys_8_connected_regions_in_raster_order(classes):
+    assert vision.landmark_regions(classes) == _regions_by_scipy(classes)
+
+
+def test_segment_reads_the_colour_table_for_every_pixel():
+    rgb = np.random.default_rng(3).integers(0, 256, (40, 50, 3), dtype=np.uint8)
+    r, g, b = (rgb[..., channel].astype(int) >> 3 for channel in range(3))
+    index = r * 1024 + g * 32 + b
+    assert (vision.segment(rgb) == vision.COLOUR_TABLE.reshape(-1)[index]).all()
 
 
 def test_camera_model_matches_the_simulated_camera(scene):
