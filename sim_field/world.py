@@ -15,6 +15,7 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -38,11 +39,11 @@ def known_robots(search: Sequence[str] = ()) -> tuple[str, ...]:
     return (*BUILTIN, *(name for name in robot_names(search) if name not in BUILTIN))[:32]
 
 
-@dataclass(frozen=True)
-class Sensors:
+class Sensors(NamedTuple):
     """One reading of what the robot itself senses: joints (rad), IMU (m/s^2, rad/s), foot switches.
     Shapes are the robot's: (4, 3) legs, (3,) head, (4,) feet for a profile's quadruped; (2, 6), (0,), (2,)
-    for the biped (sim_field.biped's LEGS x LEG_JOINTS, HEAD_JOINTS, FEET)."""
+    for the biped (sim_field.biped's LEGS x LEG_JOINTS, HEAD_JOINTS, FEET). (A named tuple: a closed-loop
+    walk reads one every control step, and it is made in half a frozen dataclass's time.)"""
 
     time_s: float
     leg_joints_rad: np.ndarray  # (legs, joints): a quadruped's legs lf, rf, lh, rh, joints in profile order
@@ -160,9 +161,9 @@ class World:
         if None in acts.values():
             missing = ", ".join(n for n, a in acts.items() if a is None)
             raise WorldError(f"robot {name!r}: joints without an actuator: {missing}")
-        self._leg_act = np.array([acts[j.name] for j in legs], dtype=int)
+        self._leg_act = _index([acts[j.name] for j in legs])
         self._leg_gear = model.actuator_gear[self._leg_act, 0].copy()
-        self._head_act = np.array([acts[j.name] for j in head], dtype=int)
+        self._head_act = _index([acts[j.name] for j in head])
         limits = {j.name: tuple(model.jnt_range[j.id]) for j in legs + head} | dict(limits_rad or {})
         self.leg_low, self.leg_high = (
             np.array([limits[j.name][k] for j in legs]).reshape(self.leg_shape) for k in (0, 1)
@@ -178,6 +179,7 @@ class World:
         self.root_body = model.body(root_body).id
         self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
         self._rollout: rollout.Rollout | None = None  # made on the first roll()
+        self._bad_qacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]  # a view: reading it is cheap
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
     def _sensor_slice(self, name: str) -> slice:
@@ -195,7 +197,7 @@ class World:
         targets (3,)."""
         if leg_targets_rad is not None:
             self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(-1)
-        if head_targets_rad is not None and self._head_act.size:
+        if head_targets_rad is not None and len(head_targets_rad):
             self.data.ctrl[self._head_act] = head_targets_rad
 
     def set_leg_torques(self, torques_nm: np.ndarray) -> None:
@@ -245,7 +247,7 @@ class World:
         mujoco.mj_getState(m, d, state[0], _STATE)
         controls = np.repeat(d.ctrl[None], n, axis=0)
         controls[:, self._leg_act] = np.asarray(leg_targets_rad).reshape(n, -1)
-        if self._head_act.size:
+        if len(head_targets_rad):
             controls[:, self._head_act] = head_targets_rad
         steps = n * substeps
         states, sensordata = np.empty((1, steps, nstate)), np.empty((1, steps, m.nsensordata))
@@ -289,15 +291,17 @@ class World:
     def instability_warnings(self) -> int:
         """How often MuJoCo warned of bad accelerations since the robot was placed (the simulation is then
         unstable: diverged()); settable, so that an undone roll can undo its warnings too."""
-        return self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        return self._bad_qacc.number
 
     @instability_warnings.setter
     def instability_warnings(self, number: int) -> None:
-        self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = number
+        self._bad_qacc.number = number
 
     def diverged(self) -> str | None:
-        """Why the simulation can no longer be trusted (non-finite state, MuJoCo instability), or None."""
-        if not np.all(np.isfinite(self.data.qpos)) or not np.all(np.isfinite(self.data.qvel)):
+        """Why the simulation can no longer be trusted (non-finite state, MuJoCo instability), or None.
+        (A sum is finite only if every term is, unless it overflows past 1e308: a state no sound
+        simulation reaches. One sum costs a fraction of isfinite over the array.)"""
+        if not math.isfinite(self.data.qpos.sum() + self.data.qvel.sum()):
             return "non-finite state"
         if self.instability_warnings > 0:
             return "MuJoCo reported bad accelerations (simulation unstable)"
