@@ -229,12 +229,14 @@ class Trial:
             end, resume_at, judge = self._roll(engine, t_walk, head, judge)  # then step by step from there
         k = resume_at
         if end is None and resume_at < walk_steps:
+            times = t_walk.tolist()  # floats: the judge and the course do arithmetic on them every step
+            odometry = odometry_m.tolist() if perception is not None else None
             for k in range(resume_at, walk_steps):
                 self.drive.step(engine.targets(k, sensors), head)
-                t = t_walk[k]
+                t = times[k]
                 sensors = world.sensors()
                 if perception is not None:
-                    head = perception.step(odometry_m[k], dt, t, sensors)
+                    head = perception.step(odometry[k], dt, t, sensors)
                 if on_control_step is not None:
                     on_control_step(world, t)
                 true_xy = world.true_xy()
