@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from protocol import LOCUS, TrialSettings, gait_space
+from robot_agent.closed_loop import Record
 from robot_agent.robots import robot
 from robot_agent.trial import Trial
 from sim_field import World
@@ -53,13 +54,22 @@ class _CameraOnly:
 
 class _Recorder:
     """Wraps a world's step() and roll() to keep the state before the first step and every control
-    period's controls, whichever way the trial stepped the physics."""
+    period's controls, whichever way the trial stepped the physics; a closed-loop walk's compiled chunks
+    (robot_agent.closed_loop) keep their own controls in their Records, which it keeps too."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, substeps: int) -> None:
         self.world, self.step, self.roll = world, world.step, world.roll
         self.start: tuple[np.ndarray, np.ndarray, float] | None = None
         self.steps: list[tuple[np.ndarray, int]] = []
+        self.records: list[Record] = []  # after the steps: a closed-loop chunk follows the settling
+        self.substeps, self.empty = substeps, Record.__dict__["empty"]
         world.step, world.roll = self._step, self._roll  # type: ignore[method-assign]
+        Record.empty = self._record  # type: ignore[method-assign]
+
+    def _record(self, steps: int, physics) -> Record:
+        record = self.empty.__func__(Record, steps, physics)
+        self.records.append(record)
+        return record
 
     def _begin(self) -> None:
         d = self.world.data
@@ -82,6 +92,8 @@ class _Recorder:
 
     def detach(self) -> None:
         self.world.step, self.world.roll = self.step, self.roll  # type: ignore[method-assign]
+        Record.empty = self.empty  # type: ignore[method-assign]
+        self.steps += [(ctrl, self.substeps) for record in self.records for ctrl in record.controls[1:]]
 
     def replay_cpu_s(self) -> float:
         """CPU seconds to step the recorded controls from the recorded state with bare mj_step."""
@@ -131,7 +143,7 @@ def factors(mode: Mode, repeats: int, walk_s: float) -> dict[str, float]:
     trial.walk(mode.kind, mode.params, settings, on_control_step=hook)  # warm up (renderer, caches)
     wall, cpu, physics = [], [], []
     for seed in range(repeats):
-        recorder = _Recorder(trial.world)
+        recorder = _Recorder(trial.world, trial.drive.substeps)
         cpu_s = time.process_time()
         result = trial.walk(mode.kind, mode.params, settings.replace(seed=seed), on_control_step=hook)
         cpu_s = time.process_time() - cpu_s

@@ -36,6 +36,8 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from protocol import TrialSettings
+from robot_agent import closed_loop
+from robot_agent.closed_loop import SOUND, Record
 from robot_agent.courses import COURSES, Course
 from robot_agent.engines import WalkEngine
 from robot_agent.evaluation import TrialResult
@@ -43,7 +45,7 @@ from robot_agent.perception import FallDetector, Perception
 from robot_agent.robots import Layout, Robot
 from sim_field import World
 from sim_field.camera import HeadCamera
-from sim_field.world import IMU_NOISE_SD
+from sim_field.world import IMU_NOISE_SD, NON_FINITE, UNSTABLE
 
 START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
 DIVERGENCE_CHECK_EVERY = 5  # control steps between checks that the simulation is still sound
@@ -66,11 +68,18 @@ def walk_schedule(settings: TrialSettings, dt: float) -> tuple[np.ndarray, np.nd
 
 
 def _sound() -> None:
-    """A rolled step's state was finite (and MuJoCo did not warn, or the roll would be undone)."""
+    """A rolled step's simulation was sound."""
 
 
 def _non_finite() -> str:
-    return "non-finite state"
+    return NON_FINITE
+
+
+def _unstable() -> str:
+    return UNSTABLE
+
+
+HEALTH = {SOUND: _sound, closed_loop.NON_FINITE: _non_finite, closed_loop.UNSTABLE: _unstable}
 
 
 class _Judge:
@@ -162,18 +171,61 @@ class Trial:
                 world.instability_warnings, world.rng.bit_generator.state = 0, saved[2]
                 return None, k0, saved[1]
             noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
-            # the chunk's readings as plain floats at once: the judge runs at every step
-            accelerometers = (rolled.accelerometer() + noise[:, :3]).tolist()
-            finite, times = rolled.finite().tolist(), t_walk[k0:k1].tolist()
-            for i, xy in enumerate(rolled.true_xy()):
-                k = k0 + i
-                diverged = _sound if finite[i] else _non_finite
-                end = judge.step(k, times[i], accelerometers[i], diverged, xy, xy)
-                if end is not None:
-                    world.restore(rolled.states[i])
-                    return end, k, judge
+            health = np.where(rolled.finite(), SOUND, closed_loop.NON_FINITE)
+            accelerometers = rolled.accelerometer() + noise[:, :3]
+            end = self._judge_chunk(
+                judge, k0, t_walk, accelerometers, health, rolled.true_xy(), rolled.states
+            )
+            if end is not None:
+                return *end, judge
             k0 = k1
         return None, k0, judge
+
+    def _roll_closed(
+        self, engine: WalkEngine, t_walk: np.ndarray, sensors, judge: _Judge
+    ) -> tuple[tuple[str | None, bool, str] | None, int]:
+        """Walk a closed-loop engine that rolls (its ``roll``: engine and physics in compiled code,
+        robot_agent.closed_loop) ROLL_STEPS control steps at a time from what the robot senses now
+        (``sensors``), judging each step as the step-by-step loop does, with the same noise draws: the
+        same walk, bit for bit. (end, k of the end), or (None, the plan's length)."""
+        world, n = self.world, t_walk.size
+        physics = world.physics()
+        last = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, sensors.foot_contact)
+        for k0 in range(0, n, ROLL_STEPS):
+            k1 = min(n, k0 + ROLL_STEPS)
+            record = Record.empty(k1 - k0, physics)
+            record.accelerometer[0], record.gyro[0], record.contact[0] = last
+            noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
+            engine.roll(k0, physics, self.drive.substeps, noise, record)
+            end = self._judge_chunk(
+                judge,
+                k0,
+                t_walk,
+                record.accelerometer[1:],
+                record.health[1:],
+                record.true_xy[1:].tolist(),
+                record.states[1:],
+            )
+            if end is not None:
+                return end
+            last = (record.accelerometer[-1], record.gyro[-1], record.contact[-1])
+        return None, n
+
+    def _judge_chunk(
+        self, judge: _Judge, k0: int, t_walk: np.ndarray, accelerometers, health, true_xy, states
+    ) -> tuple[tuple[str | None, bool, str], int] | None:
+        """Judge a rolled chunk's steps k0... in order (one row of accelerometer readings m/s^2, health
+        and true (x, y) m a step); at the step that ends the walk, the world is put back in its state
+        then and (end, k) given; None to walk on."""
+        # the chunk's readings as plain floats at once: the judge runs at every step
+        accelerometers, health = accelerometers.tolist(), health.tolist()
+        times = t_walk[k0 : k0 + len(health)].tolist()
+        for i, xy in enumerate(true_xy):
+            end = judge.step(k0 + i, times[i], accelerometers[i], HEALTH[health[i]], xy, xy)
+            if end is not None:
+                self.world.restore(states[i])
+                return end, k0 + i
+        return None
 
     def walk(self, kind: str, params: Mapping[str, object], settings: TrialSettings, **hooks) -> TrialResult:
         """Walk a gait of a kind (ProtocolError if the robot does not walk it or the parameters are bad);
@@ -225,8 +277,13 @@ class Trial:
 
         sensors = world.sensors()
         end, resume_at = None, 0
-        if perception is None and on_control_step is None and not self.drive.motor and engine.open_loop:
-            end, resume_at, judge = self._roll(engine, t_walk, head, judge)  # then step by step from there
+        if perception is None and on_control_step is None and not self.drive.motor:
+            if engine.open_loop:
+                end, resume_at, judge = self._roll(
+                    engine, t_walk, head, judge
+                )  # then step by step from there
+            elif hasattr(engine, "roll"):
+                end, resume_at = self._roll_closed(engine, t_walk, sensors, judge)
         k = resume_at
         if end is None and resume_at < walk_steps:
             times = t_walk.tolist()  # floats: the judge and the course do arithmetic on them every step

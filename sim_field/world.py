@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from sim_field import biped
+from sim_field import biped, native
 from sim_field.compose import compose, compose_module
 from sim_field.errors import ProfileError, WorldError
 from sim_field.profile import LEGS, RobotProfile, load_profile, robot_names
@@ -53,7 +53,9 @@ class Sensors(NamedTuple):
     foot_contact: np.ndarray  # (feet,) bool
 
 
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS  # time, qpos, qvel, act, history, plugins
+_STATE = native.STATE  # time, qpos, qvel, act, history, plugins
+NON_FINITE = "non-finite state"  # why diverged() gives up on a simulation
+UNSTABLE = "MuJoCo reported bad accelerations (simulation unstable)"
 
 
 @dataclass(frozen=True)
@@ -302,10 +304,30 @@ class World:
         (A sum is finite only if every term is, unless it overflows past 1e308: a state no sound
         simulation reaches. One sum costs a fraction of isfinite over the array.)"""
         if not math.isfinite(self.data.qpos.sum() + self.data.qvel.sum()):
-            return "non-finite state"
+            return NON_FINITE
         if self.instability_warnings > 0:
-            return "MuJoCo reported bad accelerations (simulation unstable)"
+            return UNSTABLE
         return None
+
+    def physics(self) -> native.Physics:
+        """The world's physics for compiled code (sim_field.native)."""
+        m, d = self.model, self.data
+        return native.Physics(
+            native.MJ_STEP,
+            native.MJ_GETSTATE,
+            m._address,
+            d._address,
+            d.ctrl,
+            d.qpos,
+            d.qvel,
+            d.sensordata,
+            d.warning.number,
+            np.arange(m.nu)[self._leg_act],
+            np.r_[self._accel, self._gyro],
+            self._touch,
+            int(self._root_qpos),
+            mujoco.mj_stateSize(m, _STATE),
+        )
 
     def sensors(self) -> Sensors:
         """What the robot senses now, with seeded IMU noise."""

@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from protocol import LOCUS, ProtocolError
+from protocol import LOCUS, ProtocolError, gait_space
 from robot_agent.robots import robot
-from robot_agent.trial import Trial
+from robot_agent.trial import ROLL_STEPS, Trial
 
 ERS7 = robot("ers7")
 
@@ -164,3 +164,68 @@ def test_a_roll_during_which_mujoco_warns_is_undone_and_walked_step_by_step(monk
     monkeypatch.setattr(trial.world, "roll", warning_roll)
     undone = trial.walk("locus", LOCUS.defaults, settings)
     assert len(rolls) == 3 and _same(undone, stepped)
+
+
+def _rolls(monkeypatch, engine_class, before=None):
+    """Count the chunks a closed-loop engine class rolls; ``before(n)`` runs before the n-th (from 0)."""
+    roll, chunks = engine_class.roll, []
+
+    def counted(self, *args):
+        if before is not None:
+            before(len(chunks))
+        chunks.append(1)
+        return roll(self, *args)
+
+    monkeypatch.setattr(engine_class, "roll", counted)
+    return chunks
+
+
+@pytest.mark.parametrize("name, kind", [("ers7", "cpg"), ("biped", "biped")])
+def test_a_closed_loop_walk_rolled_in_compiled_code_is_the_step_by_step_walk_bit_for_bit(
+    monkeypatch, name, kind
+):
+    """No camera, no hook: a CPG engine and the physics run together in compiled code a chunk at a time
+    (robot_agent.closed_loop). A hook that does nothing forces the step-by-step loop; walks that finish,
+    fall, run out of time or are hopeless must come out the same."""
+    chosen = robot(name)
+    trial, space = Trial(chosen), chosen.gait_space(kind)
+    engine_class = type(chosen.engine(kind, space.defaults))
+    chunks = _rolls(monkeypatch, engine_class)
+    rng = np.random.default_rng(8)
+    gaits = [space.defaults] + [space.from_vector(rng.uniform(space.lows, space.highs)) for _ in range(5)]
+    ends = set()
+    for k, params in enumerate(gaits):
+        settings = chosen.settings("true", seed=k, must_beat_m_s=0.3 if k == 2 else None, time_limit_s=5.0)
+        before = len(chunks)
+        rolled = trial.walk(kind, params, settings)
+        after = len(chunks)
+        stepped = trial.walk(kind, params, settings, on_control_step=lambda world, t: None)
+        assert after > before and len(chunks) == after  # the first walk rolled, the second stepped
+        assert _same(rolled, stepped), (k, rolled, stepped)
+        ends.add(rolled.cut_reason)
+    assert len(ends) >= 2, ends
+
+
+def test_mujocos_warning_during_a_closed_loop_roll_ends_the_walk_where_stepping_would(monkeypatch):
+    """A bad-acceleration warning before the third chunk: the walk is cut "diverged" at the first
+    divergence check after it, as the step-by-step loop cuts it when the warning comes at that step."""
+    trial = Trial(ERS7)
+    settings = ERS7.settings("true", seed=1)
+    params = gait_space("cpg").defaults
+    calls = []
+
+    def warn_after_two_chunks(world, t):  # after step 2 * ROLL_STEPS - 1, the third chunk's eve
+        calls.append(t)
+        if len(calls) == 2 * ROLL_STEPS:
+            world.instability_warnings += 1
+
+    stepped = trial.walk("cpg", params, settings, on_control_step=warn_after_two_chunks)
+
+    def warn(chunk):
+        if chunk == 2:
+            trial.world.instability_warnings += 1
+
+    chunks = _rolls(monkeypatch, type(ERS7.engine("cpg", params)), warn)
+    rolled = trial.walk("cpg", params, settings)
+    assert len(chunks) == 3 and stepped.cut_reason == "diverged" and "MuJoCo" in stepped.detail
+    assert _same(rolled, stepped)

@@ -37,6 +37,7 @@ import numpy as np
 
 from protocol import BIPED
 from robot_agent.biped.kinematics import ankle_joints, inverse
+from robot_agent.closed_loop import Record, control_step
 from robot_agent.cpg.attitude import Attitude, update
 from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate
 from robot_agent.cpg.matsuoka import CpgError, advance
@@ -44,6 +45,7 @@ from robot_agent.cpg.rules import design
 from robot_agent.jit import njit
 from sim_field import Sensors
 from sim_field.biped import ANKLE_HEIGHT, HIP_WIDTH, LEG_JOINTS, LEGS, joint_limits_rad
+from sim_field.native import Physics
 
 FREQUENCY_HZ = 1.2  # strides (two steps) per second
 HIP_X_M = 0.065  # the stance hip's travel each side of the stance ankle: steps of 2 HIP_X_M
@@ -115,6 +117,39 @@ def _targets(
         out[0, j] = min(max(left[j], gains[1, j]), gains[2, j])
         out[1, j] = min(max(right[j], gains[1, 6 + j]), gains[2, 6 + j])
     return out
+
+
+@njit
+def _roll(
+    bank,
+    coordination,
+    attitude,
+    state,
+    gains,
+    trajectories,
+    dt_s,
+    amplitudes,
+    physics,
+    substeps,
+    noise,
+    record,
+):
+    """Control steps with these ramp-in amplitudes, engine and physics together (robot_agent.closed_loop):
+    _targets from the Record's last reading, then closed_loop.control_step; ``trajectories``: the pelvis
+    and swing-ankle arrays to overwrite."""
+    pelvis, swing = trajectories
+    for i in range(amplitudes.size):
+        sensed = (
+            record.accelerometer[i],
+            record.gyro[i],
+            record.contact[i],
+            dt_s,
+            amplitudes[i],
+            pelvis,
+            swing,
+        )
+        targets = _targets(bank, coordination, attitude, state, gains, sensed)
+        control_step(physics, substeps, targets, noise, i, record)
 
 
 class BipedGait:
@@ -204,3 +239,15 @@ class BipedGait:
             self.swing_m,
         )
         return _targets(self._bank, coordination, self.attitude.state, self.state, self._gains, sensed)
+
+    def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
+        """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
+        loop would, in compiled code (robot_agent.closed_loop); the Record's row 0 holds the reading
+        before step ``first``."""
+        cpg = self.cpg
+        if cpg is None:
+            raise CpgError("start() must be called before roll()")
+        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        amplitudes = self._amplitude[first : first + len(noise)]
+        args = (self._bank, coordination, self.attitude.state, self.state, self._gains)
+        _roll(*args, (self.pelvis_m, self.swing_m), self._dt, amplitudes, physics, substeps, noise, record)

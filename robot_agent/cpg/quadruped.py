@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from protocol import CPG
+from robot_agent.closed_loop import Record, control_step
 from robot_agent.cpg.attitude import Attitude, update
 from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate
 from robot_agent.cpg.matsuoka import CpgError, advance
@@ -41,6 +42,7 @@ from robot_agent.cpg.rules import design
 from robot_agent.jit import njit
 from robot_agent.kinematics import REACHED_M, solve
 from sim_field import LEGS, Sensors
+from sim_field.native import Physics
 
 if TYPE_CHECKING:
     from robot_agent.engines import LegRobot
@@ -97,6 +99,16 @@ def _targets(
             joints[leg] = standing[leg]
             solve(geometry[leg], low[leg], high[leg], damping2[leg], target, joints[leg])
     return joints.copy()
+
+
+@njit
+def _roll(bank, coordination, attitude, feet, legs, dt_s, amplitudes, physics, substeps, noise, record):
+    """Control steps with these ramp-in amplitudes, engine and physics together (robot_agent.closed_loop):
+    _targets from the Record's last reading, then closed_loop.control_step."""
+    for i in range(amplitudes.size):
+        sensed = (record.accelerometer[i], record.gyro[i], dt_s, amplitudes[i])
+        targets = _targets(bank, coordination, attitude, feet, legs, sensed)
+        control_step(physics, substeps, targets, noise, i, record)
 
 
 class CpgGait:
@@ -188,3 +200,15 @@ class CpgGait:
         coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
         sensed = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt, float(self._amplitude[step]))
         return _targets(self._bank, coordination, self.attitude.state, self._feet, self._legs_now, sensed)
+
+    def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
+        """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
+        loop would, in compiled code (robot_agent.closed_loop); the Record's row 0 holds the reading
+        before step ``first``."""
+        cpg = self.cpg
+        if cpg is None:
+            raise CpgError("start() must be called before roll()")
+        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        amplitudes = self._amplitude[first : first + len(noise)]
+        args = (self._bank, coordination, self.attitude.state, self._feet, self._legs_now, self._dt)
+        _roll(*args, amplitudes, physics, substeps, noise, record)
