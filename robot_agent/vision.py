@@ -10,7 +10,9 @@ apparent size.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +42,7 @@ MIN_BLOB_PIXELS = 6
 BEACON_COLOURED_HEIGHT_M = 2 * field.BEACON_BAND_HEIGHT  # the two bands: what the colour table sees
 GOAL_HEIGHT_M = field.GOAL_HEIGHT + field.GOAL_WALL  # walls plus crossbar
 
+CameraPose = Callable[[], tuple[np.ndarray, np.ndarray]]  # the camera's position (3,), m, and rotation (3, 3)
 UP = np.array([0.0, 0.0, 1.0])  # the body's z axis: the vertical when the body is level
 
 
@@ -264,6 +267,8 @@ def observe(
     goal. Landmarks cut by the image border are skipped: their size and centre would lie.
     """
     classes = segment(frame)
+    # the camera's pose in the body frame: forward kinematics once a frame, if a landmark needs it
+    where = functools.cache(lambda: camera.camera_in_body(head_joints_rad))
     observations: list[Observation] = []
     goals: dict[int, Blob] = {}
     for region in landmark_regions(classes):
@@ -288,9 +293,7 @@ def observe(
             ):
                 continue
             bands = (CLASS_NAMES[top.colour], CLASS_NAMES[bottom.colour])
-            observations.append(
-                _beacon_observation(_BEACON_BY_BANDS[bands], box, head_joints_rad, camera, up)
-            )
+            observations.append(_beacon_observation(_BEACON_BY_BANDS[bands], box, where, camera, up))
         elif len(goal_colours) == 1 and PINK not in region:
             blob = region[goal_colours[0]]
             if blob.pixels >= 40 and (blob.colour not in goals or blob.pixels > goals[blob.colour].pixels):
@@ -298,21 +301,22 @@ def observe(
     for colour, blob in goals.items():
         if blob.top > 0 and blob.bottom < classes.shape[0] - 1:
             name = f"goal_{CLASS_NAMES[colour]}"
-            observations.append(_goal_observation(name, blob, head_joints_rad, camera, up))
+            observations.append(_goal_observation(name, blob, where, camera, up))
     return observations
 
 
 def _locate(
-    blob: Blob, height_m: float, beyond_m: float, head: np.ndarray, camera: CameraModel, up: np.ndarray
+    blob: Blob, height_m: float, beyond_m: float, where: CameraPose, camera: CameraModel, up: np.ndarray
 ) -> tuple[float, float]:
     """Bearing (rad) and ground distance (m) from the body origin of a vertical landmark that fills the
-    blob's rows with ``height_m``, located ``beyond_m`` behind its visible face.
+    blob's rows with ``height_m``, located ``beyond_m`` behind its visible face; ``where()`` gives the
+    camera's position and rotation in the body frame (CameraModel.camera_in_body).
 
     A vertical segment of height H at horizontal distance D from the camera spans elevations with
     tan(top) - tan(bottom) = H / D, whatever way the camera looks; elevations are taken against ``up``.
     """
     column = (blob.left + blob.right + 1) / 2
-    pos, rotation = camera.camera_in_body(head)
+    pos, rotation = where()
     top = camera.ray(column, blob.top, rotation)
     bottom = camera.ray(column, blob.bottom + 1, rotation)
     centre = camera.ray(*blob.centre, rotation)
@@ -328,16 +332,16 @@ def _locate(
 
 
 def _beacon_observation(
-    name: str, box: Blob, head: np.ndarray, camera: CameraModel, up: np.ndarray
+    name: str, box: Blob, where: CameraPose, camera: CameraModel, up: np.ndarray
 ) -> Observation:
     # the two bands' height gives the distance to the facing surface, one radius more to the beacon's axis;
     # the width is not used: the cylinder's shaded flanks fall out of the colour table, so it reads small
-    bearing, distance = _locate(box, BEACON_COLOURED_HEIGHT_M, field.BEACON_RADIUS, head, camera, up)
+    bearing, distance = _locate(box, BEACON_COLOURED_HEIGHT_M, field.BEACON_RADIUS, where, camera, up)
     return Observation(name, bearing, distance, math.radians(2.0), 0.05 * distance, box)
 
 
 def _goal_observation(
-    name: str, blob: Blob, head: np.ndarray, camera: CameraModel, up: np.ndarray
+    name: str, blob: Blob, where: CameraPose, camera: CameraModel, up: np.ndarray
 ) -> Observation:
-    bearing, distance = _locate(blob, GOAL_HEIGHT_M, 0.0, head, camera, up)
+    bearing, distance = _locate(blob, GOAL_HEIGHT_M, 0.0, where, camera, up)
     return Observation(name, bearing, distance, math.radians(8.0), 3.0 * distance, blob)
