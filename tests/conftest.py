@@ -13,12 +13,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
-import numpy as np
 import pytest
 
 from basestation.outcomes import Outcome
 from protocol import LOCUS
-from sim_field import Sensors
 
 BIN = Path(sys.executable).parent
 ROBOT_SPECS = Path(__file__).with_name("robot_specs.py")
@@ -51,18 +49,21 @@ def outcome(
 
 @pytest.fixture(scope="session", autouse=True)
 def compiled_kernels() -> None:
-    """The engines' compiled kernels (robot_agent.jit), compiled or loaded once before any test: on a fresh
-    machine several agent processes compiling them at once (seconds each) would eat into their tests'
-    timeouts; once cached, an agent only loads them."""
+    """The compiled kernels (robot_agent.jit), compiled or loaded once before any test: on a fresh machine
+    several agent processes compiling them at once (seconds each) would eat into their tests' timeouts;
+    once cached, an agent only loads them. A short trial of each kind compiles what a walk runs: the
+    engines stepped and rolled (robot_agent.closed_loop), the leg IK, vision and the pose filter."""
     from robot_agent.robots import robot
+    from robot_agent.trial import Trial
 
-    for name, kind in (("ers7", "cpg"), ("biped", "biped")):
-        chosen = robot(name)  # the ERS-7's standing pose: the leg IK's kernels
-        engine = chosen.engine(kind, chosen.gait_space(kind).defaults)
-        engine.start(np.array([0.008]), np.ones(1))
-        level = np.array([0.0, 0.0, 9.81])
-        feet = np.ones(chosen.feet, dtype=bool)
-        engine.targets(0, Sensors(0.0, chosen.low, np.zeros(chosen.head_joints), level, np.zeros(3), feet))
+    walks = (("ers7", "cpg", "true"), ("ers7", "locus", "vision"), ("biped", "biped", "true"))
+    for name, kind, fitness in walks:
+        chosen = robot(name)
+        settings = chosen.settings(fitness, time_limit_s=0.6).replace(ramp_s=0.2)
+        trial = Trial(chosen)
+        for hook in (None, lambda world, t: None):  # rolled, then step by step
+            trial.walk(kind, chosen.gait_space(kind).defaults, settings, on_control_step=hook)
+        trial.close()
 
 
 @pytest.fixture
