@@ -16,6 +16,7 @@ from types import FrameType
 
 import typer
 from rich.console import Console
+from rich.text import Text
 
 from basestation import dashboard as web
 from basestation import link
@@ -51,8 +52,14 @@ from protocol.transport import (
 
 app = App(__doc__)
 AS_STARTED = "as the run was started"
-out = Console(soft_wrap=True)
-err = Console(stderr=True, soft_wrap=True)
+# No markup: messages name TOML tables ("[motor]") and user values, printed as they are; styles are Text's.
+out = Console(soft_wrap=True, markup=False)
+err = Console(stderr=True, soft_wrap=True, markup=False)
+
+
+def _tagged(tag: str, style: str, message: object) -> Text:
+    """``tag: message`` with the tag styled and the message verbatim."""
+    return Text.assemble((f"{tag}:", style), f" {message}")
 
 LISTEN_HELP = "Zenoh endpoint to listen on (repeatable)."
 CONFIG_HELP = (
@@ -139,7 +146,7 @@ def _resumable(run: RunDir) -> str:
 
 
 def _fail(message: object, code: int = 2) -> typer.Exit:
-    err.print(f"[red]error:[/red] {message}", highlight=False)
+    err.print(_tagged("error", "red", message), highlight=False)
     return typer.Exit(code)
 
 
@@ -173,7 +180,7 @@ def _network(
         )
     if exposed:
         warning = EXPOSED.format(where=", ".join(exposed))
-        err.print(f"[yellow]warning:[/yellow] no TLS (--insecure): {warning}", highlight=False)
+        err.print(_tagged("warning", "yellow", f"no TLS (--insecure): {warning}"), highlight=False)
     connect = local_connect_endpoint((listen or [DEFAULT_ENDPOINT])[0]) if agents else ""
     return Network(settings, agents=agents, connect=connect, agent_pace=pace, lease_s=lease_s)
 
@@ -221,7 +228,7 @@ def _ask_robot(
     wrong with other answers is shown and added to notes (for the run's events.log)."""
 
     def note(line: str) -> None:
-        err.print(f"[yellow]warning:[/yellow] {line}", highlight=False)
+        err.print(_tagged("warning", "yellow", line), highlight=False)
         notes.append(line)
 
     who = f"{_plural(len(agents.ids), 'local agent')} starting" if agents.ids else "remote agents"
@@ -257,7 +264,7 @@ def _drive(
     stop on Ctrl-C / SIGTERM; a one-line error and exit 1 when every trial of a generation failed or the
     disk refuses a write (the run resumes once that is fixed)."""
     for line in evolution.repairs:
-        err.print(f"[yellow]repaired:[/yellow] {line}", highlight=False)
+        err.print(_tagged("repaired", "yellow", line), highlight=False)
     start = evolution.status(evolution.progress.generation, 0, 0)
     config = run.config
     budget = [_plural(config["generations"], "generation")] if config.get("generations") else []
@@ -315,10 +322,12 @@ def _print_results(run: RunDir, summary: dict) -> None:
     rows = len((run.load_checkpoint() or {}).get("rows", []))
     truncated = " and one cut short by the evaluation budget" if rows > summary["generations"] else ""
     out.print(
-        f"done: {_plural(summary['generations'], 'generation')}{truncated}, "
-        f"{_plural(summary['evaluations'], 'evaluation')} in "
-        f"{summary['wall_time_s']:.1f} s; initial {cm(summary['initial_speed_m_s'])}, "
-        f"best [bold]{cm(summary['best_speed_m_s'])}[/bold]",
+        Text.assemble(
+            f"done: {_plural(summary['generations'], 'generation')}{truncated}, "
+            f"{_plural(summary['evaluations'], 'evaluation')} in "
+            f"{summary['wall_time_s']:.1f} s; initial {cm(summary['initial_speed_m_s'])}, best ",
+            (cm(summary["best_speed_m_s"]), "bold"),
+        ),
         highlight=False,
     )
     if line := _trial_share_line(run):
@@ -506,7 +515,7 @@ def _create(path: Path, make_config: Callable[[Path], dict], unique: bool) -> Ru
 def strategies() -> None:
     """List the search strategies and their options with defaults (give them as --strategy-option K=V)."""
     for name, cls in STRATEGIES.items():
-        out.print(f"[bold]{name}[/bold]: {SUMMARIES[name]}", highlight=False)
+        out.print(Text.assemble((name, "bold"), f": {SUMMARIES[name]}"), highlight=False)
         for option, default in cls.default_options().items():
             shown = json.dumps(default) if default is None or isinstance(default, bool) else default
             out.print(f"  {option} = {shown}: {OPTION_DOCS[name][option]}", highlight=False)
@@ -557,7 +566,7 @@ def _resume(
         config = run.config
         if evolution.finished:
             for line in evolution.repairs:
-                err.print(f"[yellow]repaired:[/yellow] {line}", highlight=False)
+                err.print(_tagged("repaired", "yellow", line), highlight=False)
             report = f"{typed_command('basestation')} report {run.path}"
             out.print(f"run {run.path} is already complete; see {report}", highlight=False)
             return
@@ -637,7 +646,7 @@ def report(
     except ValueError as exc:
         raise _fail(f"cannot report on {run_dir}: {exc}") from None
     if rolled_back:
-        err.print(f"[yellow]warning:[/yellow] {rolled_back} (on resume)", highlight=False)
+        err.print(_tagged("warning", "yellow", f"{rolled_back} (on resume)"), highlight=False)
     out.print(generations_table(rows, title=f"Run {config.get('run_id', run.path.name)}"))
     generation = checkpoint.get("generation", 0)
     ids = {c["candidate_id"] for c in checkpoint.get("candidates", [])}

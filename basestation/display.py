@@ -16,6 +16,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 from rich.table import Table
+from rich.text import Text
 
 # the ETA from the session's whole rate, not the last 30 s (rich's default): a generation's first results
 # come in a burst as the agents start, and a short window made early ETAs jump (0:36 -> 2:37 -> 1:27)
@@ -128,13 +129,13 @@ class LiveDisplay(PlainDisplay):
         for _ in range(4):
             grid.add_column()
         grid.add_row(
-            f"[bold]{_generation(status)}[/]",
+            Text.from_markup(f"[bold]{_generation(status)}[/]"),
             f"candidates {status.done}/{status.size}",
-            f"best [bold green]{_cm_s(status.best_speed_m_s)}[/]",
+            Text.from_markup(f"best [bold green]{_cm_s(status.best_speed_m_s)}[/]"),
             f"mean {_cm_s(status.mean_speed_m_s)}",
         )
         grid.add_row(
-            f"agents alive [bold]{status.agents_alive}[/]",
+            Text.from_markup(f"agents alive [bold]{status.agents_alive}[/]"),
             f"{status.evaluations_per_s:.1f} evaluations/s",
             f"{_of(status.evaluations, status.budget)} evaluations",
             f"re-dispatched {status.redispatched}, rejected {status.rejected}",

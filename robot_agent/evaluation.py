@@ -39,6 +39,8 @@ class TrialResult:
     duration_s: float  # walking time, ramp-in included (simulated, or real on a robot)
     wall_s: float = 0.0  # wall-clock time the walk took
     detail: str = ""  # why it was cut, in words, where there is more to say
+    peak_joint_speed_rad_s: float = 0.0  # the fastest any leg joint turned on the walk (after settling)
+    torque_limit_fraction: float = 0.0  # of the walk's samples x leg joints, those at the torque limit
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -171,7 +171,9 @@ class Trial:
                 end = judge.step(k, times[i], accelerometers[i], diverged, xy, xy)
                 if end is not None:
                     world.restore(rolled.states[i])
+                    self.drive.log_sensors(*rolled.leg_speeds_and_sensors(world.leg_dof, i + 1))
                     return end, k, judge
+            self.drive.log_sensors(*rolled.leg_speeds_and_sensors(world.leg_dof, k1 - k0))
             k0 = k1
         return None, k0, judge
 
@@ -210,6 +212,7 @@ class Trial:
         world.place(standing, head, x0, y0, engine.stance_height_m() + layout.place_gap_m, yaw0)
         for _ in range(round(layout.settle_s / dt)):
             self.drive.step(standing, head)
+        self.drive.log.reset()  # what the joints do on the walk itself
 
         perception = odometry_m = None
         if settings.camera_hz > 0:
@@ -260,4 +263,5 @@ class Trial:
             duration_s=float(t_walk[k]),
             wall_s=time.perf_counter() - started,
             detail=detail,
+            **self.drive.log.summary(),
         )

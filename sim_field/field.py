@@ -88,7 +88,7 @@ def _line(name: str, x0: float, y0: float, x1: float, y1: float) -> str:
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     return (
         f'<geom name="{name}" type="box" size="{length / 2:.5f} {LINE_WIDTH / 2} 0.0005" '
-        f'pos="{cx:.5f} {cy:.5f} 0.0005" euler="0 0 {yaw:.6f}" material="line" contype="0" conaffinity="0"/>'
+        f'pos="{cx:.5f} {cy:.5f} 0.0005" euler="0 0 {yaw:.6f}" material="gaitevo_line" contype="0" conaffinity="0"/>'
     )
 
 
@@ -131,10 +131,10 @@ def _centre_circle() -> list[str]:
     the halfway line runs across."""
     r, w = CENTRE_CIRCLE_RADIUS, LINE_WIDTH / 2
     return [
-        f'<geom name="line_circle" type="cylinder" size="{r + w} 0.0002" pos="0 0 0.0002" material="line" '
+        f'<geom name="line_circle" type="cylinder" size="{r + w} 0.0002" pos="0 0 0.0002" material="gaitevo_line" '
         'contype="0" conaffinity="0"/>',
         f'<geom name="circle_inside" type="cylinder" size="{r - w} 0.0002" pos="0 0 0.0005" '
-        'material="carpet" contype="0" conaffinity="0"/>',
+        'material="gaitevo_carpet" contype="0" conaffinity="0"/>',
     ]
 
 
@@ -150,12 +150,12 @@ def _goal(colour: str, sign: float) -> list[str]:
         (f"goal_{colour}_right", xc, -half_w - t, GOAL_DEPTH / 2, t, h),
     ]
     geoms = [
-        f'<geom name="{name}" type="box" size="{sx} {sy} {sz}" pos="{x} {y} {h}" material="{colour}"/>'
+        f'<geom name="{name}" type="box" size="{sx} {sy} {sz}" pos="{x} {y} {h}" material="gaitevo_{colour}"/>'
         for name, x, y, sx, sy, sz in parts
     ]
     geoms.append(
         f'<geom name="goal_{colour}_bar" type="box" size="{GOAL_DEPTH / 2} {half_w + 2 * t} {t}" '
-        f'pos="{xc} 0 {GOAL_HEIGHT + t}" material="{colour}"/>'
+        f'pos="{xc} 0 {GOAL_HEIGHT + t}" material="gaitevo_{colour}"/>'
     )
     return geoms
 
@@ -165,20 +165,20 @@ def _beacon(b: Beacon) -> list[str]:
     r, base, band = BEACON_RADIUS, BEACON_BASE_HEIGHT, BEACON_BAND_HEIGHT
     return [
         f'<geom name="{b.name}_base" type="cylinder" size="{r} {base / 2}" pos="{b.x} {b.y} {base / 2}" '
-        f'material="beacon_white"/>',
+        f'material="gaitevo_beacon_white"/>',
         f'<geom name="{b.name}_bottom" type="cylinder" size="{r} {band / 2}" '
-        f'pos="{b.x} {b.y} {base + band / 2}" material="{b.bottom}"/>',
+        f'pos="{b.x} {b.y} {base + band / 2}" material="gaitevo_{b.bottom}"/>',
         f'<geom name="{b.name}_top" type="cylinder" size="{r} {band / 2}" '
-        f'pos="{b.x} {b.y} {base + 1.5 * band}" material="{b.top}"/>',
+        f'pos="{b.x} {b.y} {base + 1.5 * band}" material="gaitevo_{b.top}"/>',
     ]
 
 
 def field_assets() -> str:
     """The materials the field uses (flat colours, no texture: textures cost render time on the CPU)."""
     mats = [
-        f'<material name="{n}" rgba="{_rgba(c)}" specular="0" shininess="0"/>' for n, c in COLOURS.items()
+        f'<material name="gaitevo_{n}" rgba="{_rgba(c)}" specular="0" shininess="0"/>' for n, c in COLOURS.items()
     ]
-    mats.append(f'<material name="surround" rgba="{_rgba(SURROUND_RGB)}" specular="0"/>')
+    mats.append(f'<material name="gaitevo_surround" rgba="{_rgba(SURROUND_RGB)}" specular="0"/>')
     return "\n".join(mats)
 
 
@@ -187,9 +187,9 @@ def field_body(ball: bool = False, ball_pos: tuple[float, float] = (0.0, 0.0)) -
     # A plane's third size is its render grid spacing: a fine grid (0.05 m) costs over 2 ms a frame on the
     # CPU, one quad per metre costs nothing visible with the flat headlight.
     geoms = [
-        f'<geom name="carpet" type="plane" size="{CARPET_X / 2} {CARPET_Y / 2} 1" material="carpet" '
+        f'<geom name="carpet" type="plane" size="{CARPET_X / 2} {CARPET_Y / 2} 1" material="gaitevo_carpet" '
         f'condim="3" friction="1.0 0.005 0.0001"/>',
-        '<geom name="surround" type="plane" size="8 7 1" pos="0 0 -0.002" material="surround" '
+        '<geom name="surround" type="plane" size="8 7 1" pos="0 0 -0.002" material="gaitevo_surround" '
         'contype="0" conaffinity="0"/>',
     ]
     geoms += [_line(*seg) for seg in straight_lines()] + _centre_circle()
@@ -199,7 +199,7 @@ def field_body(ball: bool = False, ball_pos: tuple[float, float] = (0.0, 0.0)) -
     if ball:
         geoms.append(
             f'<body name="ball" pos="{ball_pos[0]} {ball_pos[1]} {BALL_RADIUS}"><freejoint name="ball"/>'
-            f'<geom name="ball" type="sphere" size="{BALL_RADIUS}" mass="0.05" material="ball" '
+            f'<geom name="ball" type="sphere" size="{BALL_RADIUS}" mass="0.05" material="gaitevo_ball" '
             f'condim="6" friction="0.8 0.01 0.001"/></body>'
         )
     return "\n".join(geoms)

@@ -25,10 +25,20 @@ BUILTIN_DIR = Path(__file__).parent / "robots"
 SEARCH_ENV = "GAITEVO_ROBOTS"
 LEGS = ("lf", "rf", "lh", "rh")  # left/right, fore/hind: the order of every (4, ...) leg array
 ACTUATORS = ("position", "motor")
+MOTOR_KEYS = ("kp", "kd", "no_load_speed_rad_s", "peak_torque_nm")
+FOOT_KEYS = ("joints", "foot_geom", "foot_site", "foot_body", "foot_offset_m", "foot_radius_m")
+FOOT_KINDS = ("foot_geom", "foot_site", "foot_body")
+# [physics]: what may replace the model's own; MuJoCo's <option> names, and the contact with the field
+PHYSICS_KEYS = ("timestep_s", "integrator", "cone", "impratio", "contact_solref", "field_contact")
+INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+CONES = ("pyramidal", "elliptic")
+FIELD_CONTACTS = ("robot", "mixed")  # the robot's contact parameters govern its contacts, or MuJoCo mixes
 STANDING = ("front_x_m", "rear_x_m", "front_y_m", "rear_y_m", "front_height_m", "rear_height_m")
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]{1,64}")  # protocol's ID: a profile's name travels in messages
 _KEYS = {
     "mjcf",
+    "control_period_s",
+    "physics",
     "imu_body",
     "camera",
     "head_joints",
@@ -43,12 +53,34 @@ _KEYS = {
 
 @dataclass(frozen=True)
 class LegSpec:
-    """One leg: its three hinge joints from the body outwards, and its foot (a geom or a site)."""
+    """One leg: its three hinge joints from the body outwards, and its foot: a named geom, a named site, or
+    a body (with an offset in its frame, m, or else the body's one sphere geom)."""
 
     joints: tuple[str, str, str]
     foot_geom: str | None = None  # the contact geom: its centre is the foot point, its radius the sole's
     foot_site: str | None = None  # or a site at the foot point (then foot_radius_m says how far the sole is)
     foot_radius_m: float | None = None
+    foot_body: str | None = None  # or the body the foot is on
+    foot_offset_m: tuple[float, float, float] | None = None  # the foot point in foot_body's frame
+
+    def foot(self) -> str:
+        """How errors name the foot."""
+        if self.foot_body is not None:
+            at = "" if self.foot_offset_m is None else f" at {list(self.foot_offset_m)}"
+            return f"body {self.foot_body!r}{at}"
+        return f"geom {self.foot_geom!r}" if self.foot_geom is not None else f"site {self.foot_site!r}"
+
+
+@dataclass(frozen=True)
+class Motor:
+    """Torque motors under the agent's PD loop: gains (None: derived from the model, sim_field.gains) and
+    the speed-torque limit, per joint of a leg from the body outwards (no-load speed rad/s: None, no speed
+    limit; peak torque N m: None, the actuator's own torque limit)."""
+
+    kp: float | None = None  # N m/rad
+    kd: float | None = None  # N m s/rad
+    no_load_speed_rad_s: tuple[float, float, float] | None = None
+    peak_torque_nm: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -64,8 +96,9 @@ class RobotProfile:
     camera: str | None = None
     head_joints: tuple[str, ...] = ()
     actuator: str = "position"
-    kp: float = 0.0  # PD gains of the agent's loop on torque motors (actuator = "motor")
-    kd: float = 0.0
+    motor: Motor = field(default_factory=Motor)  # the torque motors' loop and limits (actuator = "motor")
+    control_period_s: float | None = None  # joint commands every this many s (None: the model's, else 8 ms)
+    physics: dict[str, Any] = field(default_factory=dict)  # [physics]: what replaces the model's own
     limits_rad: dict[str, tuple[float, float]] = field(default_factory=dict)  # servo limits by joint
     gait_scale: float | None = None  # length scale relative to the ERS-7 (None: from the leg length)
     gait_bounds: dict[str, dict[str, tuple[float, ...]]] = field(default_factory=dict)  # kind: name: bounds
@@ -152,15 +185,8 @@ def _parse(data: dict[str, Any], path: Path, where: str) -> RobotProfile:
     actuator = data.get("actuator", "position")
     if actuator not in ACTUATORS:
         raise ProfileError(f"{where}: actuator must be one of {', '.join(ACTUATORS)}, got {actuator!r}")
-    motor = _table(data, "motor", where)
-    if actuator == "motor":
-        if set(motor) != {"kp", "kd"}:
-            raise ProfileError(f"{where}: actuator 'motor' needs [motor] kp and kd (PD gains), got {motor}")
-        gains = {k: _number(motor[k], f"motor.{k}", where, low=0.0) for k in ("kp", "kd")}
-    elif motor:
-        raise ProfileError(f"{where}: [motor] gains are for actuator = 'motor', but actuator is {actuator!r}")
-    else:
-        gains = {"kp": 0.0, "kd": 0.0}
+    motor = _motor(_table(data, "motor", where), actuator, where)
+    period = data.get("control_period_s")
     head = data.get("head_joints", [])
     if not (isinstance(head, list) and len(head) in (0, 3) and all(isinstance(j, str) for j in head)):
         raise ProfileError(f"{where}: head_joints must list 3 joint names (neck tilt, pan, tilt) or none")
@@ -179,8 +205,9 @@ def _parse(data: dict[str, Any], path: Path, where: str) -> RobotProfile:
         camera=camera,
         head_joints=tuple(head),
         actuator=actuator,
-        kp=gains["kp"],
-        kd=gains["kd"],
+        motor=motor,
+        control_period_s=None if period is None else _number(period, "control_period_s", where, low=1e-4),
+        physics=_physics(_table(data, "physics", where), where),
         limits_rad={
             joint: _range_deg(value, f"limits_deg.{joint}", where)
             for joint, value in _table(data, "limits_deg", where).items()
@@ -188,6 +215,64 @@ def _parse(data: dict[str, Any], path: Path, where: str) -> RobotProfile:
         gait_scale=None if scale is None else _number(scale, "gait.scale", where, low=1e-3),
         gait_bounds=_gait_bounds(gait, where),
     )
+
+
+def _unknown(table: Mapping[str, Any], known: Sequence[str], name: str, where: str) -> None:
+    """ProfileError for the first key of a table that is not one of ``known``, listing them."""
+    extra = sorted(set(table) - set(known))
+    if extra:
+        raise ProfileError(f"{where}: unknown key {extra[0]!r} in {name}; known: {', '.join(known)}")
+
+
+def _motor(table: dict[str, Any], actuator: str, where: str) -> Motor:
+    if table and actuator != "motor":
+        raise ProfileError(f"{where}: [motor] is for actuator = 'motor', but actuator is {actuator!r}")
+    _unknown(table, MOTOR_KEYS, "[motor]", where)
+    if ("kp" in table) != ("kd" in table):
+        raise ProfileError(
+            f"{where}: [motor] needs both kp and kd (PD gains), or neither (then both are derived from the "
+            f"model: docs/robot_profiles.md, Choosing gains); got only {'kp' if 'kp' in table else 'kd'}"
+        )
+    values: dict[str, Any] = {k: _number(table[k], f"motor.{k}", where, low=0.0) for k in ("kp", "kd") if k in table}
+    for key in ("no_load_speed_rad_s", "peak_torque_nm"):  # one for every joint, or per joint of a leg
+        if key in table:
+            value = table[key]
+            numbers = value if isinstance(value, list) else [value] * 3
+            if len(numbers) != 3:
+                raise ProfileError(
+                    f"{where}: motor.{key} must be a number or three (the leg's joints from the body "
+                    f"outwards), got {value!r}"
+                )
+            values[key] = tuple(_number(v, f"motor.{key}", where, low=1e-6) for v in numbers)
+    return Motor(**values)
+
+
+def _physics(table: dict[str, Any], where: str) -> dict[str, Any]:
+    """[physics]: timestep_s, integrator, cone, impratio, contact_solref [timeconst s, dampratio],
+    field_contact; each replaces the model's own."""
+    _unknown(table, PHYSICS_KEYS, "[physics]", where)
+    out: dict[str, Any] = {}
+    for key, choices in (("integrator", INTEGRATORS), ("cone", CONES), ("field_contact", FIELD_CONTACTS)):
+        if key in table:
+            if table[key] not in choices:
+                raise ProfileError(
+                    f"{where}: physics.{key} must be one of {', '.join(choices)}, got {table[key]!r}"
+                )
+            out[key] = table[key]
+    if "timestep_s" in table:
+        out["timestep_s"] = _number(table["timestep_s"], "physics.timestep_s", where, low=1e-5)
+        if not 0.0005 <= out["timestep_s"] <= 0.005:
+            raise ProfileError(f"{where}: physics.timestep_s must be in [0.0005, 0.005] s")
+    if "impratio" in table:
+        out["impratio"] = _number(table["impratio"], "physics.impratio", where, low=1e-6)
+    if "contact_solref" in table:
+        value = table["contact_solref"]
+        if not (isinstance(value, list) and len(value) == 2):
+            raise ProfileError(
+                f"{where}: physics.contact_solref must be [timeconst_s, dampratio], got {value!r}"
+            )
+        out["contact_solref"] = tuple(_number(v, "physics.contact_solref", where, low=1e-6) for v in value)
+    return out
 
 
 def _table(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
@@ -233,14 +318,20 @@ def _legs(table: dict[str, Any], where: str) -> dict[str, LegSpec]:
         spec = table[leg]
         if not isinstance(spec, dict):
             raise ProfileError(f"{where}: legs.{leg} must be a table")
-        extra = sorted(set(spec) - {"joints", "foot_geom", "foot_site", "foot_radius_m"})
-        if extra:
-            raise ProfileError(f"{where}: legs.{leg} has an unknown key {extra[0]!r}")
+        _unknown(spec, FOOT_KEYS, f"[legs.{leg}]", where)
         joints = spec.get("joints")
         if not (isinstance(joints, list) and len(joints) == 3 and all(isinstance(j, str) for j in joints)):
             raise ProfileError(f"{where}: legs.{leg}.joints must list three joint names, got {joints!r}")
-        if ("foot_geom" in spec) == ("foot_site" in spec):
-            raise ProfileError(f"{where}: legs.{leg} needs one of foot_geom or foot_site")
+        if sum(kind in spec for kind in FOOT_KINDS) != 1:
+            raise ProfileError(
+                f"{where}: legs.{leg} needs exactly one of foot_geom, foot_site or foot_body "
+                "(a body's sphere geom, or with foot_offset_m a point in its frame)"
+            )
+        if "foot_offset_m" in spec and "foot_body" not in spec:
+            raise ProfileError(f"{where}: legs.{leg}.foot_offset_m is a point in foot_body's frame")
+        offset = spec.get("foot_offset_m")
+        if offset is not None and not (isinstance(offset, list) and len(offset) == 3):
+            raise ProfileError(f"{where}: legs.{leg}.foot_offset_m must be [x, y, z] in m, got {offset!r}")
         radius = spec.get("foot_radius_m")
         legs[leg] = LegSpec(
             joints=tuple(joints),
@@ -249,6 +340,10 @@ def _legs(table: dict[str, Any], where: str) -> dict[str, LegSpec]:
             foot_radius_m=None
             if radius is None
             else _number(radius, f"legs.{leg}.foot_radius_m", where, 0.0),
+            foot_body=spec.get("foot_body"),
+            foot_offset_m=None
+            if offset is None
+            else tuple(_number(v, f"legs.{leg}.foot_offset_m", where) for v in offset),
         )
     return legs
 
@@ -257,7 +352,14 @@ def _standing(table: dict[str, Any], where: str) -> dict[str, float]:
     if set(table) != set(STANDING):
         missing = sorted(set(STANDING) - set(table)) or sorted(set(table) - set(STANDING))
         raise ProfileError(f"{where}: [standing] needs exactly {', '.join(STANDING)}; check {missing[0]!r}")
-    return {key: _number(table[key], f"standing.{key}", where) for key in STANDING}
+    standing = {key: _number(table[key], f"standing.{key}", where) for key in STANDING}
+    for key in ("front_y_m", "rear_y_m"):
+        if standing[key] < 0:
+            raise ProfileError(
+                f"{where}: standing.{key} is {standing[key]!r}, but it is outward from each hip on both sides "
+                "(right legs are mirrored): give it >= 0"
+            )
+    return standing
 
 
 def _gait_bounds(gait: dict[str, Any], where: str) -> dict[str, dict[str, tuple[float, ...]]]:

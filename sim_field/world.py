@@ -11,6 +11,7 @@ which also knows the profile and the legs' kinematics.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -21,7 +22,7 @@ import numpy as np
 from mujoco import rollout
 
 from sim_field import biped
-from sim_field.compose import compose, compose_module
+from sim_field.compose import Composed, compose, compose_module, sensor
 from sim_field.errors import ProfileError, WorldError
 from sim_field.profile import LEGS, RobotProfile, load_profile, robot_names
 
@@ -76,6 +77,10 @@ class Rolled:
         """(n, 3): the accelerometer's reading at the end of each period, m/s^2, without noise
         (World.sensors')."""
         return self.sensordata[:, self.accel]
+
+    def leg_speeds_and_sensors(self, leg_dof: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The first n periods' leg joint speeds (n, dofs), rad/s, and sensor readings (n, nsensordata)."""
+        return self.states[:n, 1 + self.nq + leg_dof], self.sensordata[:n]
 
     def finite(self) -> np.ndarray:
         """(n,) bool: qpos and qvel are finite at the end of each period (World.diverged's first check)."""
@@ -142,9 +147,12 @@ class World:
         root_body: str,
         motor: bool = False,
         limits_rad: Mapping[str, tuple[float, float]] | None = None,
+        sensor_prefix: str = "",
     ) -> None:
         """``leg_joints`` names each leg's joints (actuated hinges), ``feet`` the touch sensors
-        ``<foot>_touch``; ``motor``: the legs are on torque motors; ``limits_rad`` overrides joint ranges."""
+        ``<foot>_touch``; ``motor``: the legs are on torque motors; ``limits_rad`` overrides joint ranges;
+        the sensors (accelerometer, gyro, touch, and ``<joint>_torque`` where there are) are named with
+        ``sensor_prefix`` first."""
         self.model = model
         self.data = mujoco.MjData(model)
         self.rng = np.random.default_rng(seed)
@@ -168,9 +176,14 @@ class World:
             np.array([limits[j.name][k] for j in legs]).reshape(self.leg_shape) for k in (0, 1)
         )
         self.head_low, self.head_high = (np.array([limits[j.name][k] for j in head]) for k in (0, 1))
-        self._accel = self._sensor_slice("accelerometer")
-        self._gyro = self._sensor_slice("gyro")
-        self._touch = np.array([self._sensor_slice(f"{foot}_touch").start for foot in feet])
+        self._accel = self._sensor_slice(f"{sensor_prefix}accelerometer")
+        self._gyro = self._sensor_slice(f"{sensor_prefix}gyro")
+        self._touch = np.array([self._sensor_slice(f"{sensor_prefix}{foot}_touch").start for foot in feet])
+        torque = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{sensor_prefix}{j.name}_torque") for j in legs]
+        # (legs x joints) positions in sensordata of the legs' actuator torques (N m), None without sensors
+        self.leg_torque_adr = None if -1 in torque else model.sensor_adr[torque].copy()
+        self.leg_torque_limit = _torque_limits(model, self._leg_act)
+        self.leg_qpos, self.leg_dof = self._leg_qpos, self._leg_dof  # the leg joints in qpos and qvel
         # what sensors() reads, as slices where the positions are consecutive (as they are for the built-in
         # robots): a slice reads in a fraction of a fancy index's time
         imu = np.r_[self._accel, self._gyro]
@@ -335,12 +348,27 @@ class World:
         return TruePose(float(x), float(y), float(z), yaw, float(up_z))
 
 
+def _torque_limits(model: mujoco.MjModel, actuators: np.ndarray) -> np.ndarray:
+    """Each actuator's joint torque limit, N m (its forcerange, else its ctrlrange times its gear for a
+    motor; inf without)."""
+    limits = np.full(len(actuators), np.inf)
+    for i, a in enumerate(actuators):
+        if model.actuator_forcelimited[a]:
+            limits[i] = np.abs(model.actuator_forcerange[a]).max()
+        elif model.actuator_ctrllimited[a] and model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE:
+            limits[i] = np.abs(model.actuator_ctrlrange[a]).max() * abs(model.actuator_gear[a, 0])
+    return limits
+
+
 class ProfileWorld(World):
     """The world of a robot profile (a quadruped), checked against its model when built; it also gives
-    the legs' kinematics and the camera's pose for the robot's own models (robot_agent)."""
+    the legs' kinematics and the camera's pose for the robot's own models (robot_agent). ``changes``: what
+    it is simulated with that is not its model's own, in words; ``control_period_s`` its command period."""
 
-    def __init__(self, model: mujoco.MjModel, seed: int, profile: RobotProfile) -> None:
-        self.profile = profile
+    def __init__(self, composed: Composed, seed: int, profile: RobotProfile) -> None:
+        model = composed.model
+        self.profile, self.composed = profile, composed
+        self.changes, self.control_period_s = composed.changes, composed.control_period_s
         self.camera = profile.camera
         leg_joints = [profile.legs[leg].joints for leg in LEGS]
         for joint in [model.joint(j) for leg in leg_joints for j in leg]:
@@ -359,6 +387,7 @@ class ProfileWorld(World):
             profile.imu_body,
             motor=profile.actuator == "motor",
             limits_rad=profile.limits_rad,
+            sensor_prefix=sensor(""),
         )
         self._scratch: mujoco.MjData | None = None  # for camera_in_body
 
@@ -376,17 +405,15 @@ class ProfileWorld(World):
             joints = [m.joint(j).id for j in spec_leg.joints]
             if spec_leg.foot_geom is not None:
                 foot = d.geom(spec_leg.foot_geom).xpos.copy()
-                radius = float(m.geom(spec_leg.foot_geom).size[0])
             else:
-                foot = d.site(spec_leg.foot_site).xpos.copy()
-                radius = 0.0
+                foot = d.site(self.composed.foot_sites[i]).xpos.copy()
             out.append(
                 LegFrames(
                     anchors=d.xanchor[joints].copy(),
                     axes=d.xaxis[joints].copy(),
                     foot=foot,
                     reference_rad=m.qpos0[leg_qpos[i]].copy(),
-                    foot_radius_m=radius if spec_leg.foot_radius_m is None else spec_leg.foot_radius_m,
+                    foot_radius_m=self.composed.foot_radius_m[i],
                 )
             )
         return out
@@ -439,8 +466,11 @@ def _check_joint(model: mujoco.MjModel, profile: RobotProfile, joint, kind: str)
 def _check_chain(m: mujoco.MjModel, profile: RobotProfile, leg: str) -> None:
     """ProfileError unless each joint of the leg is on the path from the previous one to the foot."""
     spec_leg = profile.legs[leg]
-    foot = spec_leg.foot_geom or spec_leg.foot_site
-    foot_body = m.geom(foot).bodyid[0] if spec_leg.foot_geom else m.site(foot).bodyid[0]
+    foot = spec_leg.foot_geom or spec_leg.foot_site or spec_leg.foot_body
+    if spec_leg.foot_geom:
+        foot_body = m.geom(foot).bodyid[0]
+    else:
+        foot_body = m.site(foot).bodyid[0] if spec_leg.foot_site else m.body(foot).id
     chain = [m.jnt_bodyid[m.joint(j).id] for j in spec_leg.joints] + [foot_body]
     for parent, child in itertools.pairwise(chain):
         body = child
@@ -457,24 +487,28 @@ def _check_chain(m: mujoco.MjModel, profile: RobotProfile, leg: str) -> None:
 def build_world(
     robot: str | RobotProfile = "ers7",
     field: bool = True,
-    timestep: float = 0.004,
+    timestep: float | None = None,
     seed: int = 0,
     ball: bool = False,
     robot_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    field_scale: float = 1.0,
 ) -> World:
     """Build a world: the RoboCup field (or a bare carpet when ``field`` is False) and one robot.
 
     ``robot`` is a built-in robot's name (BUILTIN: ``"biped"``), else a profile name or path
     (sim_field.profile) or a loaded profile, which gives a ProfileWorld; ``timestep`` is the physics step
-    in s (the servo models are stable up to 0.005 s); ``seed`` seeds the sensor noise; ``robot_pose`` is
-    (x m, y m, yaw rad) of the torso at build time.
+    in s (None: the robot's: 0.004 s for the biped, a profile's [physics] or its model's own); ``seed``
+    seeds the sensor noise; ``robot_pose`` is (x m, y m, yaw rad) of the torso at build time;
+    ``field_scale`` makes a profile robot's field that many times the RoboCup field's size.
     """
-    if not 0.0005 <= timestep <= 0.005:
+    if timestep is not None and not 0.0005 <= timestep <= 0.005:
         raise WorldError(f"timestep must be in [0.0005, 0.005] s, got {timestep}")
     if isinstance(robot, str) and robot in BUILTIN:
         module = BUILTIN[robot]
-        model = compose_module(module, timestep, field, ball, robot_pose)
+        model = compose_module(module, timestep or 0.004, field, ball, robot_pose)
         leg_joints = [[f"{leg}_{j}" for j in module.LEG_JOINTS] for leg in module.LEGS]
         return World(model, seed, robot, leg_joints, module.HEAD_JOINTS, module.FEET, module.ROOT_BODY)
     profile = load_profile(robot, builtin=tuple(BUILTIN))
-    return ProfileWorld(compose(profile, timestep, field, ball, robot_pose), seed, profile)
+    if timestep is not None:
+        profile = dataclasses.replace(profile, physics={**profile.physics, "timestep_s": timestep})
+    return ProfileWorld(compose(profile, field, ball, robot_pose, field_scale), seed, profile)

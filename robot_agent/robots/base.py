@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from protocol import GaitSpace, ProtocolError, RobotSpec, TrialSettings, gait_space
-from robot_agent.drive import Drive
+from robot_agent.drive import Drive, SpeedTorque
 from sim_field import World
 
 
@@ -74,6 +74,8 @@ class Robot(ABC):
     profile_file: Path | None = None  # the robot profile it was read from (None for a built-in robot)
     completed: str = "completed the course"  # what a walk that was not cut did, in words
     gains: tuple[float, float] | None = None  # PD gains of torque-motor legs (kp N m/rad, kd N m s/rad)
+    speed_torque: SpeedTorque | None = None  # the torque motors' speed-torque limit (None: none)
+    changes: tuple[str, ...] = ()  # what it is simulated with that is not its model's own, in words
 
     @property
     def default_kind(self) -> str:
@@ -112,7 +114,7 @@ class Robot(ABC):
     def drive(self, world: World) -> Drive:
         """How the robot's joints follow targets in ``world``, one control period at a time."""
         substeps = max(1, round(self.control_period_s / world.model.opt.timestep))
-        return Drive(world, substeps, self.gains)
+        return Drive(world, substeps, self.gains, self.speed_torque)
 
     def settings(self, fitness: str | None = None, **overrides: object) -> TrialSettings:
         """This robot's TrialSettings for a fitness (default its first), with fields overridden
