@@ -61,6 +61,7 @@ def _tagged(tag: str, style: str, message: object) -> Text:
     """``tag: message`` with the tag styled and the message verbatim."""
     return Text.assemble((f"{tag}:", style), f" {message}")
 
+
 LISTEN_HELP = "Zenoh endpoint to listen on (repeatable)."
 CONFIG_HELP = (
     "Zenoh JSON5 configuration file, used as is (TLS, authentication, ...); --listen adds endpoints."
@@ -219,6 +220,15 @@ def _dashboard(run: RunDir, network: Network, port: int) -> Iterator[None]:
         yield
     finally:
         beside.stop()
+
+
+def _print_model_changes(spec: RobotSpec) -> None:
+    """What the robot is simulated with that is not its model's own, once as the run starts (config.json
+    keeps it in robot.model_changes)."""
+    if spec.model_changes:
+        out.print(f"{spec.name} is simulated with, where its model says otherwise:", highlight=False)
+        for line in spec.model_changes:
+            out.print(f"  {line}", highlight=False)
 
 
 def _ask_robot(
@@ -482,6 +492,7 @@ def evolve(
             local.move_logs(run.path / "agents")
             for line in notes:
                 run.log(line)
+            _print_model_changes(spec)
             with _dashboard(run, network, dashboard_port) if dashboard else nullcontext():
                 _drive(run, evolution, network, station, local)
     except KeyboardInterrupt:

@@ -74,7 +74,7 @@ def push_trial(
     """Walk the gait for walk_s (s, ramp included) with the push, on a 10 m course measured by ground truth,
     and measure the phase relation's recovery from the paw switches."""
     world = trial.world
-    touch = [world.model.sensor(f"{leg}_touch").adr[0] for leg in LEGS]
+    touch = [world.model.sensor(f"gaitevo_{leg}_touch").adr[0] for leg in LEGS]
     times, contacts = [], []
 
     def record(w: World, t: float) -> None:

@@ -40,7 +40,9 @@ def evolve(robot: str, seed: int, extra: list[str], run_dir: Path) -> tuple[dict
     proc = subprocess.run(argv, capture_output=True, text=True, check=False)
     wall_s = time.monotonic() - started
     if proc.returncode != 0:
-        raise SystemExit(f"seed {seed}: basestation exited {proc.returncode}\n{proc.stdout[-2000:]}{proc.stderr}")
+        raise SystemExit(
+            f"seed {seed}: basestation exited {proc.returncode}\n{proc.stdout[-2000:]}{proc.stderr}"
+        )
     return json.loads((run_dir / "summary.json").read_text()), wall_s
 
 
@@ -48,7 +50,12 @@ def replay(gait: Path, seed: int, factor: float) -> dict:
     """One `robot-agent trial --json` of a best gait over ``factor`` times its course and time limit."""
     trial = json.loads(gait.read_text())["trial"]
     argv = [str(BIN / "robot-agent"), "trial", "--gait", str(gait), "--json", "--seed", str(seed)]
-    argv += ["--course-m", f"{factor * trial['course_m']:g}", "--time-limit-s", f"{factor * trial['time_limit_s']:g}"]
+    argv += [
+        "--course-m",
+        f"{factor * trial['course_m']:g}",
+        "--time-limit-s",
+        f"{factor * trial['time_limit_s']:g}",
+    ]
     proc = subprocess.run(argv, capture_output=True, text=True, check=True)
     return json.loads(proc.stdout)
 
@@ -81,8 +88,8 @@ def main() -> None:
                 "replay_sd_m_s": statistics.stdev(speeds) if len(speeds) > 1 else 0.0,
                 "falls": sum(t["fell"] for t in trials),
                 "cuts": [t["cut_reason"] for t in trials],
-                "peak_joint_speed_rad_s": max((t.get("peak_joint_speed_rad_s", 0.0) for t in trials)),
-                "torque_limit_fraction": max((t.get("torque_limit_fraction", 0.0) for t in trials)),
+                "peak_joint_speed_rad_s": max(t.get("peak_joint_speed_rad_s", 0.0) for t in trials),
+                "torque_limit_fraction": max(t.get("torque_limit_fraction", 0.0) for t in trials),
                 "replay_wall_s": round(time.monotonic() - started, 1),
                 "gait": json.loads(gait.read_text()),
             }
@@ -91,8 +98,8 @@ def main() -> None:
                 f"{args.robot} seed {seed}: best {100 * (row['best_m_s'] or 0):.1f} cm/s "
                 f"({row['evaluations']} evaluations, {row['evolve_wall_s']} s); {args.replays} replays over "
                 f"{args.factor:g}x the course: {100 * row['replay_mean_m_s']:.1f} +- "
-                f"{100 * row['replay_sd_m_s']:.1f} cm/s, {row['falls']} falls, cuts {row['cuts']}; peak joint "
-                f"speed {row['peak_joint_speed_rad_s']:.1f} rad/s, at torque limit "
+                f"{100 * row['replay_sd_m_s']:.1f} cm/s, {row['falls']} falls, cuts {row['cuts']}; "
+                f"peak joint speed {row['peak_joint_speed_rad_s']:.1f} rad/s, at torque limit "
                 f"{100 * row['torque_limit_fraction']:.1f}% ({row['replay_wall_s']} s)",
                 flush=True,
             )

@@ -159,6 +159,22 @@ class _Names:
 
 
 @dataclass(frozen=True)
+class _Lines:
+    """A list of at most ``high`` texts, each a LONG_TEXT."""
+
+    high: int = 16
+
+    @property
+    def allowed(self) -> str:
+        return f"a list of 0-{self.high} strings of at most 1000 characters"
+
+    def __call__(self, where: str, value: object) -> tuple[str, ...]:
+        if not isinstance(value, list | tuple) or len(value) > self.high:
+            raise ProtocolError(f"{where} must be {self.allowed}, got {_got(value)}")
+        return tuple(LONG_TEXT(f"{where}[{i}]", line) for i, line in enumerate(value))
+
+
+@dataclass(frozen=True)
 class _Choices:
     """A list of distinct names, each one of ``choices``."""
 
@@ -517,7 +533,9 @@ class RobotSpec(Message):
     fitnesses what it can measure its speed by (the default first: its own vision where it has a camera).
     course is "distance" (the speed over course_m, or vision_course_m when measuring by vision) or
     "fixed_time" (the progress over time_limit_s - ramp_s; course_m unused). time_limit_s and ramp_s are
-    the trial's defaults. Lengths in m, times in s.
+    the trial's defaults. Lengths in m, times in s. model_changes says, a line each, what the robot is
+    simulated with that is not its model's own (timestep, contacts, control period...; none for a real
+    robot): a base station shows them when a run starts and keeps them in config.json.
     """
 
     TYPE: ClassVar[str] = "robot"
@@ -530,6 +548,7 @@ class RobotSpec(Message):
     time_limit_s: float = field(metadata=_meta(_Number(0.0, 600.0, "s", open_low=True)))
     ramp_s: float = field(metadata=_meta(_Number(0.0, 60.0, "s")))
     doc: str = field(metadata=_meta(LONG_TEXT))
+    model_changes: tuple[str, ...] = field(default=(), metadata=_meta(_Lines()))
 
     @classmethod
     def _check_together(cls, values: dict[str, Any], where: str) -> None:

@@ -65,7 +65,9 @@ def check_gains(world: ProfileWorld, standing_rad: np.ndarray, kp: float, kd: fl
     )
 
 
-def default_gains(world: ProfileWorld, standing_rad: np.ndarray, peak_torque_nm: np.ndarray) -> tuple[float, float]:
+def default_gains(
+    world: ProfileWorld, standing_rad: np.ndarray, peak_torque_nm: np.ndarray
+) -> tuple[float, float]:
     """Gains for a profile that gives none (N m/rad, N m s/rad): kp puts the weakest joint's peak torque at
     HOLD_RAD of error, kd is the geometric mean of kd_range's ends."""
     least, most = joint_inertia(world, standing_rad)

@@ -69,9 +69,7 @@ def _field_mjcf(timestep: float, with_field: bool, ball: bool, robot: dict[str, 
     world = (
         field_mjcf.field_body(ball=ball)
         if with_field
-        else (
-            '<geom name="carpet" type="plane" size="3 2 0.05" material="gaitevo_carpet" condim="3"/>'
-        )
+        else ('<geom name="carpet" type="plane" size="3 2 0.05" material="gaitevo_carpet" condim="3"/>')
     )
     return f"""
 <mujoco model="gaitevo">
@@ -221,7 +219,7 @@ def _option_name(key: str, value) -> str:
         return mujoco.mjtIntegrator(value).name.removeprefix("mjINT_").lower()
     if key == "cone":
         return mujoco.mjtCone(value).name.removeprefix("mjCONE_").lower()
-    return f"{value:g}"
+    return f"{value:g} s" if key == "timestep" else f"{value:g}"
 
 
 def _physics(world: mujoco.MjSpec, robot: mujoco.MjSpec, profile: RobotProfile) -> list[str]:
@@ -291,9 +289,7 @@ def _scale_field(world: mujoco.MjSpec, scale: float) -> None:
         body.pos = np.array(body.pos) * scale
 
 
-def compose(
-    profile: RobotProfile, with_field: bool, ball: bool, pose, field_scale: float = 1.0
-) -> Composed:
+def compose(profile: RobotProfile, with_field: bool, ball: bool, pose, field_scale: float = 1.0) -> Composed:
     """The field (``field_scale`` times the RoboCup field) with the robot attached at pose (x m, y m,
     yaw rad), sensors added, compiled with the robot's physics (see the module docstring)."""
     world = mujoco.MjSpec.from_string(_field_mjcf(0.004, with_field, ball))

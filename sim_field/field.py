@@ -88,7 +88,8 @@ def _line(name: str, x0: float, y0: float, x1: float, y1: float) -> str:
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     return (
         f'<geom name="{name}" type="box" size="{length / 2:.5f} {LINE_WIDTH / 2} 0.0005" '
-        f'pos="{cx:.5f} {cy:.5f} 0.0005" euler="0 0 {yaw:.6f}" material="gaitevo_line" contype="0" conaffinity="0"/>'
+        f'pos="{cx:.5f} {cy:.5f} 0.0005" euler="0 0 {yaw:.6f}" material="gaitevo_line" '
+        'contype="0" conaffinity="0"/>'
     )
 
 
@@ -131,7 +132,8 @@ def _centre_circle() -> list[str]:
     the halfway line runs across."""
     r, w = CENTRE_CIRCLE_RADIUS, LINE_WIDTH / 2
     return [
-        f'<geom name="line_circle" type="cylinder" size="{r + w} 0.0002" pos="0 0 0.0002" material="gaitevo_line" '
+        f'<geom name="line_circle" type="cylinder" size="{r + w} 0.0002" pos="0 0 0.0002" '
+        'material="gaitevo_line" '
         'contype="0" conaffinity="0"/>',
         f'<geom name="circle_inside" type="cylinder" size="{r - w} 0.0002" pos="0 0 0.0005" '
         'material="gaitevo_carpet" contype="0" conaffinity="0"/>',
@@ -150,7 +152,8 @@ def _goal(colour: str, sign: float) -> list[str]:
         (f"goal_{colour}_right", xc, -half_w - t, GOAL_DEPTH / 2, t, h),
     ]
     geoms = [
-        f'<geom name="{name}" type="box" size="{sx} {sy} {sz}" pos="{x} {y} {h}" material="gaitevo_{colour}"/>'
+        f'<geom name="{name}" type="box" size="{sx} {sy} {sz}" pos="{x} {y} {h}" '
+        f'material="gaitevo_{colour}"/>'
         for name, x, y, sx, sy, sz in parts
     ]
     geoms.append(
@@ -176,7 +179,8 @@ def _beacon(b: Beacon) -> list[str]:
 def field_assets() -> str:
     """The materials the field uses (flat colours, no texture: textures cost render time on the CPU)."""
     mats = [
-        f'<material name="gaitevo_{n}" rgba="{_rgba(c)}" specular="0" shininess="0"/>' for n, c in COLOURS.items()
+        f'<material name="gaitevo_{n}" rgba="{_rgba(c)}" specular="0" shininess="0"/>'
+        for n, c in COLOURS.items()
     ]
     mats.append(f'<material name="gaitevo_surround" rgba="{_rgba(SURROUND_RGB)}" specular="0"/>')
     return "\n".join(mats)

@@ -233,7 +233,9 @@ def _motor(table: dict[str, Any], actuator: str, where: str) -> Motor:
             f"{where}: [motor] needs both kp and kd (PD gains), or neither (then both are derived from the "
             f"model: docs/robot_profiles.md, Choosing gains); got only {'kp' if 'kp' in table else 'kd'}"
         )
-    values: dict[str, Any] = {k: _number(table[k], f"motor.{k}", where, low=0.0) for k in ("kp", "kd") if k in table}
+    values: dict[str, Any] = {
+        k: _number(table[k], f"motor.{k}", where, low=0.0) for k in ("kp", "kd") if k in table
+    }
     for key in ("no_load_speed_rad_s", "peak_torque_nm"):  # one for every joint, or per joint of a leg
         if key in table:
             value = table[key]
@@ -345,6 +347,12 @@ def _legs(table: dict[str, Any], where: str) -> dict[str, LegSpec]:
             if offset is None
             else tuple(_number(v, f"legs.{leg}.foot_offset_m", where) for v in offset),
         )
+    seen: dict[str, str] = {}
+    for leg, spec_leg in legs.items():
+        for joint in spec_leg.joints:
+            if joint in seen:
+                raise ProfileError(f"{where}: joint {joint!r} is in both legs.{seen[joint]} and legs.{leg}")
+            seen[joint] = leg
     return legs
 
 
@@ -356,8 +364,8 @@ def _standing(table: dict[str, Any], where: str) -> dict[str, float]:
     for key in ("front_y_m", "rear_y_m"):
         if standing[key] < 0:
             raise ProfileError(
-                f"{where}: standing.{key} is {standing[key]!r}, but it is outward from each hip on both sides "
-                "(right legs are mirrored): give it >= 0"
+                f"{where}: standing.{key} is {standing[key]!r}, but it is outward from each hip on "
+                "both sides (right legs are mirrored): give it >= 0"
             )
     return standing
 

@@ -179,7 +179,10 @@ class World:
         self._accel = self._sensor_slice(f"{sensor_prefix}accelerometer")
         self._gyro = self._sensor_slice(f"{sensor_prefix}gyro")
         self._touch = np.array([self._sensor_slice(f"{sensor_prefix}{foot}_touch").start for foot in feet])
-        torque = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{sensor_prefix}{j.name}_torque") for j in legs]
+        torque = [
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{sensor_prefix}{j.name}_torque")
+            for j in legs
+        ]
         # (legs x joints) positions in sensordata of the legs' actuator torques (N m), None without sensors
         self.leg_torque_adr = None if -1 in torque else model.sensor_adr[torque].copy()
         self.leg_torque_limit = _torque_limits(model, self._leg_act)

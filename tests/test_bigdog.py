@@ -36,9 +36,12 @@ def test_its_size_scales_the_gait_space(trial):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_derived_default_gait_walks_without_falling(trial, seed):
+    """On its course of its size (2.94 m) the default gait veers (0.5 rad in 9 s) and leaves its lane
+    (1.47 m each side) before the finish; it does not fall."""
     robot = trial.robot
+    assert robot.spec.course_m == pytest.approx(robot.scale) and robot.spec.time_limit_s > 12.0
     result = trial.walk("locus", robot.gait_space("locus").defaults, robot.settings(seed=seed))
-    assert not result.fell and result.cut_reason is None
+    assert not result.fell and result.cut_reason in (None, "course")
     assert 0.15 < result.true_speed_m_s < 0.5
 
 

@@ -50,7 +50,7 @@ def test_the_default_cpg_gait_walks_forward_without_falling(trial):
 
 def test_it_trots_diagonal_pairs_half_a_cycle_apart(trial):
     times, contacts = [], []
-    touch = [trial.world.model.sensor(f"{leg}_touch").adr[0] for leg in LEGS]
+    touch = [trial.world.model.sensor(f"gaitevo_{leg}_touch").adr[0] for leg in LEGS]
 
     def record(world, t):
         times.append(t)

@@ -135,4 +135,5 @@ class Robot(ABC):
             time_limit_s=d.time_limit_s,
             ramp_s=d.ramp_s,
             doc=self.doc,
+            model_changes=self.changes,
         )

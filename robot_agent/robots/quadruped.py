@@ -121,7 +121,7 @@ class Quadruped(Robot):
             profile_file=profile.path,
             gains=gains,
             speed_torque=speed_torque,
-            changes=world.changes,
+            changes=world.changes + _motor_changes(profile, gains),
             field_scale=field_scale,
             robot_profile=profile,
             legs=legs,
@@ -186,8 +186,8 @@ def _check_sides(profile: RobotProfile, legs: tuple[Leg, ...]) -> None:
     hind = np.mean([leg.root[0] for leg in legs if not leg.front])
     if fore <= hind:
         raise ProfileError(
-            f"{where}: the fore legs' hips (lf, rf: x = {fore:+.3f} m) are not ahead of the hind legs' (lh, rh: "
-            f"x = {hind:+.3f} m; +x is forward): swap the fore and hind legs' tables"
+            f"{where}: the fore legs' hips (lf, rf: x = {fore:+.3f} m) are not ahead of the hind "
+            f"legs' (lh, rh: x = {hind:+.3f} m; +x is forward): swap the fore and hind legs' tables"
         )
 
 
@@ -208,6 +208,15 @@ def _motors(
     if motor.no_load_speed_rad_s is None:
         return gains, None
     return gains, SpeedTorque(np.tile(motor.no_load_speed_rad_s, 4), np.asarray(peak, dtype=float))
+
+
+def _motor_changes(profile: RobotProfile, gains: tuple[float, float] | None) -> tuple[str, ...]:
+    """The derived PD gains in words, if they were derived."""
+    if gains is None or profile.motor.kp is not None:
+        return ()
+    return (
+        f"PD gains kp {gains[0]:.3g} N m/rad, kd {gains[1]:.3g} N m s/rad (derived: the profile gives none)",
+    )
 
 
 def stance_feet(stance: dict[str, float], leg: Leg) -> np.ndarray:
