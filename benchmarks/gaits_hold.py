@@ -46,17 +46,20 @@ def evolve(robot: str, seed: int, extra: list[str], run_dir: Path) -> tuple[dict
     return json.loads((run_dir / "summary.json").read_text()), wall_s
 
 
-def replay(gait: Path, seed: int, factor: float) -> dict:
+def replay(robot: str, gait: Path, seed: int, factor: float) -> dict:
     """One `robot-agent trial --json` of a best gait over ``factor`` times its course and time limit."""
     trial = json.loads(gait.read_text())["trial"]
-    argv = [str(BIN / "robot-agent"), "trial", "--gait", str(gait), "--json", "--seed", str(seed)]
+    argv = [str(BIN / "robot-agent"), "trial", "--robot", robot, "--gait", str(gait), "--json"]
+    argv += ["--seed", str(seed)]
     argv += [
         "--course-m",
         f"{factor * trial['course_m']:g}",
         "--time-limit-s",
         f"{factor * trial['time_limit_s']:g}",
     ]
-    proc = subprocess.run(argv, capture_output=True, text=True, check=True)
+    proc = subprocess.run(argv, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} exited {proc.returncode}: {proc.stderr}")
     return json.loads(proc.stdout)
 
 
@@ -76,7 +79,7 @@ def main() -> None:
             summary, evolve_s = evolve(args.robot, seed, extra, Path(tmp) / f"seed{seed}")
             started = time.monotonic()
             gait = Path(tmp) / f"seed{seed}" / "best_gait.json"
-            trials = [replay(gait, 1000 + k, args.factor) for k in range(args.replays)]
+            trials = [replay(args.robot, gait, 1000 + k, args.factor) for k in range(args.replays)]
             speeds = [t["true_speed_m_s"] for t in trials]
             row = {
                 "seed": seed,
