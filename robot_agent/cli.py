@@ -213,7 +213,7 @@ def _walk(walker, kind: str, params, settings, video: Path | None, camera_video:
 
     hooks = []
     if video is not None:
-        hooks.append(VideoRecorder(runner.world))
+        hooks.append(VideoRecorder(runner.world, scale=getattr(walker, "scale", 1.0)))  # a quadruped's size
     if camera_video is not None:
         hooks.append(CameraVideo())
 

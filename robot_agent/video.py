@@ -16,12 +16,18 @@ from sim_field.camera import HEAD_CAMERA_PX, FollowCamera
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
 
-class VideoRecorder:
-    """Collects follow-camera frames at ``fps`` during a trial; ``save`` writes them to an .mp4 or .gif."""
+FOLLOW_DISTANCE_M = 0.9  # the follow camera's distance from an ERS-7-sized robot
 
-    def __init__(self, world: World, fps: float = 30.0, width: int = 480, height: int = 360) -> None:
+
+class VideoRecorder:
+    """Collects follow-camera frames at ``fps`` during a trial; ``save`` writes them to an .mp4 or .gif.
+    ``scale``: the robot's size over the ERS-7's; the camera stands that many times FOLLOW_DISTANCE_M away."""
+
+    def __init__(
+        self, world: World, fps: float = 30.0, width: int = 480, height: int = 360, scale: float = 1.0
+    ) -> None:
         self.fps = fps
-        self._camera = FollowCamera(world, width=width, height=height)
+        self._camera = FollowCamera(world, width=width, height=height, distance_m=FOLLOW_DISTANCE_M * scale)
         self._next_s = 0.0
         self.frames: list[np.ndarray] = []
 

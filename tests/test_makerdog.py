@@ -155,3 +155,11 @@ def test_describe_tells_the_base_station_what_is_not_the_models_own():
     spec = json.loads(result.output)
     assert spec["course_m"] == pytest.approx(2.85, abs=0.01)
     assert any("derived" in line for line in spec["model_changes"])
+
+
+def test_the_base_stations_errors_print_their_brackets_verbatim():
+    from basestation.cli import app as station_app
+
+    result = CliRunner().invoke(station_app, ["evolve", "--strategy-option", "[motor]=1", "--agents", "0"])
+    assert result.exit_code == 2
+    assert "error: unknown option '[motor]' for strategy 'ga'" in result.output
