@@ -74,6 +74,9 @@ def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(t
     config = json.loads((run_dir / "config.json").read_text())
     assert config["trial"]["robot"] == "bigdog" and config["robots_dir"] == str(BIGDOG.parent)
     assert config["trial"]["fitness"] == "true" and config["trial"]["camera_hz"] == 0.0
+    changes = config["robot"]["model_changes"]  # listed once as the run started, and kept
+    assert any(line.startswith("timestep 0.004 s (the model's 0.002 s") for line in changes)
+    assert procs.log("basestation").count(f"  {changes[0]}") == 1
     stride = next(p for p in config["gait_space"]["parameters"] if p["name"] == "stride_m")
     assert stride["high"] == pytest.approx(0.12 * 0.44 / 0.1495, rel=1e-3)
     records = read_records(run_dir)
