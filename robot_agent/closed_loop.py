@@ -26,9 +26,9 @@ SOUND, NON_FINITE, UNSTABLE = 0, 1, 2  # Record.health: World.diverged()'s verdi
 class Record(NamedTuple):
     """What a chunk of n control steps went through: row 0 is what the robot sensed before the chunk,
     row i + 1 what it sensed after step i (the IMU with its noise: m/s^2, rad/s; the foot switches), the
-    torso's true (x, y), m, the simulation's health (SOUND, NON_FINITE or UNSTABLE) and the physics state
-    (sim_field.native.STATE) then, and the controls held through step i (benchmarks/trial_speed.py
-    replays them)."""
+    torso's true (x, y), m, the simulation's health (SOUND, NON_FINITE or UNSTABLE), the physics state
+    (sim_field.native.STATE) and every sensor's reading then, and the controls held through step i
+    (benchmarks/trial_speed.py replays them)."""
 
     accelerometer: np.ndarray  # (n + 1, 3)
     gyro: np.ndarray  # (n + 1, 3)
@@ -36,6 +36,7 @@ class Record(NamedTuple):
     true_xy: np.ndarray  # (n + 1, 2)
     health: np.ndarray  # (n + 1,) int8
     states: np.ndarray  # (n + 1, state size)
+    sensordata: np.ndarray  # (n + 1, sensor readings): as the model's sensors read them, without noise
     controls: np.ndarray  # (n + 1, actuators)
 
     @classmethod
@@ -48,6 +49,7 @@ class Record(NamedTuple):
             np.empty((rows, 2)),
             np.zeros(rows, dtype=np.int8),
             np.empty((rows, physics.state_size)),
+            np.empty((rows, physics.sensordata.size)),
             np.empty((rows, physics.ctrl.size)),
         )
 
@@ -66,6 +68,7 @@ def control_step(
     record.controls[row] = physics.ctrl
     for _ in range(substeps):
         physics.step(physics.model, physics.data)
+    record.sensordata[row] = read
     for a in range(3):
         record.accelerometer[row, a] = read[physics.imu[a]] + noise[i, a]
         record.gyro[row, a] = read[physics.imu[3 + a]] + noise[i, 3 + a]

@@ -173,9 +173,8 @@ class Trial:
             noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
             health = np.where(rolled.finite(), SOUND, closed_loop.NON_FINITE)
             accelerometers = rolled.accelerometer() + noise[:, :3]
-            end = self._judge_chunk(
-                judge, k0, t_walk, accelerometers, health, rolled.true_xy(), rolled.states
-            )
+            chunk = (rolled.true_xy(), rolled.states, rolled.sensordata)
+            end = self._judge_chunk(judge, k0, t_walk, accelerometers, health, *chunk)
             if end is not None:
                 return *end, judge
             k0 = k1
@@ -205,6 +204,7 @@ class Trial:
                 record.health[1:],
                 record.true_xy[1:].tolist(),
                 record.states[1:],
+                record.sensordata[1:],
             )
             if end is not None:
                 return end
@@ -212,11 +212,12 @@ class Trial:
         return None, n
 
     def _judge_chunk(
-        self, judge: _Judge, k0: int, t_walk: np.ndarray, accelerometers, health, true_xy, states
+        self, judge: _Judge, k0: int, t_walk: np.ndarray, accelerometers, health, true_xy, states, sensordata
     ) -> tuple[tuple[str | None, bool, str], int] | None:
-        """Judge a rolled chunk's steps k0... in order (one row of accelerometer readings m/s^2, health
-        and true (x, y) m a step); at the step that ends the walk, the world is put back in its state
-        then and (end, k) given; None to walk on."""
+        """Judge a rolled chunk's steps k0... in order (one row of accelerometer readings m/s^2, health,
+        true (x, y) m, physics state and sensor readings a step) and log what the joints did up to its
+        end; at the step that ends the walk, the world is put back in its state then and (end, k) given;
+        None to walk on."""
         # the chunk's readings as plain floats at once: the judge runs at every step
         accelerometers, health = accelerometers.tolist(), health.tolist()
         times = t_walk[k0 : k0 + len(health)].tolist()
@@ -224,8 +225,15 @@ class Trial:
             end = judge.step(k0 + i, times[i], accelerometers[i], HEALTH[health[i]], xy, xy)
             if end is not None:
                 self.world.restore(states[i])
+                self._log_joints(states[: i + 1], sensordata[: i + 1])
                 return end, k0 + i
+        self._log_joints(states, sensordata)
         return None
+
+    def _log_joints(self, states: np.ndarray, sensordata: np.ndarray) -> None:
+        """Log rolled steps' joint speeds (from their physics states) and torques in the drive's JointLog."""
+        world = self.world
+        self.drive.log_sensors(states[:, 1 + world.model.nq + world.leg_dof], sensordata)
 
     def walk(self, kind: str, params: Mapping[str, object], settings: TrialSettings, **hooks) -> TrialResult:
         """Walk a gait of a kind (ProtocolError if the robot does not walk it or the parameters are bad);
@@ -262,6 +270,7 @@ class Trial:
         world.place(standing, head, x0, y0, engine.stance_height_m() + layout.place_gap_m, yaw0)
         for _ in range(round(layout.settle_s / dt)):
             self.drive.step(standing, head)
+        self.drive.log.reset()  # what the joints do on the walk itself
 
         perception = odometry_m = None
         if settings.camera_hz > 0:
@@ -319,4 +328,5 @@ class Trial:
             duration_s=float(t_walk[k]),
             wall_s=time.perf_counter() - started,
             detail=detail,
+            **self.drive.log.summary(),
         )

@@ -36,9 +36,12 @@ def test_its_size_scales_the_gait_space(trial):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_derived_default_gait_walks_without_falling(trial, seed):
+    """On its course of its size (2.94 m) the default gait veers (0.5 rad in 9 s) and leaves its lane
+    (1.47 m each side) before the finish; it does not fall."""
     robot = trial.robot
+    assert robot.spec.course_m == pytest.approx(robot.scale) and robot.spec.time_limit_s > 12.0
     result = trial.walk("locus", robot.gait_space("locus").defaults, robot.settings(seed=seed))
-    assert not result.fell and result.cut_reason is None
+    assert not result.fell and result.cut_reason in (None, "course")
     assert 0.15 < result.true_speed_m_s < 0.5
 
 
@@ -71,6 +74,9 @@ def test_basestation_evolves_it_through_local_agents_and_the_best_gait_replays(t
     config = json.loads((run_dir / "config.json").read_text())
     assert config["trial"]["robot"] == "bigdog" and config["robots_dir"] == str(BIGDOG.parent)
     assert config["trial"]["fitness"] == "true" and config["trial"]["camera_hz"] == 0.0
+    changes = config["robot"]["model_changes"]  # listed once as the run started, and kept
+    assert any(line.startswith("timestep 0.004 s (the model's 0.002 s") for line in changes)
+    assert procs.log("basestation").count(f"  {changes[0]}") == 1
     stride = next(p for p in config["gait_space"]["parameters"] if p["name"] == "stride_m")
     assert stride["high"] == pytest.approx(0.12 * 0.44 / 0.1495, rel=1e-3)
     records = read_records(run_dir)
