@@ -167,9 +167,11 @@ class World:
         if None in acts.values():
             missing = ", ".join(n for n, a in acts.items() if a is None)
             raise WorldError(f"robot {name!r}: joints without an actuator: {missing}")
-        self._leg_act = _index([acts[j.name] for j in legs])
+        self._leg_act = np.array([acts[j.name] for j in legs], dtype=int)
         self._leg_gear = model.actuator_gear[self._leg_act, 0].copy()
-        self._head_act = _index([acts[j.name] for j in head])
+        self._head_act = np.array([acts[j.name] for j in head], dtype=int)
+        # the controls set every step, as slices where consecutive: a slice writes in a fraction of the time
+        self._leg_ctrl, self._head_ctrl = _index(self._leg_act), _index(self._head_act)
         limits = {j.name: tuple(model.jnt_range[j.id]) for j in legs + head} | dict(limits_rad or {})
         self.leg_low, self.leg_high = (
             np.array([limits[j.name][k] for j in legs]).reshape(self.leg_shape) for k in (0, 1)
@@ -210,13 +212,13 @@ class World:
         """Command position servos: leg targets (legs, joints) (None for legs on torque motors), head
         targets (3,)."""
         if leg_targets_rad is not None:
-            self.data.ctrl[self._leg_act] = np.asarray(leg_targets_rad).reshape(-1)
+            self.data.ctrl[self._leg_ctrl] = np.asarray(leg_targets_rad).reshape(-1)
         if head_targets_rad is not None and len(head_targets_rad):
-            self.data.ctrl[self._head_act] = head_targets_rad
+            self.data.ctrl[self._head_ctrl] = head_targets_rad
 
     def set_leg_torques(self, torques_nm: np.ndarray) -> None:
         """Command torque motors: joint torques (legs, joints), N m (the actuators' control ranges clip)."""
-        self.data.ctrl[self._leg_act] = np.asarray(torques_nm).reshape(-1) / self._leg_gear
+        self.data.ctrl[self._leg_ctrl] = np.asarray(torques_nm).reshape(-1) / self._leg_gear
 
     def leg_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Leg joint angles (legs, joints), rad, and speeds, rad/s, now (what a motor's encoder reads)."""
@@ -334,7 +336,7 @@ class World:
             d.qvel,
             d.sensordata,
             d.warning.number,
-            np.arange(m.nu)[self._leg_act],
+            self._leg_act,
             np.r_[self._accel, self._gyro],
             self._touch,
             int(self._root_qpos),
