@@ -16,9 +16,10 @@ from types import FrameType
 
 import typer
 from rich.console import Console
+from rich.table import Table
 
 from basestation import dashboard as web
-from basestation import link
+from basestation import link, replay
 from basestation.display import make_display
 from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
 from basestation.evolution import Evolution, RunFailed, check_checkpoint, resume_point
@@ -95,6 +96,11 @@ DASHBOARD_HELP = (
     "Serve the live dashboard of the run's directory (basestation dashboard) on 127.0.0.1, in a process of "
     "its own, while the run lasts."
 )
+REPLAY_BEST_HELP = (
+    "At the end, walk the run's K best gaits again on fresh trial seeds (as ordinary candidates, outside "
+    "the evaluation budget); best_gait.json is the best by their mean. 0: off."
+)
+REPLAY_TRIALS_HELP = "Fresh trial seeds each of the --replay-best gaits walks."
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
     "a trial that can no longer beat it (cut hopeless); selection is unchanged, walking time is saved."
@@ -360,6 +366,12 @@ def evolve(
         show_default="the strategy's",
     ),
     reevaluate: int = typer.Option(0, metavar="K", callback=_within(0), help=REEVALUATE_HELP),
+    replay_best: int = typer.Option(
+        replay.DEFAULT_BEST, metavar="K", callback=_within(0, replay.MAX_BEST), help=REPLAY_BEST_HELP
+    ),
+    replay_trials: int = typer.Option(
+        replay.DEFAULT_TRIALS, metavar="N", callback=_within(1, replay.MAX_TRIALS), help=REPLAY_TRIALS_HELP
+    ),
     robot: str = typer.Option(DEFAULT_ROBOT, metavar="NAME|PATH", help=ROBOT_HELP),
     gait: str | None = typer.Option(
         None,
@@ -423,6 +435,8 @@ def evolve(
         "fitness": fitness,
         "course_m": course_m,
         "time_limit_s": time_limit_s,
+        "replay_best": replay_best,
+        "replay_trials": replay_trials,
     }
     try:
         options = parse_options(strategy_option or [])
@@ -555,7 +569,7 @@ def _resume(
     try:
         evolution = Evolution(run)
         config = run.config
-        if evolution.finished:
+        if evolution.complete:
             for line in evolution.repairs:
                 err.print(f"[yellow]repaired:[/yellow] {line}", highlight=False)
             report = f"{typed_command('basestation')} report {run.path}"
@@ -614,6 +628,31 @@ def _print_endings(records: list[Outcome]) -> None:
             out.print(f"  ... and {len(errors) - ERRORS_SHOWN} more in {RESULTS}", highlight=False)
 
 
+def _print_replay(replayed: object) -> None:
+    """summary.json's replay of the best gaits as a table: mean and sd of measured and true speed."""
+    if not isinstance(replayed, dict) or not replayed.get("gaits"):
+        return
+
+    def cm(mean: float | None, sd: float | None) -> str:
+        return "-" if mean is None else f"{100 * mean:.1f}" + ("" if sd is None else f" ± {100 * sd:.1f}")
+
+    table = Table(title=f"The best {replayed['best']} gaits again, on {replayed['trials']} fresh trial seeds")
+    for name in ("rank", "first walked", "search cm/s", "measured cm/s", "true cm/s", "completed", "best"):
+        table.add_column(name, justify="right")
+    for row in replayed["gaits"]:
+        search = row["search_mean_fitness"]
+        table.add_row(
+            f"#{row['rank']}",
+            row["candidate_id"],
+            f"{100 * search:.1f}" if -10 <= search <= 10 else "-",
+            cm(row["speed_mean_m_s"], row["speed_sd_m_s"]),
+            cm(row["true_speed_mean_m_s"], row["true_speed_sd_m_s"]),
+            f"{row['completed']}/{row['trials']}",
+            "best" if row["rank"] == replayed["best_rank"] else "",
+        )
+    out.print(table)
+
+
 @app.command()
 def report(
     run_dir: Path = typer.Argument(..., metavar="RUN_DIR", help="A finished or running run directory."),
@@ -626,7 +665,8 @@ def report(
         checkpoint = run.load_checkpoint()
         if checkpoint is not None:
             check_checkpoint(checkpoint)
-        records = run.results().records
+        every = run.results().records
+        records = [r for r in every if not replay.is_replay(r)]  # the search's
         checkpoint, rolled_back = resume_point(checkpoint, records)
         checkpoint = checkpoint or {}
         rows = checkpoint.get("rows", [])
@@ -652,8 +692,11 @@ def report(
     else:
         of = f" ({generation + 1} of {generations})" if generations is not None else ""
         state = f"generation {generation}{of}: {recorded}/{len(ids)} candidates evaluated"
-    out.print(f"{_plural(len(records), 'evaluation')} recorded; {state}", highlight=False)
-    _print_endings(records)
+    replayed = len(every) - len(records)
+    also = f" (and {_plural(replayed, 'replay trial')})" if replayed else ""
+    out.print(f"{_plural(len(records), 'evaluation')}{also} recorded; {state}", highlight=False)
+    _print_endings(every)
+    _print_replay(summary.get("replay"))
     if line := _trial_share_line(run):
         out.print(line, highlight=False)
     if rows:

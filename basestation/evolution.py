@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from basestation import outcomes as oc
+from basestation import replay as rp
 from basestation.display import Status
 from basestation.evaluators import Evaluator
 from basestation.flow_control import Pending, Stats
@@ -89,7 +90,10 @@ class Evolution:
         check_config(self.config)
         self.space = run_space(self.config)
         self.generations, self.budget = budget(self.config)
-        self.records = run.results().records
+        recorded = run.results().records
+        self.records = [r for r in recorded if not rp.is_replay(r)]  # the search's
+        self.replay_records = [r for r in recorded if rp.is_replay(r)]
+        self.replay_plan = rp.Plan.of(self.config)
         checkpoint = run.load_checkpoint()
         if checkpoint is not None:
             check_checkpoint(checkpoint)
@@ -136,6 +140,11 @@ class Evolution:
             or self.strategy.stop()
         )
 
+    @property
+    def complete(self) -> bool:
+        """The search is finished and its best gaits have been walked again (basestation.replay)."""
+        return self.finished and len(self.replay_records) >= len(self._replay_items())
+
     # ----- the loop
 
     def run(self, evaluator: Evaluator, hooks: Sequence[Hooks] = ()) -> dict[str, Any]:
@@ -174,6 +183,7 @@ class Evolution:
                 done = self.status(generation, len(batch), len(batch))
                 for hook in self._hooks:
                     hook.after_generation(done)
+            self._replay(evaluator)
             evaluator.finish()
         finally:
             try:
@@ -209,6 +219,34 @@ class Evolution:
             )
             for k, vector in enumerate(vectors)
         ]
+
+    def _replay_items(self) -> list[Pending]:
+        """The replay's candidates: the search's best gaits, each on the replay's trial seeds."""
+        plan, seed = self.replay_plan, int(self.config["seed"])
+        trials = [trial_settings(self.config, rp.replay_seed(seed, j), None) for j in range(plan.trials)]
+        return [
+            Pending(
+                candidate_id=rp.candidate_id(rank, j),
+                generation=self.progress.generation,
+                gait_kind=self.space.kind,
+                params=gait["params"],
+                trial=trial,
+            )
+            for rank, gait in enumerate(rp.chosen_gaits(self.records, self.space, plan.best))
+            for j, trial in enumerate(trials)
+        ]
+
+    def _replay(self, evaluator: Evaluator) -> None:
+        """Walk the replay's candidates that have no record yet, as ordinary candidates; record them."""
+        items = self._replay_items()
+        known = {r.candidate_id: r for r in self.replay_records}
+        if not items or all(i.candidate_id in known for i in items):
+            return
+        plan = self.replay_plan
+        self._emit("log", f"replay: the best {plan.best} gaits again, on {plan.trials} fresh seeds each")
+        evaluator.add(items, known)
+        outcomes = self._wait(evaluator, items, known)
+        self.replay_records += [outcomes[i.candidate_id] for i in items if i.candidate_id not in known]
 
     def _room(self, known: Mapping[str, Outcome]) -> int | None:
         """How many of this generation's candidates the evaluation budget allows (None: all of them)."""
@@ -358,8 +396,9 @@ class Evolution:
             "generations": self.progress.generation,
             "generations_planned": self.generations,
             "evaluations_planned": self.budget,
-            "finished": self.finished,
+            "finished": self.complete,
             "evaluations": len(self.records),
+            "replay": self._replay_summary(),
             "cut_reasons": oc.cut_reasons(self.records),
             "walking_time_s": round(oc.walking_time_s(self.records), 3),
             "initial_speed_m_s": oc.initial_speed(self.records),
@@ -367,11 +406,17 @@ class Evolution:
             "best_true_speed_m_s": None if best is None else best.true_speed_m_s,
             "best_candidate_id": None if best is None else best.candidate_id,
             "wall_time_s": round(counters["wall_time_s"], 3),
-            **oc.trial_share(self.records, counters["agent_core_s"], counters["wall_time_s"]),
+            **oc.trial_share(
+                self.records + self.replay_records, counters["agent_core_s"], counters["wall_time_s"]
+            ),
             "evaluations_per_s": round(oc.rate(accepted, time.monotonic() - self._session_start), 3),
             "redispatched": counters["redispatched"],
             "rejected_messages": counters["rejected_messages"],
         }
+
+    def _replay_summary(self) -> dict[str, Any]:
+        gaits = rp.chosen_gaits(self.records, self.space, self.replay_plan.best) if self.finished else []
+        return rp.summarise(gaits, self.replay_records, self.replay_plan)
 
     def _write_outputs(self, final: bool = True) -> dict[str, Any]:
         """Write summary.json, best_gait.json, generations.csv and (at the end, or every PLOT_EVERY_S)
@@ -379,8 +424,12 @@ class Evolution:
         now = self._outputs_at = time.monotonic()
         summary = self.summary()
         self.run_dir.write_summary(summary)
-        best = self._best
-        if best is not None:
+        best, replayed = self._best, summary["replay"]
+        if replayed["best_rank"] is not None:  # the best by the replay's mean, on its first trial
+            gait = replayed["gaits"][replayed["best_rank"]]
+            trial = trial_settings(self.config, rp.replay_seed(int(self.config["seed"]), 0), None)
+            self.run_dir.write_best_gait(self.space, gait["params"], gait["speed_mean_m_s"], trial)
+        elif best is not None:
             trial = trial_settings(self.config, best.seed, None)  # the very trial it was measured on
             self.run_dir.write_best_gait(self.space, best.params, best.speed_m_s, trial)
         if self.progress.rows:

@@ -7,7 +7,9 @@ defaults filled in), ``reevaluate`` (k survivors re-measured per generation, 0: 
 RobotSpec map, as the agents described it), ``gait_kind``, ``gait_space`` (the robot's space of that kind,
 as GaitSpace.to_dict), ``robots_dir`` (the directory of the robot's profile, for local agents; null for a
 robot they find by name), ``trial`` (TrialSettings fields but the seed, the robot's name among them) and
-``hopeless_cut`` (pass the strategy's must_beat() to agents), plus the session's network settings. The
+``hopeless_cut`` (pass the strategy's must_beat() to agents), ``replay_best`` and ``replay_trials`` (the
+best gaits walked again at the end, and on how many fresh seeds: basestation.replay; runs made before had
+none), plus the session's network settings. The
 gait kind, fitness, course and time limit default to the robot's (RobotSpec).
 """
 
@@ -17,6 +19,7 @@ from collections.abc import Mapping
 from datetime import UTC, datetime
 from typing import Any
 
+from basestation import replay
 from basestation.strategies import check_strategy, make_strategy
 from protocol import (
     FITNESS_KINDS,
@@ -42,6 +45,8 @@ def check_choices(
     time_limit_s: float | None = None,
     generations: int | None = 24,
     evaluations: int | None = None,
+    replay_best: int = replay.DEFAULT_BEST,
+    replay_trials: int = replay.DEFAULT_TRIALS,
 ) -> None:
     """The checks of new_config that need no robot, so that a mistake is reported before agents are
     asked; ValueError (ProtocolError included) as new_config."""
@@ -54,6 +59,7 @@ def check_choices(
             raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
     if generations is None and evaluations is None:
         raise ValueError("a run needs a budget: a number of generations, of evaluations, or both")
+    replay.check_plan(replay_best, replay_trials)
     if fitness is not None and fitness not in FITNESS_KINDS:
         raise ValueError(f"fitness must be one of {', '.join(sorted(FITNESS_KINDS))}, got {fitness!r}")
     given = {"course_m": course_m, "time_limit_s": time_limit_s}
@@ -76,6 +82,8 @@ def new_config(
     course_m: float | None = None,
     time_limit_s: float | None = None,
     hopeless_cut: bool = True,
+    replay_best: int = replay.DEFAULT_BEST,
+    replay_trials: int = replay.DEFAULT_TRIALS,
     **extra: Any,
 ) -> dict[str, Any]:
     """config.json of a new run: the strategy's full options, the budget, the robot's spec and the gait
@@ -96,6 +104,8 @@ def new_config(
         time_limit_s=time_limit_s,
         generations=generations,
         evaluations=evaluations,
+        replay_best=replay_best,
+        replay_trials=replay_trials,
     )
     space = robot.gait_space(gait_kind)
     chosen = make_strategy(strategy, space, seed, reevaluate=reevaluate, **options)
@@ -115,6 +125,8 @@ def new_config(
         "robots_dir": robots_dir,
         "trial": trial,
         "hopeless_cut": bool(hopeless_cut),
+        "replay_best": replay_best,
+        "replay_trials": replay_trials,
         "created_at": datetime.now(UTC).isoformat(timespec="seconds"),
         **extra,
     }
@@ -134,6 +146,8 @@ _CONFIG_FIELDS: dict[str, tuple[tuple[type, ...], bool]] = {  # name: (JSON type
     "gait_space": ((dict, type(None)), False),
     "robots_dir": ((str, type(None)), False),
     "hopeless_cut": ((bool,), False),
+    "replay_best": ((int,), False),
+    "replay_trials": ((int,), False),
     "lease_s": ((int, float), False),
     "agents": ((int,), False),
     "agent_pace": ((int, float), False),
@@ -162,6 +176,7 @@ def check_config(config: Mapping[str, Any], where: str = "config.json") -> None:
                 raise ValueError(f"{name} must be >= 1, got {config[name]}")
         if config["seed"] < 0:
             raise ValueError(f"seed must be >= 0, got {config['seed']}")
+        replay.Plan.of(config)
         run_space(config)
         run_robot(config)
         trial_settings(config, 0, None)

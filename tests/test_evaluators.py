@@ -88,10 +88,19 @@ class Counting(Hooks):
         self.lines.append(line)
 
 
-def new_run(path, strategy="ga", evaluations=40, **options) -> RunDir:
+def new_run(path, strategy="ga", evaluations=40, replay_best=0, replay_trials=5, **options) -> RunDir:
+    """A run of the analytic robot; without the final replay of its best gaits unless asked."""
     options = {"population": 6, **options}
     config = new_config(
-        path.name, 3, strategy, options, robot=ANALYTIC, evaluations=evaluations, generations=None
+        path.name,
+        3,
+        strategy,
+        options,
+        robot=ANALYTIC,
+        evaluations=evaluations,
+        generations=None,
+        replay_best=replay_best,
+        replay_trials=replay_trials,
     )
     return RunDir.create(path, config)
 
