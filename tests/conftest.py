@@ -122,6 +122,10 @@ class Processes:
         return proc
 
     def basestation(self, *args: str, name: str = "basestation") -> subprocess.Popen[bytes]:
+        """A basestation process; an `evolve` without --replay-best walks no final replay of its best gaits
+        (15 more trials each), which only the tests of the replay ask for (tests/test_replay.py)."""
+        if args[:1] == ("evolve",) and "--replay-best" not in args:
+            args = (*args, "--replay-best", "0")
         return self.start(name, "basestation", *args)
 
     def agent(self, agent_id: str, *args: str) -> subprocess.Popen[bytes]:

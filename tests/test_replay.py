@@ -107,3 +107,21 @@ def test_replay_off_walks_nothing_more_and_older_runs_have_none(tmp_path):
     summary = Evolution(run).run(PoolEvaluator(analytic_walk))
     assert len(run.results().records) == 12 and summary["replay"]["gaits"] == []
     assert rp.Plan.of({}) == rp.Plan(0, rp.DEFAULT_TRIALS)
+
+
+@pytest.mark.slow  # real agents over Zenoh
+def test_basestation_evolve_replays_its_best_gaits_as_leased_candidates(tmp_path, procs):
+    run_dir = tmp_path / "run"
+    args = ["--generations", "2", "--population", "4", "--fitness", "true", "--seed", "5"]
+    args += ["--replay-best", "2", "--replay-trials", "2", "--run-dir", str(run_dir)]
+    proc = procs.basestation("evolve", *args, "--listen", procs.endpoint)
+    assert procs.wait(proc, 60) == 0, procs.log("basestation")
+    records = RunDir.open(run_dir).results().records
+    replayed = sorted(r.candidate_id for r in records if rp.is_replay(r))
+    assert replayed == [rp.candidate_id(g, t) for g in range(2) for t in range(2)]
+    assert all(r.is_result and r.attempt == 1 for r in records if rp.is_replay(r))
+    assert "replay: the best 2 gaits again" in (run_dir / "events.log").read_text()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["evaluations"] == 4 + 2 and summary["replay"]["finished"]
+    report = CliRunner().invoke(app, ["report", str(run_dir)], terminal_width=200)
+    assert "6 evaluations (and 4 replay trials) recorded; complete" in report.output, report.output
