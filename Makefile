@@ -8,7 +8,7 @@ export MUJOCO_GL ?= egl
 $(BIN)/.installed: pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[sim,test]'
+	$(BIN)/pip install --quiet -e '.[sim,test,bayes]'
 	touch $@
 
 .PHONY: setup system-packages browser-packages demo test test-fast lint

@@ -21,6 +21,10 @@ def test_strategies_lists_every_strategy_and_option():
     for text in (
         "ga:",
         "cmaes:",
+        "uh_cmaes:",
+        "lra_cmaes:",
+        "bayes:",
+        "reevaluations = 2",
         "kohl_stone:",
         "random:",
         "sigma0 = 0.",
@@ -33,7 +37,10 @@ def test_strategies_lists_every_strategy_and_option():
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--strategy", "pso"], "unknown strategy 'pso'; known: ga, cmaes, kohl_stone, random"),
+        (
+            ["--strategy", "pso"],
+            "unknown strategy 'pso'; known: ga, cmaes, uh_cmaes, lra_cmaes, bayes, kohl_stone, random",
+        ),
         (["--strategy-option", "sigma0"], "must look like KEY=VALUE, got 'sigma0'"),
         (
             ["--strategy", "cmaes", "--strategy-option", "r_os=0.5"],

@@ -11,6 +11,16 @@ from conftest import BIN, read_records, wait_until
 EVALUATIONS = 11  # each case's last generation is truncated by the budget
 CASES = {
     "cmaes": ["--strategy", "cmaes", "--population", "4"],  # 4 + 4 + 3
+    "uh_cmaes": [
+        "--strategy",
+        "uh_cmaes",
+        "--population",
+        "4",
+        "--strategy-option",
+        "reevaluations=1",
+    ],  # 5+5+1
+    "lra_cmaes": ["--strategy", "lra_cmaes", "--population", "4"],  # 4 + 4 + 3
+    "bayes": ["--strategy", "bayes", "--population", "4"],  # 4 + 4 + 3
     "kohl_stone": ["--strategy", "kohl_stone", "--population", "4"],  # 5 (with the initial gait) + 4 + 2
     "random": ["--strategy", "random", "--population", "4", "--strategy-option", "sampling=uniform"],
     "ga-reevaluate": ["--population", "4", "--reevaluate", "1"],  # 4 + (2 children + 1 again) * 2 + 1

@@ -145,7 +145,7 @@ def test_max_generations_stops_and_strategies_print_nothing(name, capsys):
 def test_strategies_learn_a_smooth_function(name):
     strategy = make_strategy(name, LOCUS, 3)
     start = speed(strategy.ask()[0])
-    run(strategy, 25)
+    run(strategy, 8 if name == "bayes" else 25)  # a GP learns in fewer trials, each costs more
     assert strategy.best()[1] > start + 0.2
 
 

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from basestation.strategies import CMAES, KohlStone, RandomSearch, strategy_from_state
+from basestation.strategies import CMAES, UHCMAES, KohlStone, RandomSearch, strategy_from_state
 from basestation.strategies.kohl_stone import adjustment
 from protocol import LOCUS
 
@@ -101,3 +101,25 @@ def test_random_search_samples_the_box_or_around_the_initial_gait():
     local = RandomSearch(LOCUS, 0, population=200, sampling="local", radius=0.1)
     start = unit(local.ask()[0])
     assert np.abs(np.array([unit(x) for x in local.ask()[1:]]) - start).max() <= 0.1 + 1e-12
+
+
+def test_uh_cmaes_walks_some_samples_twice_and_widens_its_step_only_under_noise():
+    """Hansen et al. 2009's measurement: re-walked samples reorder under noise (s > 0, the step grows),
+    not on a noiseless function (s < 0)."""
+    rng = np.random.default_rng(0)
+
+    def smooth(x):
+        return -float(np.sum(((x - LOCUS.lows) / (LOCUS.highs - LOCUS.lows) - 0.5) ** 2))
+
+    quiet, noisy = UHCMAES(LOCUS, 1, population=8), UHCMAES(LOCUS, 1, population=8)
+    plain = CMAES(LOCUS, 1, population=8)
+    for _ in range(8):
+        xs = quiet.ask()
+        assert len(xs) == 10 and sum(any(np.array_equal(x, y) for y in xs[:8]) for x in xs[8:]) == 2
+        quiet.tell(xs, [smooth(x) for x in xs])
+        xs = noisy.ask()
+        noisy.tell(xs, [smooth(x) + float(rng.normal(0, 1.0)) for x in xs])
+        xs = plain.ask()
+        plain.tell(xs, [smooth(x) + float(rng.normal(0, 1.0)) for x in xs])
+    assert quiet.noise < 0 < noisy.noise
+    assert noisy.sigma > plain.sigma and noisy.sigma > quiet.sigma

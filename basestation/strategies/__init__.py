@@ -4,15 +4,20 @@ from collections.abc import Mapping
 from typing import Any
 
 from basestation.strategies.base import Strategy
+from basestation.strategies.bayes_opt import BayesOpt
 from basestation.strategies.catalogue import OPTION_DOCS, SUMMARIES, parse_options
 from basestation.strategies.cmaes import CMAES
 from basestation.strategies.kohl_stone import KohlStone
+from basestation.strategies.lra_cmaes import LRACMAES
 from basestation.strategies.paper_ga import Member, PaperGA
 from basestation.strategies.random_search import RandomSearch
 from basestation.strategies.reevaluation import Reevaluated
+from basestation.strategies.uh_cmaes import UHCMAES
 from protocol import GaitSpace
 
-STRATEGIES: dict[str, type[Strategy]] = {cls.name: cls for cls in (PaperGA, CMAES, KohlStone, RandomSearch)}
+STRATEGIES: dict[str, type[Strategy]] = {
+    cls.name: cls for cls in (PaperGA, CMAES, UHCMAES, LRACMAES, BayesOpt, KohlStone, RandomSearch)
+}
 
 
 def _strategy_class(name: object) -> type[Strategy]:
@@ -54,9 +59,12 @@ def strategy_from_state(space: GaitSpace, state: Mapping[str, Any]) -> Strategy:
 
 __all__ = [
     "CMAES",
+    "LRACMAES",
     "OPTION_DOCS",
     "STRATEGIES",
     "SUMMARIES",
+    "UHCMAES",
+    "BayesOpt",
     "KohlStone",
     "Member",
     "PaperGA",

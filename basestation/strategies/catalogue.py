@@ -9,6 +9,12 @@ from typing import Any
 SUMMARIES = {
     "ga": "the paper's GA (Xu & Chen 2009): survivors kept, worst replaced by mutants and crossovers",
     "cmaes": "CMA-ES (pycma ask/tell) in the unit box, bounds by pycma's BoundTransform",
+    "uh_cmaes": "CMA-ES with uncertainty handling (Hansen et al. 2009): some samples walked twice, the noise "
+    "measured from how much that reorders them, the step widened when it does",
+    "lra_cmaes": "learning-rate-adapting CMA-ES (Nomura et al. 2023, the cmaes package): slower learning "
+    "where the fitness is noisy",
+    "bayes": "Bayesian optimisation, a Gaussian process with upper confidence bounds (bayesian-optimization "
+    "package, the bayes extra; Lizotte et al. 2007) around the initial gait",
     "kohl_stone": "Kohl & Stone 2004 policy gradient: +eps/0/-eps perturbed policies, normalised step eta",
     "random": "random search, the floor: independent gaits around the initial gait or uniform in the box",
 }
@@ -36,6 +42,23 @@ OPTION_DOCS: dict[str, dict[str, str]] = {
     "cmaes": {
         "population": "lambda, samples per generation",
         "sigma0": "initial step size, a fraction of each parameter's range",
+        **_COMMON,
+    },
+    "uh_cmaes": {
+        "population": "lambda, samples per generation",
+        "sigma0": "initial step size, a fraction of each parameter's range",
+        "reevaluations": "samples walked a second time each generation (the noise measurement's lambda_reev)",
+        **_COMMON,
+    },
+    "lra_cmaes": {
+        "population": "lambda, samples per generation",
+        "sigma0": "initial step size, a fraction of each parameter's range",
+        **_COMMON,
+    },
+    "bayes": {
+        "population": "suggestions per generation (a batch by the constant liar)",
+        "kappa": "upper confidence bound's weight of the GP's standard deviation (exploration)",
+        "radius": "half-width of the searched box around the initial gait, a fraction of each range",
         **_COMMON,
     },
     "kohl_stone": {

@@ -47,23 +47,27 @@ def _pycma_version() -> str:
     return cma.__version__
 
 
-class CMAES(Strategy):
-    """pycma's CMA-ES (active, weighted recombination) with ``population`` samples per generation."""
+class UnitBoxES(Strategy):
+    """What the CMA-ES of either library shares: ``population`` samples a generation in the unit box, the
+    initial gait first, fitness maximised, and checkpoints that replay the told fitnesses from the seed.
 
-    name = "cmaes"
+    A subclass makes its library's optimiser in __init__ and implements _sample (the unit-box points of a
+    generation), _learn (the library's update; then super()._learn for the best so far), _library_stop
+    and _library_version.
+    """
+
+    library: str  # the state's key for the library's version
 
     def __init__(
         self,
         space: GaitSpace,
         seed: int,
         *,
-        population: int = 6,
-        sigma0: float = 0.15,
-        initial_gait: Mapping[str, float] | None = None,
-        max_generations: int | None = None,
+        population: int,
+        sigma0: float,
+        initial_gait: Mapping[str, float] | None,
+        max_generations: int | None,
     ) -> None:
-        import cma
-
         super().__init__(space, seed)
         start = checks.initial_gait(space, initial_gait)
         self._options: dict[str, Any] = {
@@ -74,24 +78,8 @@ class CMAES(Strategy):
         }
         self._box = checks.UnitBox(space)
         self._start, self._x0 = start, self._box.to_unit(start)
-        x0 = self._x0
-        self._es = cma.CMAEvolutionStrategy(
-            x0.tolist(),
-            self._options["sigma0"],
-            {
-                "bounds": [0.0, 1.0],
-                "BoundaryHandler": cma.BoundTransform,
-                "popsize": self._options["population"],
-                "randn": lambda lam, n: self._rng.standard_normal((lam, n)),
-                "seed": np.nan,
-                "verbose": -9,
-                "verb_log": 0,
-                "verb_disp": 0,
-            },
-        )
-        self._es.inject([x0], force=True)
         self._told: list[list[float]] = []
-        self._asked: list[np.ndarray] | None = None  # pycma's unit-box points
+        self._asked: list[np.ndarray] | None = None  # the library's unit-box points
         self._pending: list[np.ndarray] = []  # the same as gait vectors
         self._best = BestSoFar()
 
@@ -99,16 +87,20 @@ class CMAES(Strategy):
     def generation(self) -> int:
         return len(self._told)
 
-    @property
-    def sigma(self) -> float:
-        """pycma's current overall step size, in units of the parameters' ranges."""
-        return float(self._es.sigma)
+    def _sample(self) -> list[np.ndarray]:
+        """The library's unit-box points of the generation now asked for (generation 0: x0 first)."""
+        raise NotImplementedError
+
+    def _library_stop(self) -> bool:
+        raise NotImplementedError
+
+    @staticmethod
+    def _library_version() -> str:
+        raise NotImplementedError
 
     def ask(self) -> list[np.ndarray]:
         if self._asked is None:
-            with warnings.catch_warnings():  # pycma's notes (flat fitness, ...) must not reach the console
-                warnings.simplefilter("ignore")
-                self._asked = [np.asarray(x, dtype=float) for x in self._es.ask()]
+            self._asked = self._sample()
             self._pending = [self._gait(x) for x in self._asked]
         return [v.copy() for v in self._pending]
 
@@ -124,16 +116,18 @@ class CMAES(Strategy):
         self._tell_ordered(ordered)
 
     def _tell_ordered(self, fitnesses: list[float]) -> None:
-        """Tell pycma the fitnesses of the asked points in ask order."""
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self._es.tell(self._asked, [-f for f in fitnesses])
-        self._best.offer(self._pending, fitnesses)
+        """Tell the fitnesses of the asked candidates in ask order (the checkpoint's row)."""
+        self._learn(fitnesses)
         self._told.append(fitnesses)
         self._asked, self._pending = None, []
 
+    def _learn(self, fitnesses: list[float]) -> None:
+        """The update from one fitness per asked point, in ask order (a subclass's library first): here,
+        the best so far."""
+        self._best.offer(self._pending[: len(fitnesses)], fitnesses)
+
     def stop(self) -> bool:
-        return super().stop() or bool(self._es.stop())
+        return super().stop() or self._library_stop()
 
     def best(self) -> tuple[np.ndarray, float] | None:
         return self._best.get()
@@ -141,7 +135,7 @@ class CMAES(Strategy):
     def state(self) -> dict[str, Any]:
         return {
             **self._base_state(),
-            "pycma": _pycma_version(),
+            self.library: self._library_version(),
             "told": [list(row) for row in self._told],
             "pending": None if self._asked is None else [v.tolist() for v in self._pending],
         }
@@ -154,11 +148,13 @@ class CMAES(Strategy):
             pending = state["pending"]
             pending = None if pending is None else [np.asarray(v, dtype=float) for v in pending]
         except (KeyError, TypeError, ValueError) as exc:
-            raise ValueError(f"malformed CMA-ES state: {exc!r}") from None
-        obj._rng = np.random.default_rng(obj.seed)  # replay from the seed
+            raise ValueError(f"malformed {cls.name} state: {exc!r}") from None
+        obj = cls(space, obj.seed, **obj.options)  # replay from the seed
         for row in told:
             if len(obj.ask()) != len(row):
-                raise ValueError(f"CMA-ES state: a generation of {len(row)} fitnesses, not the population")
+                raise ValueError(
+                    f"{cls.name} state: a generation of {len(row)} fitnesses, not the population"
+                )
             obj._tell_ordered(row)
         replayed = obj.ask() if pending is not None else None
         same = (replayed is None) == (pending is None) and (
@@ -166,7 +162,73 @@ class CMAES(Strategy):
         )
         if not same or obj._rng.bit_generator.state != state["rng"]:
             raise ValueError(
-                f"the CMA-ES state (pycma {state.get('pycma')}) does not replay to the same candidates with "
-                f"pycma {_pycma_version()}: resume it where it was started"
+                f"the {cls.name} state ({cls.library} {state.get(cls.library)}) does not replay to the same "
+                f"candidates with {cls.library} {cls._library_version()}: resume it where it was started"
             )
         return obj
+
+
+class CMAES(UnitBoxES):
+    """pycma's CMA-ES (active, weighted recombination) with ``population`` samples per generation."""
+
+    name = "cmaes"
+    library = "pycma"
+
+    def __init__(
+        self,
+        space: GaitSpace,
+        seed: int,
+        *,
+        population: int = 6,
+        sigma0: float = 0.15,
+        initial_gait: Mapping[str, float] | None = None,
+        max_generations: int | None = None,
+    ) -> None:
+        import cma
+
+        super().__init__(
+            space,
+            seed,
+            population=population,
+            sigma0=sigma0,
+            initial_gait=initial_gait,
+            max_generations=max_generations,
+        )
+        self._es = cma.CMAEvolutionStrategy(
+            self._x0.tolist(),
+            self._options["sigma0"],
+            {
+                "bounds": [0.0, 1.0],
+                "BoundaryHandler": cma.BoundTransform,
+                "popsize": self._options["population"],
+                "randn": lambda lam, n: self._rng.standard_normal((lam, n)),
+                "seed": np.nan,
+                "verbose": -9,
+                "verb_log": 0,
+                "verb_disp": 0,
+            },
+        )
+        self._es.inject([self._x0], force=True)
+
+    @property
+    def sigma(self) -> float:
+        """pycma's current overall step size, in units of the parameters' ranges."""
+        return float(self._es.sigma)
+
+    def _sample(self) -> list[np.ndarray]:
+        with warnings.catch_warnings():  # pycma's notes (flat fitness, ...) must not reach the console
+            warnings.simplefilter("ignore")
+            return [np.asarray(x, dtype=float) for x in self._es.ask()]
+
+    def _learn(self, fitnesses: list[float]) -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self._es.tell(self._asked, [-f for f in fitnesses])
+        super()._learn(fitnesses)
+
+    def _library_stop(self) -> bool:
+        return bool(self._es.stop())
+
+    @staticmethod
+    def _library_version() -> str:
+        return _pycma_version()
