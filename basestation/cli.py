@@ -40,7 +40,7 @@ from basestation.run_dir import (
     generations_table,
 )
 from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
-from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
+from protocol import DEFAULT_ROBOT, GAIT_SPACES, GaitFile, RobotSpec
 from protocol.cli import App, check_trial_options
 from protocol.transport import (
     DEFAULT_ENDPOINT,
@@ -101,6 +101,10 @@ REPLAY_BEST_HELP = (
     "the evaluation budget); best_gait.json is the best by their mean. 0: off."
 )
 REPLAY_TRIALS_HELP = "Fresh trial seeds each of the --replay-best gaits walks."
+FROM_HELP = (
+    "Start from an earlier run's best gait (its best_gait.json) instead of the default gait: re-learning "
+    "after the field changed. Same robot and gait kind."
+)
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
     "a trial that can no longer beat it (cut hopeless); selection is unchanged, walking time is saved."
@@ -366,6 +370,9 @@ def evolve(
         show_default="the strategy's",
     ),
     reevaluate: int = typer.Option(0, metavar="K", callback=_within(0), help=REEVALUATE_HELP),
+    from_run: Path | None = typer.Option(
+        None, "--from", metavar="RUN_DIR", help=FROM_HELP, show_default=False
+    ),
     replay_best: int = typer.Option(
         replay.DEFAULT_BEST, metavar="K", callback=_within(0, replay.MAX_BEST), help=REPLAY_BEST_HELP
     ),
@@ -440,6 +447,8 @@ def evolve(
     }
     try:
         options = parse_options(strategy_option or [])
+        if from_run is not None:
+            gait = _start_from(from_run, options, gait)
         if population is not None:
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
@@ -479,6 +488,7 @@ def evolve(
                     listen=listen or ([] if zenoh_config else [DEFAULT_ENDPOINT]),
                     zenoh_config=None if zenoh_config is None else str(zenoh_config),
                     insecure=insecure,
+                    from_run=None if from_run is None else str(from_run),
                 )
                 run = _create(path, make_config, unique=run_dir is None)
                 evolution = Evolution(run)
@@ -501,6 +511,21 @@ def evolve(
     finally:
         if run is not None:
             run.unlock()
+
+
+def _start_from(run_dir: Path, options: dict, gait: str | None) -> str:
+    """Make the earlier run's best gait the strategy's initial_gait; the gait kind to evolve (its own).
+    ValueError if the run has no best gait, or the options already name an initial gait or another kind."""
+    path = run_dir / BEST_GAIT
+    if not path.is_file():
+        raise ValueError(f"--from {run_dir}: no {BEST_GAIT} there (not a run directory, or nothing walked)")
+    best = GaitFile.read(path)
+    if "initial_gait" in options:
+        raise ValueError("give the starting gait as --from or as the initial_gait option, not both")
+    if gait is not None and gait != best.gait_kind:
+        raise ValueError(f"--from {run_dir} holds a {best.gait_kind} gait, not --gait {gait}")
+    options["initial_gait"] = dict(best.params)
+    return str(best.gait_kind)
 
 
 def _create(path: Path, make_config: Callable[[Path], dict], unique: bool) -> RunDir:

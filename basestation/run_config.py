@@ -9,7 +9,7 @@ as GaitSpace.to_dict), ``robots_dir`` (the directory of the robot's profile, for
 robot they find by name), ``trial`` (TrialSettings fields but the seed, the robot's name among them) and
 ``hopeless_cut`` (pass the strategy's must_beat() to agents), ``replay_best`` and ``replay_trials`` (the
 best gaits walked again at the end, and on how many fresh seeds: basestation.replay; runs made before had
-none), plus the session's network settings. The
+none), ``from_run`` (the run whose best gait is the initial gait, `evolve --from`; null: none), plus the session's network settings. The
 gait kind, fitness, course and time limit default to the robot's (RobotSpec).
 """
 
@@ -148,6 +148,7 @@ _CONFIG_FIELDS: dict[str, tuple[tuple[type, ...], bool]] = {  # name: (JSON type
     "hopeless_cut": ((bool,), False),
     "replay_best": ((int,), False),
     "replay_trials": ((int,), False),
+    "from_run": ((str, type(None)), False),
     "lease_s": ((int, float), False),
     "agents": ((int,), False),
     "agent_pace": ((int, float), False),

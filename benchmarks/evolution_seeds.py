@@ -1,15 +1,16 @@
-"""The issue's target, end to end: `basestation evolve` over Zenoh with local agents, for seeds 1..5.
+"""The paper's GA stated honestly: `basestation evolve` over Zenoh with local agents, for seeds 1..20.
 
-Usage: python benchmarks/evolution_seeds.py [--seeds 1 2 3 4 5] [--generations 24] [--agents 2]
-       [--target 0.43] [--keep DIR] [-- EXTRA_EVOLVE_OPTIONS ...]
+Usage: python benchmarks/evolution_seeds.py [--seeds 1 2 ... 20] [--generations 24] [--agents 2]
+       [--target 0.43] [--keep DIR] [--plot benchmarks/results/evolution_seeds.png] [-- EXTRA_OPTIONS ...]
 
 Each seed runs as its own `basestation evolve --agents A --generations G --seed S` process with a fresh run
 directory and a free loopback port; the wall time is the whole process's, start-up included. Prints a table
 of seed, initial and best speed (as measured: the fitness), the best gait's true speed, evaluations,
 simulated walking time and wall time, and how many seeds reached the target with their best gait's TRUE
-speed (with `--fitness true` the two are the same; the default fitness is the robot's vision). The issues
-ask for >= 0.43 m/s in at least 4 of 5 seeds, each under 60 s (ground truth) or 90 s (vision) on a 2-core
-machine.
+speed (with `--fitness true` the two are the same; the default fitness is the robot's vision), and the
+rate of seeds reaching it; with the run's final replay (`--replay-best`, on by default) also the mean true
+speed of the gait the run keeps. The plot (--plot) draws the distribution of the best gaits' true speeds
+over the seeds, with the paper's single result (43 cm/s after 24 generations on real ERS-7s) marked.
 """
 
 from __future__ import annotations
@@ -54,11 +55,12 @@ def evolve(seed: int, args: argparse.Namespace, root: Path) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 21)))
     parser.add_argument("--generations", type=int, default=24)
     parser.add_argument("--agents", type=int, default=2)
     parser.add_argument("--target", type=float, default=0.43, help="best speed to reach, m/s")
     parser.add_argument("--keep", type=Path, help="keep the run directories under this directory")
+    parser.add_argument("--plot", type=Path, default=Path("benchmarks/results/evolution_seeds.png"))
     parser.add_argument("extra", nargs="*", help="more `basestation evolve` options, after --")
     args = parser.parse_args()
 
@@ -75,7 +77,8 @@ def main() -> None:
     )
     fitnesses = sorted({r["fitness"] for r in rows if r["returncode"] == 0})
     table = Table(title=f"{command.rstrip()} (fitness {', '.join(fitnesses) or '?'})")
-    columns = ("seed", "initial cm/s", "best cm/s", "best true cm/s", "evaluations", "walking s", "wall s")
+    columns = ("seed", "initial cm/s", "best cm/s", "best true cm/s", "kept true cm/s", "evaluations")
+    columns += ("walking s", "wall s")
     for name in (*columns, "reached"):
         table.add_column(name, justify="right")
     reached = 0
@@ -88,6 +91,7 @@ def main() -> None:
             cm(row.get("initial_speed_m_s")),
             cm(row.get("best_speed_m_s")),
             cm(best),
+            cm(kept_true_speed(row)),
             str(row.get("evaluations", "-")),
             f"{row.get('walking_time_s', 0.0):.0f}",
             f"{row['wall_s']:.1f}",
@@ -97,9 +101,39 @@ def main() -> None:
     console.print(table)
     slowest = max(row["wall_s"] for row in rows)
     console.print(
-        f"{reached} of {len(rows)} seeds reached {cm(args.target)} cm/s (true speed of the best gait); "
-        f"slowest run {slowest:.1f} s of wall time"
+        f"{reached} of {len(rows)} seeds reached {cm(args.target)} cm/s (true speed of the best gait): rate "
+        f"{reached / len(rows):.0%}; slowest run {slowest:.1f} s of wall time"
     )
+    plot(rows, args, command)
+    console.print(f"wrote {args.plot}")
+
+
+def kept_true_speed(summary: dict) -> float | None:
+    """Mean true speed, over the final replay's trials, of the gait the run kept (None without a replay)."""
+    replayed = summary.get("replay") or {}
+    rank = replayed.get("best_rank")
+    return None if rank is None else replayed["gaits"][rank]["true_speed_mean_m_s"]
+
+
+def plot(rows: list[dict], args: argparse.Namespace, command: str) -> None:
+    """The best gaits' true speeds over the seeds (and the kept gaits' replayed ones), the paper's marked."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    best = [100 * r["best_true_speed_m_s"] for r in rows if r.get("best_true_speed_m_s") is not None]
+    kept = [100 * v for r in rows if (v := kept_true_speed(r)) is not None]
+    bins = [20 + 1.0 * k for k in range(41)]
+    ax.hist(best, bins=bins, alpha=0.7, label=f"best gait's true speed ({len(best)} seeds)")
+    if kept:
+        ax.hist(kept, bins=bins, alpha=0.5, label="kept gait, mean true speed over the replay")
+    ax.axvline(100 * args.target, color="red", linestyle="--", label="the paper's one result: 43 cm/s")
+    ax.set_xlabel("true speed (cm/s)")
+    ax.set_ylabel("seeds")
+    ax.set_title(f"{command.rstrip()}: seeds {min(args.seeds)}-{max(args.seeds)}", fontsize=9)
+    ax.legend(fontsize=8)
+    args.plot.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.plot, dpi=100)
 
 
 if __name__ == "__main__":

@@ -1,19 +1,22 @@
 """Which strategy learns fastest: best true speed against evaluations, per strategy, over several seeds.
 
-Usage: python benchmarks/learning_curves.py [--strategies ga cmaes kohl_stone random] [--seeds 1 2 3 4 5]
-       [--budget 300] [--workers 2] [--option cmaes.sigma0=0.2 ...] [--reevaluate K] [--no-hopeless-cut]
-       [--out benchmarks/results/learning_curves]
+Usage: python benchmarks/learning_curves.py [--strategies ga cmaes ...] [--seeds 1 2 3 4 5]
+       [--budget 250] [--fitness true|vision] [--workers 2] [--option cmaes.sigma0=0.2 ...] [--reevaluate K]
+       [--no-hopeless-cut] [--out benchmarks/results/learning_curves]
 
 Each (strategy, seed) run evolves the locus gait of the quadruped from the default gait on a budget of
-evaluations: it is `basestation evolve --fitness true --evaluations N` (the same loop, benchmarks/
-in_process.py: basestation.evolution with an in-process evaluator), with ground-truth trials walked in
+evaluations: it is `basestation evolve --fitness FITNESS --evaluations N --replay-best 0` (the same loop,
+benchmarks/in_process.py: basestation.evolution with an in-process evaluator), with trials walked in
 this process (robot_agent.simulation.evaluate, the trial an agent walks, safety check included): it
-measures the algorithms, not the distribution. Runs go to a process pool (--workers).
+measures the algorithms, not the distribution. With ``--fitness vision`` the strategy learns from the
+robot's own measurement (head camera, about 0.45 s of CPU a trial against ground truth's few ms); the
+curves are read from the true speed either way. Runs go to a process pool (--workers).
 
 The curve of a run is the best true speed of a completed walk (whole course, no fall) among its first e
 evaluations. Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every
 curve and the table), and prints per strategy: evaluations to reach the target (0.43 m/s) per seed and
-their median, and the median best speed at 100, 200 and 300 evaluations.
+their median, the share of seeds that reach it within 125 evaluations, and the median best speed at 60,
+125 and 250 evaluations.
 """
 
 from __future__ import annotations
@@ -31,7 +34,8 @@ from basestation import outcomes as oc
 from basestation.strategies import STRATEGIES, parse_options
 
 TARGET_M_S = 0.43
-MARKS = (100, 200, 300)
+MARKS = (60, 125, 250)
+RATE_AT = 125  # evaluations by which a seed must reach the target
 
 
 def evolve(
@@ -42,9 +46,10 @@ def evolve(
     reevaluate: int,
     cut: bool,
     course_m: float | None = None,
+    fitness: str = "true",
 ) -> list[oc.Outcome]:
     """The records of one run (`basestation evolve --strategy NAME --seed SEED --evaluations BUDGET
-    --fitness true`; course_m None: the robot's), in evaluation order."""
+    --fitness FITNESS --replay-best 0`; course_m None: the robot's), in evaluation order."""
     records, _ = in_process.evolve(
         name,
         options,
@@ -53,8 +58,9 @@ def evolve(
         generations=None,
         reevaluate=reevaluate,
         hopeless_cut=cut,
-        fitness="true",
+        fitness=fitness,
         course_m=course_m,
+        replay_best=0,
     )
     return records
 
@@ -87,6 +93,7 @@ def summarise(curves: np.ndarray, records: list[list[oc.Outcome]]) -> dict:
     return {
         "evaluations_to_target": reached,
         "median_evaluations_to_target": None if not np.isfinite(median) else median,
+        f"rate_at_{RATE_AT}": float(np.mean(as_inf <= RATE_AT)),
         "best_at": {
             str(m): {
                 "median": float(np.nanmedian(v)),
@@ -100,7 +107,7 @@ def summarise(curves: np.ndarray, records: list[list[oc.Outcome]]) -> dict:
     }
 
 
-def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int) -> None:
+def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int, fitness: str) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8, 5), layout="constrained")
@@ -114,7 +121,9 @@ def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int) ->
     ax.axhline(100 * TARGET_M_S, color="grey", linestyle=":", label=f"target {100 * TARGET_M_S:.0f} cm/s")
     ax.set_xlabel("evaluations")
     ax.set_ylabel("best true speed so far (cm/s)")
-    ax.set_title("Learning curves: locus gait on the quadruped, from the default gait (band: quartiles)")
+    ax.set_title(
+        f"Learning curves, {fitness} fitness: locus gait of the ERS-7 from the default (band: quartiles)"
+    )
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.savefig(path, dpi=100)
@@ -124,7 +133,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES), choices=list(STRATEGIES))
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
-    parser.add_argument("--budget", type=int, default=300)
+    parser.add_argument("--budget", type=int, default=250)
+    parser.add_argument("--fitness", choices=("true", "vision"), default="true")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--option", action="append", default=[], help="STRATEGY.KEY=VALUE (repeatable)")
     parser.add_argument("--reevaluate", type=int, default=0, help="re-measured survivors (ga only)")
@@ -139,7 +149,7 @@ def main() -> None:
         options[name].update(parse_options([pair]))
 
     jobs = [
-        (n, options[n], s, args.budget, args.reevaluate if n == "ga" else 0, args.cut)
+        (n, options[n], s, args.budget, args.reevaluate if n == "ga" else 0, args.cut, None, args.fitness)
         for n in args.strategies
         for s in args.seeds
     ]
@@ -152,9 +162,10 @@ def main() -> None:
     curves = {n: np.array([curve(r, args.budget) for r in rs]) for n, rs in by_name.items()}
     table = {n: {"options": options[n], **summarise(curves[n], by_name[n])} for n in args.strategies}
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    plot(table, curves, args.out.with_suffix(".png"), args.budget)
+    plot(table, curves, args.out.with_suffix(".png"), args.budget, args.fitness)
     report = {
         "budget": args.budget,
+        "fitness": args.fitness,
         "seeds": args.seeds,
         "target_m_s": TARGET_M_S,
         "hopeless_cut": args.cut,
@@ -167,13 +178,17 @@ def main() -> None:
     }
     args.out.with_suffix(".json").write_text(json.dumps(report, indent=1))
 
-    print(f"budget {args.budget} evaluations, seeds {args.seeds}, target {100 * TARGET_M_S:.0f} cm/s")
-    header = f"{'strategy':<11} {'evals to target (per seed)':<30} {'median':>7}"
+    print(
+        f"budget {args.budget} evaluations, fitness {args.fitness}, seeds {args.seeds}, "
+        f"target {100 * TARGET_M_S:.0f} cm/s true"
+    )
+    header = f"{'strategy':<11} {'evals to target (per seed)':<30} {'median':>7} {'rate@' + str(RATE_AT):>9}"
     print(header + "".join(f" {'best@' + str(m):>9}" for m in MARKS if m <= args.budget))
     for name, row in table.items():
         per_seed = " ".join("-" if r is None else str(r) for r in row["evaluations_to_target"])
         median = row["median_evaluations_to_target"]
-        line = f"{name:<11} {per_seed:<30} {'>' + str(args.budget) if median is None else f'{median:.0f}':>7}"
+        shown = ">" + str(args.budget) if median is None else f"{median:.0f}"
+        line = f"{name:<11} {per_seed:<30} {shown:>7} {row[f'rate_at_{RATE_AT}']:>9.0%}"
         print(line + "".join(f" {100 * v['median']:>6.1f}cm" for v in row["best_at"].values()))
     print(f"wrote {args.out.with_suffix('.png')} and {args.out.with_suffix('.json')}")
 

@@ -58,6 +58,7 @@ def test_strategies_lists_every_strategy_and_option():
         (["--strategy-option", "population=100000"], "population must be at most 10,000, got 100,000"),
         (["--strategy", "cmaes", "--strategy-option", "population=20000"], "at most 10,000"),
         (["--replay-best", "101"], "Invalid value for '--replay-best': must be in [0, 100], got 101"),
+        (["--from", "nowhere"], "--from nowhere: no best_gait.json there"),
         (["--replay-trials", "0"], "Invalid value for '--replay-trials': must be in [1, 100], got 0"),
     ],
 )
