@@ -39,7 +39,7 @@ from basestation.run_dir import (
     RunLocked,
     generations_table,
 )
-from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
+from basestation.strategies import BUDGET_ADVICE, OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, GaitFile, RobotSpec
 from protocol.cli import App, check_trial_options
 from protocol.transport import (
@@ -549,6 +549,7 @@ def strategies() -> None:
         for option, default in cls.default_options().items():
             shown = json.dumps(default) if default is None or isinstance(default, bool) else default
             out.print(f"  {option} = {shown}: {OPTION_DOCS[name][option]}", highlight=False)
+    out.print(BUDGET_ADVICE[0].upper() + BUDGET_ADVICE[1:], highlight=False)
 
 
 @app.command()

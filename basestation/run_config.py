@@ -9,8 +9,9 @@ as GaitSpace.to_dict), ``robots_dir`` (the directory of the robot's profile, for
 robot they find by name), ``trial`` (TrialSettings fields but the seed, the robot's name among them) and
 ``hopeless_cut`` (pass the strategy's must_beat() to agents), ``replay_best`` and ``replay_trials`` (the
 best gaits walked again at the end, and on how many fresh seeds: basestation.replay; runs made before had
-none), ``from_run`` (the run whose best gait is the initial gait, `evolve --from`; null: none), plus the session's network settings. The
-gait kind, fitness, course and time limit default to the robot's (RobotSpec).
+none), ``from_run`` (the run whose best gait is the initial gait, `evolve --from`; null: none), plus the
+session's network settings. The gait kind, fitness, course and time limit default to the robot's
+(RobotSpec).
 """
 
 from __future__ import annotations

@@ -25,6 +25,7 @@ def test_strategies_lists_every_strategy_and_option():
         "lra_cmaes:",
         "bayes:",
         "reevaluations = 2",
+        "When trials are scarce use cmaes",
         "kohl_stone:",
         "random:",
         "sigma0 = 0.",

@@ -5,7 +5,7 @@ from typing import Any
 
 from basestation.strategies.base import Strategy
 from basestation.strategies.bayes_opt import BayesOpt
-from basestation.strategies.catalogue import OPTION_DOCS, SUMMARIES, parse_options
+from basestation.strategies.catalogue import BUDGET_ADVICE, OPTION_DOCS, SUMMARIES, parse_options
 from basestation.strategies.cmaes import CMAES
 from basestation.strategies.kohl_stone import KohlStone
 from basestation.strategies.lra_cmaes import LRACMAES
@@ -58,6 +58,7 @@ def strategy_from_state(space: GaitSpace, state: Mapping[str, Any]) -> Strategy:
 
 
 __all__ = [
+    "BUDGET_ADVICE",
     "CMAES",
     "LRACMAES",
     "OPTION_DOCS",

@@ -19,6 +19,13 @@ SUMMARIES = {
     "random": "random search, the floor: independent gaits around the initial gait or uniform in the box",
 }
 
+BUDGET_STRATEGY = "cmaes"  # what `basestation strategies` and the README advise when trials are scarce
+BUDGET_ADVICE = (
+    f"when trials are scarce use {BUDGET_STRATEGY}: it reached 43 cm/s true within 125 evaluations in 10 of "
+    "seeds 1-10 with ground truth (median 70; benchmarks/learning_curves.py, README); ga stays the default "
+    "(the paper's)"
+)
+
 _COMMON = {
     "initial_gait": "starting gait as a JSON mapping of every parameter (null: the space's defaults)",
     "max_generations": "stop after this many generations (null: the run's budget decides)",
