@@ -16,10 +16,11 @@ from types import FrameType
 
 import typer
 from rich.console import Console
+from rich.table import Table
 from rich.text import Text
 
 from basestation import dashboard as web
-from basestation import link
+from basestation import link, replay
 from basestation.display import make_display
 from basestation.evaluators import AgentsLost, EventPublisher, ZenohEvaluator
 from basestation.evolution import Evolution, RunFailed, check_checkpoint, resume_point
@@ -39,8 +40,8 @@ from basestation.run_dir import (
     RunLocked,
     generations_table,
 )
-from basestation.strategies import OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
-from protocol import DEFAULT_ROBOT, GAIT_SPACES, RobotSpec
+from basestation.strategies import BUDGET_ADVICE, OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
+from protocol import DEFAULT_ROBOT, GAIT_SPACES, GaitFile, RobotSpec
 from protocol.cli import App, check_trial_options
 from protocol.transport import (
     DEFAULT_ENDPOINT,
@@ -102,6 +103,15 @@ EXPOSED = (
 DASHBOARD_HELP = (
     "Serve the live dashboard of the run's directory (basestation dashboard) on 127.0.0.1, in a process of "
     "its own, while the run lasts."
+)
+REPLAY_BEST_HELP = (
+    "At the end, walk the run's K best gaits again on fresh trial seeds (as ordinary candidates, outside "
+    "the evaluation budget); best_gait.json is the best by their mean. 0: off."
+)
+REPLAY_TRIALS_HELP = "Fresh trial seeds each of the --replay-best gaits walks."
+FROM_HELP = (
+    "Start from an earlier run's best gait (its best_gait.json) instead of the default gait: re-learning "
+    "after the field changed. Same robot and gait kind."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -379,6 +389,15 @@ def evolve(
         show_default="the strategy's",
     ),
     reevaluate: int = typer.Option(0, metavar="K", callback=_within(0), help=REEVALUATE_HELP),
+    from_run: Path | None = typer.Option(
+        None, "--from", metavar="RUN_DIR", help=FROM_HELP, show_default=False
+    ),
+    replay_best: int = typer.Option(
+        replay.DEFAULT_BEST, metavar="K", callback=_within(0, replay.MAX_BEST), help=REPLAY_BEST_HELP
+    ),
+    replay_trials: int = typer.Option(
+        replay.DEFAULT_TRIALS, metavar="N", callback=_within(1, replay.MAX_TRIALS), help=REPLAY_TRIALS_HELP
+    ),
     robot: str = typer.Option(DEFAULT_ROBOT, metavar="NAME|PATH", help=ROBOT_HELP),
     gait: str | None = typer.Option(
         None,
@@ -442,9 +461,13 @@ def evolve(
         "fitness": fitness,
         "course_m": course_m,
         "time_limit_s": time_limit_s,
+        "replay_best": replay_best,
+        "replay_trials": replay_trials,
     }
     try:
         options = parse_options(strategy_option or [])
+        if from_run is not None:
+            gait = _start_from(from_run, options, gait)
         if population is not None:
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
@@ -484,6 +507,7 @@ def evolve(
                     listen=listen or ([] if zenoh_config else [DEFAULT_ENDPOINT]),
                     zenoh_config=None if zenoh_config is None else str(zenoh_config),
                     insecure=insecure,
+                    from_run=None if from_run is None else str(from_run),
                 )
                 run = _create(path, make_config, unique=run_dir is None)
                 evolution = Evolution(run)
@@ -509,6 +533,21 @@ def evolve(
             run.unlock()
 
 
+def _start_from(run_dir: Path, options: dict, gait: str | None) -> str:
+    """Make the earlier run's best gait the strategy's initial_gait; the gait kind to evolve (its own).
+    ValueError if the run has no best gait, or the options already name an initial gait or another kind."""
+    path = run_dir / BEST_GAIT
+    if not path.is_file():
+        raise ValueError(f"--from {run_dir}: no {BEST_GAIT} there (not a run directory, or nothing walked)")
+    best = GaitFile.read(path)
+    if "initial_gait" in options:
+        raise ValueError("give the starting gait as --from or as the initial_gait option, not both")
+    if gait is not None and gait != best.gait_kind:
+        raise ValueError(f"--from {run_dir} holds a {best.gait_kind} gait, not --gait {gait}")
+    options["initial_gait"] = dict(best.params)
+    return str(best.gait_kind)
+
+
 def _create(path: Path, make_config: Callable[[Path], dict], unique: bool) -> RunDir:
     """The new run directory at path with make_config(path), locked; with unique (a default name) the next
     free name path-2, path-3, ... if another run took it, even one started at the same moment."""
@@ -530,6 +569,7 @@ def strategies() -> None:
         for option, default in cls.default_options().items():
             shown = json.dumps(default) if default is None or isinstance(default, bool) else default
             out.print(f"  {option} = {shown}: {OPTION_DOCS[name][option]}", highlight=False)
+    out.print(BUDGET_ADVICE[0].upper() + BUDGET_ADVICE[1:], highlight=False)
 
 
 @app.command()
@@ -575,7 +615,7 @@ def _resume(
     try:
         evolution = Evolution(run)
         config = run.config
-        if evolution.finished:
+        if evolution.complete:
             for line in evolution.repairs:
                 err.print(_tagged("repaired", "yellow", line), highlight=False)
             report = f"{typed_command('basestation')} report {run.path}"
@@ -634,6 +674,31 @@ def _print_endings(records: list[Outcome]) -> None:
             out.print(f"  ... and {len(errors) - ERRORS_SHOWN} more in {RESULTS}", highlight=False)
 
 
+def _print_replay(replayed: object) -> None:
+    """summary.json's replay of the best gaits as a table: mean and sd of measured and true speed."""
+    if not isinstance(replayed, dict) or not replayed.get("gaits"):
+        return
+
+    def cm(mean: float | None, sd: float | None) -> str:
+        return "-" if mean is None else f"{100 * mean:.1f}" + ("" if sd is None else f" ± {100 * sd:.1f}")
+
+    table = Table(title=f"The best {replayed['best']} gaits again, on {replayed['trials']} fresh trial seeds")
+    for name in ("rank", "first walked", "search cm/s", "measured cm/s", "true cm/s", "completed", "best"):
+        table.add_column(name, justify="right")
+    for row in replayed["gaits"]:
+        search = row["search_mean_fitness"]
+        table.add_row(
+            f"#{row['rank']}",
+            row["candidate_id"],
+            f"{100 * search:.1f}" if -10 <= search <= 10 else "-",
+            cm(row["speed_mean_m_s"], row["speed_sd_m_s"]),
+            cm(row["true_speed_mean_m_s"], row["true_speed_sd_m_s"]),
+            f"{row['completed']}/{row['trials']}",
+            "best" if row["rank"] == replayed["best_rank"] else "",
+        )
+    out.print(table)
+
+
 @app.command()
 def report(
     run_dir: Path = typer.Argument(..., metavar="RUN_DIR", help="A finished or running run directory."),
@@ -646,7 +711,8 @@ def report(
         checkpoint = run.load_checkpoint()
         if checkpoint is not None:
             check_checkpoint(checkpoint)
-        records = run.results().records
+        every = run.results().records
+        records = [r for r in every if not replay.is_replay(r)]  # the search's
         checkpoint, rolled_back = resume_point(checkpoint, records)
         checkpoint = checkpoint or {}
         rows = checkpoint.get("rows", [])
@@ -672,8 +738,11 @@ def report(
     else:
         of = f" ({generation + 1} of {generations})" if generations is not None else ""
         state = f"generation {generation}{of}: {recorded}/{len(ids)} candidates evaluated"
-    out.print(f"{_plural(len(records), 'evaluation')} recorded; {state}", highlight=False)
-    _print_endings(records)
+    replayed = len(every) - len(records)
+    also = f" (and {_plural(replayed, 'replay trial')})" if replayed else ""
+    out.print(f"{_plural(len(records), 'evaluation')}{also} recorded; {state}", highlight=False)
+    _print_endings(every)
+    _print_replay(summary.get("replay"))
     if line := _trial_share_line(run):
         out.print(line, highlight=False)
     if rows:

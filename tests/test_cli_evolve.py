@@ -21,6 +21,11 @@ def test_strategies_lists_every_strategy_and_option():
     for text in (
         "ga:",
         "cmaes:",
+        "uh_cmaes:",
+        "lra_cmaes:",
+        "bayes:",
+        "reevaluations = 2",
+        "When trials are scarce use cmaes",
         "kohl_stone:",
         "random:",
         "sigma0 = 0.",
@@ -33,7 +38,10 @@ def test_strategies_lists_every_strategy_and_option():
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--strategy", "pso"], "unknown strategy 'pso'; known: ga, cmaes, kohl_stone, random"),
+        (
+            ["--strategy", "pso"],
+            "unknown strategy 'pso'; known: ga, cmaes, uh_cmaes, lra_cmaes, bayes, kohl_stone, random",
+        ),
         (["--strategy-option", "sigma0"], "must look like KEY=VALUE, got 'sigma0'"),
         (
             ["--strategy", "cmaes", "--strategy-option", "r_os=0.5"],
@@ -50,6 +58,9 @@ def test_strategies_lists_every_strategy_and_option():
         (["--robot", "missing/robot.toml"], "robot profile 'missing/robot.toml' does not exist"),
         (["--strategy-option", "population=100000"], "population must be at most 10,000, got 100,000"),
         (["--strategy", "cmaes", "--strategy-option", "population=20000"], "at most 10,000"),
+        (["--replay-best", "101"], "Invalid value for '--replay-best': must be in [0, 100], got 101"),
+        (["--from", "nowhere"], "--from nowhere: no best_gait.json there"),
+        (["--replay-trials", "0"], "Invalid value for '--replay-trials': must be in [1, 100], got 0"),
     ],
 )
 def test_bad_evolve_options_exit_2_with_a_message(tmp_path, args, message):
