@@ -2,7 +2,14 @@
 #
 #   docker build -t gaitevo .
 #   docker run --rm gaitevo robot-agent trial --json       # one speed trial, rendered headless
-FROM python:3.11-slim-bookworm
+#
+# BASE is any Debian bookworm image with Python 3.11 and its venv module: the official python image where
+# a registry is reachable, or one built from Debian's packages (deploy/debian-base.sh, as
+# deploy/check_compose.sh does: podman build --build-arg BASE=localhost/gaitevo-base:bookworm ...).
+# pip's downloads are kept in a build cache (RUN --mount=type=cache): a rebuild after a source change
+# installs from it.
+ARG BASE=python:3.11-slim-bookworm
+FROM ${BASE}
 
 # Mesa's EGL and OpenGL on the CPU: MuJoCo renders the head camera offscreen with MUJOCO_GL=egl, no GPU,
 # no display. (For OSMesa instead: add libosmesa6 and set MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa.)
@@ -12,8 +19,8 @@ RUN sh /tmp/system-packages.sh && rm -rf /var/lib/apt/lists/* /tmp/system-packag
 ENV MUJOCO_GL=egl \
     PYOPENGL_PLATFORM=egl \
     PYTHONUNBUFFERED=1 \
-    PIP_NO_CACHE_DIR=1 \
-    PIP_DISABLE_PIP_VERSION_CHECK=1
+    PIP_DISABLE_PIP_VERSION_CHECK=1 \
+    PATH=/opt/venv/bin:$PATH
 
 WORKDIR /opt/gaitevo
 COPY pyproject.toml README.md PROTOCOL.md ./
@@ -21,7 +28,8 @@ COPY protocol ./protocol
 COPY sim_field ./sim_field
 COPY robot_agent ./robot_agent
 COPY basestation ./basestation
-RUN pip install . && robot-agent --help >/dev/null && basestation --help >/dev/null
+RUN --mount=type=cache,target=/root/.cache/pip \
+    python3 -m venv /opt/venv && pip install '.[sim]' && robot-agent --help >/dev/null && basestation --help >/dev/null
 COPY deploy ./deploy
 
 # Run as a plain user. /data is the working directory: runs go to /data/runs (a volume in compose), and

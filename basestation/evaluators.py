@@ -5,7 +5,9 @@ until each has an outcome (``wait``, ``poll`` between waits) and reads them back
 outcome is recorded durably (``record``, e.g. RunDir.append_results) before it counts. What happens on the
 way is told to ``emit(kind, payload)``: ("candidate", (Candidate, agent id or None)) when one is handed out
 (to that agent; None: to no agent, e.g. a pool worker), ("result", Result) or ("error", ErrorReport) once
-one is recorded, ("log", str) for the run's log; the loop passes them on to its hooks.
+one is recorded, ("log", str) for the run's log; the loop passes them on to its hooks. An evaluator with
+leases hands each to ``keep_leases`` (e.g. RunDir.append_leases) before its agent gets it; a resumed run
+gives them back to ``add``.
 
 - ``ZenohEvaluator``: robot agents over Zenoh: flow control's Dispatcher (leases, re-dispatch, rejections,
   group commit) served on the session's run keys (a StationLink), with the local robot-agent processes of
@@ -25,7 +27,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from typing import Any
 
-from basestation.flow_control import Dispatcher, Pending, Stats
+from basestation.flow_control import Dispatcher, Lease, Pending, Stats
 from basestation.hooks import Hooks
 from basestation.link import StationLink, StationSession
 from basestation.local_agents import LocalAgents
@@ -35,6 +37,7 @@ from protocol import Candidate, ErrorReport, Result
 Record = Callable[[list[Outcome]], None]  # stores outcomes durably (all or raise)
 # ("candidate", (Candidate, agent id or None)) | ("result", Result) | ("error", ErrorReport) | ("log", str)
 Emit = Callable[[str, Any], None]
+KeepLeases = Callable[[list[Lease]], None]  # keeps leases for a resumed run (quickly)
 Evaluate = Callable[[Candidate], Result | ErrorReport]
 DEFAULT_LEASE_S = 30.0
 
@@ -47,12 +50,15 @@ class Evaluator(ABC):
     """Walks candidates and records their outcomes; start() before use, close() after (also on errors)."""
 
     @abstractmethod
-    def start(self, run_id: str, record: Record, emit: Emit) -> str:
+    def start(self, run_id: str, record: Record, emit: Emit, keep_leases: KeepLeases | None = None) -> str:
         """Get ready to evaluate the run's candidates; a line for the run's log saying with what."""
 
     @abstractmethod
-    def add(self, items: Sequence[Pending], known: Mapping[str, Outcome]) -> None:
-        """Evaluate these candidates; those in known (recorded before, by candidate id) are done."""
+    def add(
+        self, items: Sequence[Pending], known: Mapping[str, Outcome], leases: Iterable[Lease] = ()
+    ) -> None:
+        """Evaluate these candidates; those in known (recorded before, by candidate id) are done; leases:
+        those a session before this one handed out (an evaluator without leases ignores them)."""
 
     @abstractmethod
     def wait(self, timeout_s: float) -> bool:
@@ -103,12 +109,13 @@ class ZenohEvaluator(Evaluator):
         self.link: StationLink | None = None
         self._emit: Emit = lambda kind, payload: None
 
-    def start(self, run_id: str, record: Record, emit: Emit) -> str:
+    def start(self, run_id: str, record: Record, emit: Emit, keep_leases: KeepLeases | None = None) -> str:
         self._emit = emit
         self.dispatcher = Dispatcher(
             run_id,
             lambda one: record([one]),
             record_many=record,
+            keep_leases=keep_leases,
             lease_s=self.lease_s,
             retry_after_s=self.retry_after_s,
         )
@@ -123,8 +130,10 @@ class ZenohEvaluator(Evaluator):
             raise RuntimeError("the evaluator is not started")
         return self.dispatcher
 
-    def add(self, items: Sequence[Pending], known: Mapping[str, Outcome]) -> None:
-        self._running().add(items, known)
+    def add(
+        self, items: Sequence[Pending], known: Mapping[str, Outcome], leases: Iterable[Lease] = ()
+    ) -> None:
+        self._running().add(items, known, leases)
 
     def wait(self, timeout_s: float) -> bool:
         return self._running().wait_recorded(timeout_s)
@@ -235,7 +244,7 @@ class PoolEvaluator(Evaluator):
         self._open = 0
         self.accepted = 0
 
-    def start(self, run_id: str, record: Record, emit: Emit) -> str:
+    def start(self, run_id: str, record: Record, emit: Emit, keep_leases: KeepLeases | None = None) -> str:
         self._run_id, self._record, self._emit = run_id, record, emit
         if self.workers > 1:
             context = multiprocessing.get_context("spawn")
@@ -243,7 +252,9 @@ class PoolEvaluator(Evaluator):
             self._pool = ProcessPoolExecutor(self.workers, mp_context=context, **warm)
         return f"session started: {self.workers} in-process evaluators"
 
-    def add(self, items: Sequence[Pending], known: Mapping[str, Outcome]) -> None:
+    def add(
+        self, items: Sequence[Pending], known: Mapping[str, Outcome], leases: Iterable[Lease] = ()
+    ) -> None:
         for item in items:
             if item.candidate_id in known:
                 self._records[item.candidate_id] = known[item.candidate_id]

@@ -120,6 +120,7 @@ class Evolution:
                 raise ValueError(f"checkpoint.json 'strategy' is not a valid strategy state: {exc}") from None
             self.progress = _Progress(checkpoint["generation"], checkpoint["rows"], checkpoint["counters"])
         self._checkpointed = checkpoint["candidates"] if checkpoint else None
+        self._leases = run.leases()  # the sessions' before: their agents may still submit under them
         self._previous = checkpoint.get("previous") if checkpoint else None  # for the next checkpoint
         self._saved: dict[str, Any] | None = None
         self._evaluator: Evaluator | None = None
@@ -149,7 +150,8 @@ class Evolution:
         self._core_s, self._cores, self._cores_since = 0.0, 0, self._session_start
         self._evaluator, self._hooks = evaluator, tuple(hooks)
         try:
-            self._emit("log", evaluator.start(self.config["run_id"], self.run_dir.append_results, self._emit))
+            run_id, keep_leases = self.config["run_id"], self.run_dir.append_leases
+            self._emit("log", evaluator.start(run_id, self.run_dir.append_results, self._emit, keep_leases))
             self._agent_core_s()
             while True:
                 vectors = self.strategy.ask()
@@ -160,7 +162,8 @@ class Evolution:
                 if self.finished:
                     break
                 batch = items[: self._room(known)]
-                evaluator.add(batch, known)
+                leases, self._leases = self._leases, []  # the resumed generation's are among them
+                evaluator.add(batch, known, leases)
                 if time.monotonic() - self._outputs_at >= OUTPUTS_EVERY_S:
                     self._write_outputs(final=False)  # the last generation's, while agents walk this one
                 outcomes = self._wait(evaluator, batch, known)

@@ -25,7 +25,15 @@ them together). Policies:
   (attempt, agent) pair that was dispatched, and carries that dispatch's secret (outcomes recorded before a
   restart are matched against their record instead: a repeat is "duplicate", anything else changes
   nothing). A request whose key names another agent than its payload is refused (access control binds
-  each agent's credentials to its keys). Anything else, and anything that does not decode, is rejected
+  each agent's credentials to its keys).
+- Leases outlive a base-station restart: each dispatch is handed to ``keep_leases`` as a ``Lease`` (the
+  candidate, attempt, agent, deadline and the SHA-256 of its secret, never the secret) before the agent
+  gets it, e.g. RunDir.append_leases (a write to the system, no fsync: no disk wait); a resumed run hands
+  them back to ``add``, so an agent that walked on through the
+  restart has its outcome accepted under the lease it holds instead of the candidate being walked again.
+  A restored lease still running is held for the agent until its old deadline; one that ran out is
+  queued at once (its outcome still wins if it comes first). Only the secret's digest is kept: reading
+  the run directory gives no one a lease. Anything else, and anything that does not decode, is rejected
   with its reason, counted in full and logged at most REJECTIONS_LOGGED_PER_S a second, the rest summed up
   in one line; each logged reason is cut to REASON_CHARS characters (sender text included).
 - An agent holds at most MAX_LEASES leases: a request beyond them gets Idle. A candidate the request names
@@ -52,6 +60,7 @@ publish and lines to log are queued and drained by the main loop (``drain``).
 
 from __future__ import annotations
 
+import hashlib
 import hmac
 import math
 import secrets
@@ -118,11 +127,28 @@ class Pending:
         )
 
 
+@dataclass(frozen=True)
+class Lease:
+    """One dispatch as a run keeps it: attempt ``attempt`` of a candidate to an agent, until deadline_unix
+    (wall-clock s), with the SHA-256 (hex) of its secret."""
+
+    candidate_id: str
+    attempt: int
+    agent_id: str
+    deadline_unix: float
+    secret_sha256: str
+
+
+def lease_digest(secret: str) -> str:
+    """The SHA-256 (hex) of a lease secret: what the dispatcher keeps and compares."""
+    return hashlib.sha256(secret.encode()).hexdigest()
+
+
 @dataclass
 class _Entry:
     item: Pending
     dispatches: list[str] = field(default_factory=list)  # agent of attempt k at index k - 1
-    leases: list[str] = field(default_factory=list)  # secret of attempt k at index k - 1
+    leases: list[str] = field(default_factory=list)  # SHA-256 of attempt k's secret at index k - 1
     holder: str | None = None
     deadline: float | None = None
     record: Outcome | None = None
@@ -163,7 +189,8 @@ def _last_attempt(entry: _Entry, agent_id: str) -> int:
 class Dispatcher:
     """Leases, queue and outcomes of one run. ``record(Outcome)`` must store an outcome durably or raise
     OSError or ValueError; ``record_many(list of Outcomes)``, if given, stores several at once (all or
-    raise)."""
+    raise); ``keep_leases(list of Lease)``, if given, keeps leases for a resumed run (quickly: it is
+    called with the dispatcher's lock held)."""
 
     def __init__(
         self,
@@ -171,12 +198,14 @@ class Dispatcher:
         record: Callable[[Outcome], None],
         *,
         record_many: Callable[[list[Outcome]], None] | None = None,
+        keep_leases: Callable[[list[Lease]], None] | None = None,
         lease_s: float = 30.0,
         retry_after_s: float = 0.05,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.run_id, self.lease_s, self.retry_after_s = run_id, float(lease_s), float(retry_after_s)
         self._record, self._record_many, self._clock = record, record_many, clock
+        self._keep_leases, self._keep_failed = keep_leases, False
         self._entries: dict[str, _Entry] = {}
         self._queue: deque[str] = deque()
         self._leased: set[str] = set()
@@ -202,16 +231,31 @@ class Dispatcher:
 
     # ----- the main loop's side
 
-    def add(self, items: Iterable[Pending], records: Mapping[str, Outcome] | None = None) -> None:
-        """Register candidates; those with an outcome (from results.jsonl) are done, the others queued."""
+    def add(
+        self,
+        items: Iterable[Pending],
+        records: Mapping[str, Outcome] | None = None,
+        leases: Iterable[Lease] = (),
+    ) -> None:
+        """Register candidates; those with an outcome (from results.jsonl) are done, the others queued, or
+        held under the latest of their leases from before a restart (``leases``) while it runs."""
         records = records or {}
+        restored: dict[str, list[Lease]] = {}
+        for lease in leases:
+            restored.setdefault(lease.candidate_id, []).append(lease)
         with self._lock:
+            now, now_unix = self._clock(), time.time()
             for item in items:
                 entry = _Entry(item, record=records.get(item.candidate_id))
                 self._entries[item.candidate_id] = entry
-                if entry.record is None:
+                if entry.record is not None:
+                    continue
+                self._open += 1
+                latest = self._restore(entry, restored.get(item.candidate_id, []))
+                if latest is not None and latest.deadline_unix > now_unix:
+                    self._hold(entry, latest.agent_id, now + latest.deadline_unix - now_unix)
+                else:
                     self._queue.append(item.candidate_id)
-                    self._open += 1
             if self._open == 0:
                 self._all_recorded.notify_all()
             self._wake.notify_all()
@@ -368,14 +412,13 @@ class Dispatcher:
         self._queue.remove(cid)
         entry.dispatches.append(agent)
         lease = secrets.token_hex(LEASE_BYTES)
-        entry.leases.append(lease)
-        entry.holder, entry.deadline = agent, now + self.lease_s
-        self._leases_of[agent] = self._leases_of.get(agent, 0) + 1
-        self._earliest_deadline = min(self._earliest_deadline, entry.deadline)
-        self._leased.add(cid)
+        entry.leases.append(lease_digest(lease))
+        self._hold(entry, agent, now + self.lease_s)
         attempt = len(entry.dispatches)
         if attempt > 1:
             self.redispatched += 1
+        if self._keep_leases is not None:
+            self._keep(Lease(cid, attempt, agent, time.time() + self.lease_s, entry.leases[-1]))
         candidate = item.candidate(self.run_id, attempt, self.lease_s, lease)
         self._events.append(
             ("candidate", (candidate.replace(lease=""), agent))
@@ -554,7 +597,8 @@ class Dispatcher:
             mine = [k for k in mine if k == attempt]
         if not mine:
             return self._reject_ack(cid, f"{cid} attempt {attempt or '?'} was not dispatched to {agent}")
-        if not any(hmac.compare_digest(entry.leases[k - 1], outcome.lease) for k in mine):
+        digest = lease_digest(outcome.lease)
+        if not any(hmac.compare_digest(entry.leases[k - 1], digest) for k in mine):
             what = "carries no lease" if not outcome.lease else "does not carry the lease it was given"
             return self._reject_ack(cid, f"outcome of {cid} from {agent} {what}")
         if rec is not None:
@@ -603,6 +647,37 @@ class Dispatcher:
         if ids:
             self._wake.notify_all()
         return ids
+
+    def _hold(self, entry: _Entry, agent: str, deadline: float) -> None:
+        """The entry is leased to the agent until deadline (clock s)."""
+        entry.holder, entry.deadline = agent, deadline
+        self._leases_of[agent] = self._leases_of.get(agent, 0) + 1
+        self._earliest_deadline = min(self._earliest_deadline, deadline)
+        self._leased.add(entry.item.candidate_id)
+
+    @staticmethod
+    def _restore(entry: _Entry, leases: list[Lease]) -> Lease | None:
+        """Give a new entry the dispatches of its leases from before a restart (an attempt whose lease
+        was lost stays one no outcome can match); the latest lease, or None."""
+        if not leases:
+            return None
+        count = max(lease.attempt for lease in leases)
+        entry.dispatches, entry.leases = [""] * count, [""] * count
+        for lease in leases:
+            entry.dispatches[lease.attempt - 1] = lease.agent_id
+            entry.leases[lease.attempt - 1] = lease.secret_sha256
+        return max(leases, key=lambda lease: lease.attempt)
+
+    def _keep(self, lease: Lease) -> None:
+        """Hand a new lease to keep_leases; a failure is logged (once until one succeeds again) and the
+        lease given all the same: after a restart its outcome is only walked again."""
+        try:
+            self._keep_leases([lease])
+            self._keep_failed = False
+        except (OSError, ValueError) as exc:
+            if not self._keep_failed:
+                self._log(f"cannot keep the lease of {lease.candidate_id}: {exc}")
+            self._keep_failed = True
 
     def _drop_holder(self, entry: _Entry) -> None:
         """The entry's lease ends (result, release): it has no holder and no deadline any more."""

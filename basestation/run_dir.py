@@ -19,6 +19,11 @@ Layout of a run directory:
 - checkpoint.json: replaced atomically; the flow control stores the strategy state taken right after ask()
   and the ids of that generation's candidates, so a resume re-dispatches only those without a result;
 - events.log: plain text, one timestamped line per event (rejected messages, lost agents, repairs);
+- leases.jsonl: one line per dispatch, a flow_control.Lease (``candidate_id``, ``attempt``, ``agent_id``,
+  ``deadline_unix``, ``secret_sha256``: the digest of the lease's secret, never the secret), written
+  before the agent gets the lease but not fsynced (a killed base station loses none; one lost by a
+  system crash only means its candidate is walked again), so that a resumed run accepts outcomes walked
+  under the leases of the session before;
 - run.lock: the advisory lock (flock) of the one base station writing the run, with its pid and host.
 - summary.json, generations.csv, fitness.png: written at the end, or by a report;
 - best_gait.json: the best walk's gait and the trial it was measured on, a protocol.GaitFile, so that
@@ -47,10 +52,13 @@ from typing import Any
 
 from rich.table import Table
 
+from basestation.flow_control import Lease
 from basestation.outcomes import Outcome
 from protocol import ErrorReport, GaitFile, GaitSpace, ProtocolError, Result, TrialSettings, check_id
 
 CONFIG, RESULTS, CHECKPOINT, EVENTS = "config.json", "results.jsonl", "checkpoint.json", "events.log"
+LEASES = "leases.jsonl"
+_SHA256_HEX = re.compile(r"[0-9a-f]{64}")
 LOCK = "run.lock"
 SUMMARY, BEST_GAIT, GENERATIONS_CSV, FITNESS_PNG = (
     "summary.json",
@@ -210,6 +218,41 @@ def _record(line: bytes, path: Path, number: int) -> Outcome:
     return outcome_from_line(record, f"{path} line {number}")
 
 
+def _lease(line: bytes, where: str) -> Lease:
+    """The Lease of one line of leases.jsonl, or ValueError naming where and the field."""
+    try:
+        values = json.loads(line)
+    except (ValueError, RecursionError) as exc:
+        raise ValueError(f"{where} is corrupt: {exc}") from None
+    if not isinstance(values, dict):
+        raise ValueError(f"{where} is not a JSON object: {line[:80]!r}")
+
+    def field(name: str, ok: bool, what: str) -> None:
+        if not ok:
+            raise ValueError(f"{where}: {name!r} must be {what}, got {values.get(name)!r:.80}")
+
+    cid, attempt, agent = values.get("candidate_id"), values.get("attempt"), values.get("agent_id")
+    deadline, digest = values.get("deadline_unix"), values.get("secret_sha256")
+    field("candidate_id", isinstance(cid, str) and bool(cid), "a candidate id")
+    field(
+        "attempt",
+        isinstance(attempt, int) and not isinstance(attempt, bool) and attempt >= 1,
+        "an integer >= 1",
+    )
+    try:
+        check_id("agent id", agent)
+    except (ProtocolError, TypeError):
+        field("agent_id", False, "an agent id")
+    number = isinstance(deadline, int | float) and not isinstance(deadline, bool)
+    field("deadline_unix", number and math.isfinite(deadline), "a finite number of seconds")
+    field(
+        "secret_sha256",
+        isinstance(digest, str) and _SHA256_HEX.fullmatch(digest) is not None,
+        "64 hex digits",
+    )
+    return Lease(cid, attempt, agent, float(deadline), digest)
+
+
 def _parse_results(raw: bytes, path: Path) -> tuple[Results, int]:
     """The records, and the byte length before a torn tail (the text after the last newline).
 
@@ -246,6 +289,7 @@ class RunDir:
         self.path = path
         self._tail_checked = False
         self._lock_fd: int | None = None
+        self._leases_file: io.FileIO | None = None  # append_leases's, open from its first call
 
     @classmethod
     def create(cls, path: str | os.PathLike[str], config: Mapping[str, Any]) -> RunDir:
@@ -291,7 +335,10 @@ class RunDir:
         self._lock_fd = fd
 
     def unlock(self) -> None:
-        """Release the lock (if held)."""
+        """Release the lock (if held), and close the file of append_leases (if open)."""
+        if self._leases_file is not None:
+            self._leases_file, leases_file = None, self._leases_file
+            leases_file.close()
         if self._lock_fd is not None:
             fd, self._lock_fd = self._lock_fd, None
             os.close(fd)
@@ -402,6 +449,38 @@ class RunDir:
         if not target.exists():
             return Results([], None)
         return _parse_results(_read_bytes(target), target)[0]
+
+    def append_leases(self, leases: Iterable[Lease]) -> None:
+        """Append leases as lines in one write to the system (no fsync: see the module's doc), through a
+        file kept open for the next."""
+        data = b"".join(
+            _json_bytes(
+                {
+                    "candidate_id": lease.candidate_id,
+                    "attempt": lease.attempt,
+                    "agent_id": lease.agent_id,
+                    "deadline_unix": round(lease.deadline_unix, 3),
+                    "secret_sha256": lease.secret_sha256,
+                },
+                "lease",
+                indent=None,
+            )
+            + b"\n"
+            for lease in leases
+        )
+        if self._leases_file is None:
+            self._leases_file = open(self.path / LEASES, "ab", buffering=0)  # noqa: SIM115 (kept open)
+        while data:
+            data = data[self._leases_file.write(data) :]
+
+    def leases(self) -> list[Lease]:
+        """The leases handed out in this run so far; a torn last line (a kill mid-write) is left out.
+        ValueError naming the file, the line and the field for a damaged one."""
+        target = self.path / LEASES
+        if not target.exists():
+            return []
+        *lines, _torn = _read_bytes(target).split(b"\n")
+        return [_lease(line, f"{target} line {number}") for number, line in enumerate(lines, start=1)]
 
     def save_checkpoint(self, checkpoint: Mapping[str, Any]) -> None:
         """Replace checkpoint.json atomically and durably (compact JSON: it is rewritten every generation)."""
