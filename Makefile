@@ -11,7 +11,7 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[sim,test]'
 	touch $@
 
-.PHONY: setup system-packages browser-packages demo test test-fast lint
+.PHONY: setup system-packages browser-packages demo test test-fast lint compose-check router-check
 setup: system-packages browser-packages $(BIN)/.installed
 
 # the Debian packages offscreen rendering needs, installed if missing (as root; else it says what to run)
@@ -43,3 +43,11 @@ test-fast: setup
 lint: setup
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
+
+# The compose demo in real containers with podman (README, Docker compose demo): installs podman, runc and
+# debootstrap (as root), podman-compose into .venv, builds the image on a Debian base made here, runs both
+# compose files with three agents and checks their runs. Not in `make test`: minutes, and root.
+compose-check: setup
+	sh deploy/container-packages.sh
+	$(BIN)/pip install --quiet 'podman-compose>=1.1'
+	bash deploy/check_compose.sh

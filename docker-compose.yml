@@ -9,7 +9,8 @@
 # (better: the TLS set-up below). Each agent connects to tcp/basestation:7447. The run
 # is written to the "runs" volume, as /data/runs/$RUN_NAME; `docker compose up` again resumes it where it
 # stopped (or says it is complete): a new run needs a new RUN_NAME. Knobs, from the environment or a .env
-# file: RUN_NAME, GENERATIONS, POPULATION, SEED, LEASE_S, AGENT_PACE, BASESTATION_HOST, PUBLISH_ADDRESS.
+# file: RUN_NAME, GENERATIONS, POPULATION, SEED, LEASE_S, AGENT_PACE, BASESTATION_HOST, PUBLISH_ADDRESS,
+# PUBLISH_PORT. Tested in real containers with podman by deploy/check_compose.sh (make compose-check).
 # Secure set-up (mutual TLS, access control) and two machines: deploy/compose.secure.yml, README.md.
 name: gaitevo
 
@@ -37,7 +38,7 @@ services:
         if [ -f "$$run/config.json" ]; then exec basestation resume "$$run"; fi
         exec basestation evolve --run-dir "$$run" --agents 0 --listen tcp/0.0.0.0:7447 --insecure --generations "$$GENERATIONS" --population "$$POPULATION" --seed "$$SEED" --lease-s "$$LEASE_S"
     ports:
-      - "${PUBLISH_ADDRESS:-127.0.0.1}:7447:7447"
+      - "${PUBLISH_ADDRESS:-127.0.0.1}:${PUBLISH_PORT:-7447}:7447"
     volumes:
       - runs:/data/runs
 
