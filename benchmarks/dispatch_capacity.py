@@ -161,11 +161,9 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / 100.0  # clock ticks of 10 ms
 
 
-def measure(agents: int, args: argparse.Namespace, root: Path) -> dict:
-    """One base station and `agents` stub agents; its figures."""
-    run_dir = root / f"agents{agents}"
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    argv = [
+def station_argv(args: argparse.Namespace, run_dir: Path, endpoint: str) -> list[str]:
+    """The measured base station's command line: random search, listening on endpoint for --agents 0."""
+    return [
         str(BASESTATION),
         "evolve",
         "--agents",
@@ -182,32 +180,26 @@ def measure(agents: int, args: argparse.Namespace, root: Path) -> dict:
         "--listen",
         endpoint,
     ]
-    station = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    ctx = multiprocessing.get_context("spawn")
-    stop, served = ctx.Event(), ctx.Value("i", 0)
-    groups = np.array_split(np.arange(agents), min(agents, args.agent_processes))
-    procs = [
-        ctx.Process(target=agent_process, args=(endpoint, [f"stub-{k}" for k in g], stop, served))
-        for g in groups
-    ]
-    for p in procs:
-        p.start()
+
+
+def watch(station: subprocess.Popen, pid: int | None = None) -> tuple[dict[str, int], float]:
+    """Until the station exits: the peak memory (memory_kib) and the CPU time (s) of its process pid
+    (default: station's own)."""
+    pid = pid or station.pid
     peak, cpu = {}, 0.0
     while station.poll() is None:
-        peak = memory_kib(station.pid) or peak
+        peak = memory_kib(pid) or peak
         try:
-            cpu = cpu_s(station.pid)
+            cpu = cpu_s(pid)
         except OSError:
             break
         time.sleep(0.1)
     station.wait()
-    stop.set()
-    for p in procs:
-        p.join(15)
-        if p.is_alive():
-            p.kill()
-    if station.returncode != 0:
-        raise SystemExit(f"basestation exited {station.returncode}: {station.stderr.read()[-2000:]}")
+    return peak, cpu
+
+
+def figures(agents: int, run_dir: Path, peak: dict[str, int], cpu: float) -> dict:
+    """One row of figures from a finished run directory and its base station's peak memory and CPU time."""
     records = [json.loads(line) for line in (run_dir / "results.jsonl").read_text().splitlines()]
     times = np.sort([datetime.fromisoformat(r["recorded_at"]).timestamp() for r in records])
     lo, hi = int(0.1 * len(times)), int(0.9 * len(times))
@@ -222,6 +214,32 @@ def measure(agents: int, args: argparse.Namespace, root: Path) -> dict:
         "cpu_ms_per_evaluation": 1000 * cpu / len(records),
         "redispatched": summary["redispatched"],
     }
+
+
+def measure(agents: int, args: argparse.Namespace, root: Path) -> dict:
+    """One base station and `agents` stub agents; its figures."""
+    run_dir = root / f"agents{agents}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    argv = station_argv(args, run_dir, endpoint)
+    station = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    ctx = multiprocessing.get_context("spawn")
+    stop, served = ctx.Event(), ctx.Value("i", 0)
+    groups = np.array_split(np.arange(agents), min(agents, args.agent_processes))
+    procs = [
+        ctx.Process(target=agent_process, args=(endpoint, [f"stub-{k}" for k in g], stop, served))
+        for g in groups
+    ]
+    for p in procs:
+        p.start()
+    peak, cpu = watch(station)
+    stop.set()
+    for p in procs:
+        p.join(15)
+        if p.is_alive():
+            p.kill()
+    if station.returncode != 0:
+        raise SystemExit(f"basestation exited {station.returncode}: {station.stderr.read()[-2000:]}")
+    return figures(agents, run_dir, peak, cpu)
 
 
 def main() -> None:
