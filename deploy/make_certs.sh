@@ -9,6 +9,8 @@
 #                                         for mutual TLS); its subject alternative names are "localhost",
 #                                         127.0.0.1, "basestation" (the compose service) and every name or
 #                                         IP address given after OUT_DIR: give the names the agents connect to
+#   router.pem, router-key.pem            a Zenoh router's certificate (deploy/router/README.md), server and
+#                                         client, common name "gaitevo-router", for the same names
 #   ID.pem, ID-key.pem, ID.json5          each agent's own client certificate, whose common name is its id
 #                                         (ID in $AGENTS, default "agent-1 agent-2 agent-3 agent-4"), and its
 #                                         Zenoh configuration (deploy/zenoh/agent-mtls.json5 with its files):
@@ -20,7 +22,7 @@
 set -euo pipefail
 
 if [[ $# -lt 1 || "$1" == -* ]]; then
-    sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'
     exit 2
 fi
 out=$1
@@ -72,6 +74,7 @@ issue() {  # issue NAME COMMON_NAME EXTENDED_KEY_USAGE [SUBJECT_ALT_NAMES]
 }
 
 issue basestation gaitevo-basestation serverAuth,clientAuth "$san"
+issue router gaitevo-router serverAuth,clientAuth "$san,DNS:router"
 for id in $agents; do
     issue "$id" "$id" clientAuth
     sed "s#certs/agent-1#certs/$id#g" "$template" >"$id.json5"

@@ -16,6 +16,7 @@ import json
 import os
 import re
 import signal
+import subprocess
 import sys
 import time
 from collections import Counter
@@ -39,6 +40,10 @@ EXPECTED = POPULATION + (GENERATIONS - 1) * POPULATION // 2  # the GA replaces h
 ACKED = re.compile(r"robot_agent INFO (g\d{3}-c\d{2}) attempt (\d+): (accepted|duplicate)")
 
 
+def tls(endpoint: str) -> str:
+    return endpoint.replace("tcp/", "tls/", 1)
+
+
 @pytest.fixture(scope="module")
 def lab():
     made = netns_lab.Lab(robots=3)
@@ -54,10 +59,12 @@ class Net:
     def __init__(self, lab: netns_lab.Lab, procs, run_dir: Path) -> None:
         self.lab, self.procs, self.run_dir = lab, procs, run_dir
         self.agent_ids: list[str] = []
+        self.tls: Path | None = None  # with mutual TLS: the directory holding certs/, where all run
 
     def basestation(self, *args: str, name: str = "basestation"):
-        argv = [str(BIN / "basestation"), *args, "--insecure"]
-        return self.procs.start(name, *self.lab.argv(self.lab.station, argv))
+        plain = ("--insecure",) if self.tls is None else ()
+        argv = [str(BIN / "basestation"), *args, *plain]
+        return self.procs.start(name, *self.lab.argv(self.lab.station, argv), cwd=self.tls)
 
     def evolve(self, lease_s: float):
         args = ["evolve", "--agents", "0", "--generations", str(GENERATIONS), "--population", str(POPULATION)]
@@ -71,21 +78,32 @@ class Net:
             "--run-dir",
             str(self.run_dir),
         ]
-        return self.basestation(*args, "--listen", STATION_ENDPOINT)
+        if self.tls is None:
+            return self.basestation(*args, "--listen", STATION_ENDPOINT)
+        config = ROOT / "deploy" / "zenoh" / "basestation-mtls.json5"
+        return self.basestation(*args, "--zenoh-config", str(config), "--listen", tls(STATION_ENDPOINT))
 
     def router(self, name: str = "router"):
-        argv = [sys.executable, str(ROUTER), "--listen", ROUTER_ENDPOINT, "--connect", STATION_ENDPOINT]
-        proc = self.procs.start(name, *self.lab.argv(self.lab.router, argv))
-        wait_until(
-            lambda: "router" in self.procs.log(name) and " up" in self.procs.log(name), 20, "the router"
-        )
+        argv = [sys.executable, str(ROUTER)]
+        if self.tls is None:
+            argv += ["--listen", ROUTER_ENDPOINT, "--connect", STATION_ENDPOINT]
+        else:
+            argv += ["--config", str(ROOT / "deploy" / "router" / "router-mtls.json5")]
+            argv += ["--listen", tls(ROUTER_ENDPOINT), "--connect", tls(STATION_ENDPOINT)]
+        proc = self.procs.start(name, *self.lab.argv(self.lab.router, argv), cwd=self.tls)
+        wait_until(lambda: " up" in self.procs.log(name), 20, "the router")
         return proc
 
     def agent(self, k: int, pace: float):
-        agent_id = f"a{k}"
+        """Agent k on robot host k: a{k}, or with TLS make_certs.sh's agent-{k+1} with its certificate."""
+        agent_id = f"a{k}" if self.tls is None else f"agent-{k + 1}"
         self.agent_ids.append(agent_id)
-        argv = [str(BIN / "robot-agent"), "run", "--connect", ROUTER_ENDPOINT, "--id", agent_id]
-        return self.procs.start(agent_id, *self.lab.argv(self.lab.robots[k], [*argv, "--pace", str(pace)]))
+        argv = [str(BIN / "robot-agent"), "run", "--id", agent_id, "--pace", str(pace)]
+        if self.tls is None:
+            argv += ["--connect", ROUTER_ENDPOINT]
+        else:
+            argv += ["--zenoh-config", f"certs/{agent_id}.json5", "--connect", tls(ROUTER_ENDPOINT)]
+        return self.procs.start(agent_id, *self.lab.argv(self.lab.robots[k], argv), cwd=self.tls)
 
     def walking(self, agent_id: str) -> str | None:
         """The candidate the agent last started walking, or None."""
@@ -127,6 +145,21 @@ def test_the_robots_reach_the_base_station_only_through_the_router(net, procs):
     net.router()
     records = net.check_complete(station)
     assert {r["agent_id"] for r in records} <= {"a0", "a1", "a2"}
+
+
+def test_with_mutual_tls_on_both_sides_of_the_router_the_run_completes(net, tmp_path):
+    net.tls = tmp_path
+    names = [netns_lab.STATION_ADDRESS, netns_lab.ROUTER_ROBOTS_ADDRESS]  # what the links are made to
+    make_certs = ["bash", str(ROOT / "deploy" / "make_certs.sh"), str(tmp_path / "certs"), *names]
+    subprocess.run(make_certs, check=True, capture_output=True)
+    net.router()
+    station = net.evolve(lease_s=20)
+    for k in range(3):
+        net.agent(k, pace=0)
+    records = net.check_complete(station)
+    assert {r["agent_id"] for r in records} <= {"agent-1", "agent-2", "agent-3"}
+    config = json.loads((net.run_dir / "config.json").read_text())
+    assert config["listen"] == [tls(STATION_ENDPOINT)] and config["zenoh_config"].endswith("mtls.json5")
 
 
 def test_a_robot_cut_off_longer_than_its_lease_has_its_candidate_walked_again_then_rejoins(net, lab, procs):
