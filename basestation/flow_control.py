@@ -31,8 +31,10 @@ them together). Policies:
   gets it, e.g. RunDir.append_leases (a write to the system, no fsync: no disk wait); a resumed run hands
   them back to ``add``, so an agent that walked on through the
   restart has its outcome accepted under the lease it holds instead of the candidate being walked again.
-  A restored lease still running is held for the agent until its old deadline; one that ran out is
-  queued at once (its outcome still wins if it comes first). Only the secret's digest is kept: reading
+  A restored lease still running is held for its agent for RESTORED_GRACE_S, and until its old deadline
+  if the agent is alive by then (its liveliness token seen: an agent that died with the base station
+  does not hold its candidate up); one that ran out is queued at once (its outcome still wins if it
+  comes first). Only the secret's digest is kept: reading
   the run directory gives no one a lease. Anything else, and anything that does not decode, is rejected
   with its reason, counted in full and logged at most REJECTIONS_LOGGED_PER_S a second, the rest summed up
   in one line; each logged reason is cut to REASON_CHARS characters (sender text included).
@@ -93,6 +95,7 @@ IDLE_MAX_S = 0.25
 MAX_LEASES = 3  # leases one agent may hold: the reference agent walks one while it submits up to two
 REJECTIONS_LOGGED_PER_S = 10  # rejections written to events.log per second; the rest are summed up
 REASON_CHARS = 300  # a logged or acknowledged rejection's reason is cut to this many characters
+RESTORED_GRACE_S = 5.0  # a lease of the session before is held this long for an agent not seen alive yet
 
 
 _REQUEST_CACHE = 4096  # distinct work-request payloads remembered (one per agent in practice)
@@ -151,6 +154,7 @@ class _Entry:
     leases: list[str] = field(default_factory=list)  # SHA-256 of attempt k's secret at index k - 1
     holder: str | None = None
     deadline: float | None = None
+    lease_end: float | None = None  # a restored lease's own deadline, while it waits for its agent's token
     record: Outcome | None = None
     refused_by: set[str] = field(default_factory=set)
 
@@ -243,6 +247,7 @@ class Dispatcher:
         restored: dict[str, list[Lease]] = {}
         for lease in leases:
             restored.setdefault(lease.candidate_id, []).append(lease)
+        held: list[str] = []
         with self._lock:
             now, now_unix = self._clock(), time.time()
             for item in items:
@@ -253,9 +258,14 @@ class Dispatcher:
                 self._open += 1
                 latest = self._restore(entry, restored.get(item.candidate_id, []))
                 if latest is not None and latest.deadline_unix > now_unix:
-                    self._hold(entry, latest.agent_id, now + latest.deadline_unix - now_unix)
+                    lease_end = now + latest.deadline_unix - now_unix
+                    self._hold(entry, latest.agent_id, min(lease_end, now + RESTORED_GRACE_S))
+                    entry.lease_end = lease_end
+                    held.append(f"{item.candidate_id} ({latest.agent_id}, attempt {latest.attempt})")
                 else:
                     self._queue.append(item.candidate_id)
+            if held:
+                self._log(f"holding under the leases of the session before: {', '.join(held)}")
             if self._open == 0:
                 self._all_recorded.notify_all()
             self._wake.notify_all()
@@ -683,11 +693,15 @@ class Dispatcher:
         """The entry's lease ends (result, release): it has no holder and no deadline any more."""
         if entry.holder is not None:
             self._leases_of[entry.holder] -= 1
-        entry.holder = entry.deadline = None
+        entry.holder = entry.deadline = entry.lease_end = None
 
     def _expire(self, now: float) -> int:
         if now < self._earliest_deadline:
             return 0
+        for cid in self._leased:  # restored leases whose agents are alive run on to their own deadline
+            entry = self._entries[cid]
+            if entry.lease_end is not None and entry.deadline <= now and entry.holder in self._alive:
+                entry.deadline, entry.lease_end = entry.lease_end, None
         expired = self._release(lambda e: e.deadline is not None and e.deadline <= now)
         deadlines = [self._entries[cid].deadline for cid in self._leased]
         self._earliest_deadline = min((d for d in deadlines if d is not None), default=math.inf)

@@ -10,7 +10,7 @@ import pytest
 from test_evaluators import new_run
 from test_flow_control import RUN, Clock, pending, request, result
 
-from basestation.flow_control import Dispatcher, Lease, lease_digest
+from basestation.flow_control import RESTORED_GRACE_S, Dispatcher, Lease, lease_digest
 from protocol import Candidate, Idle
 
 
@@ -25,16 +25,16 @@ def session(clock: Clock, recorded: list, leases=(), kept: list | None = None) -
     return dispatcher
 
 
-def restarted(lease_s_left: float = 20.0) -> tuple[Candidate, Dispatcher, list]:
-    """Agent a holds g000-c00 under a lease of the first session; the second session is started from the
-    leases the first handed out, lease_s_left seconds before that lease ends."""
+def restarted(lease_s_left: float = 20.0, clock: Clock | None = None) -> tuple[Candidate, Dispatcher, list]:
+    """Agent a holds g000-c00 under a lease of the first session; the second session (on clock) is started
+    from the leases the first handed out, lease_s_left seconds before that lease ends."""
     kept: list[Lease] = []
     first = session(Clock(), [], kept=kept)
     held = first.handle_work(request("a"))
     (lease,) = kept
     records: list = []
     lease = replace(lease, deadline_unix=time.time() + lease_s_left)
-    return held, session(Clock(), records, [lease]), records
+    return held, session(clock or Clock(), records, [lease]), records
 
 
 def test_a_lease_is_kept_as_the_digest_of_its_secret_never_the_secret():
@@ -56,6 +56,8 @@ def test_the_resumed_session_accepts_the_outcome_walked_under_the_old_lease_with
     assert records[0].attempt == 1 and records[0].agent_id == "a"
     assert second.handle_submission(result(held, "a")).status == "duplicate"
     assert len(records) == 1 and second.stats().redispatched == 0
+    said = [line for kind, line in second.drain() if kind == "log"]
+    assert "holding under the leases of the session before: g000-c00 (a, attempt 1)" in said
 
 
 def test_a_restored_lease_that_ran_out_is_walked_again_and_the_first_outcome_wins():
@@ -65,6 +67,23 @@ def test_a_restored_lease_that_ran_out_is_walked_again_and_the_first_outcome_win
     assert second.handle_submission(result(held, "a")).status == "accepted"
     assert second.handle_submission(result(again, "b")).status == "late"
     assert [(r.candidate_id, r.agent_id) for r in records] == [("g000-c00", "a")]
+
+
+def test_a_restored_lease_is_held_to_its_deadline_for_an_agent_seen_alive_and_briefly_for_one_not():
+    clock = Clock()
+    _, second, _ = restarted(lease_s_left=20.0, clock=clock)
+    second.agent_up("a")
+    clock.now += RESTORED_GRACE_S + 1
+    assert second.expire() == 0 and isinstance(second.handle_work(request("b")), Candidate)  # g000-c01
+    clock.now += 20.0
+    assert second.expire() == 1  # its own deadline
+
+    clock = Clock()
+    _, second, _ = restarted(lease_s_left=20.0, clock=clock)  # a died with the first base station
+    clock.now += RESTORED_GRACE_S + 0.1
+    assert second.expire() == 1
+    again = second.handle_work(request("b"))
+    assert (again.candidate_id, again.attempt) == ("g000-c00", 2)
 
 
 def test_an_agent_that_gave_its_restored_lease_up_has_it_walked_by_another():
