@@ -31,13 +31,21 @@ class SpeedTorque:
 
 class JointLog:
     """The peak leg joint speed (rad/s) and the fraction of samples x joints at the torque limit since
-    ``reset``."""
+    ``reset``; ``torque_limit_nm`` (joints,) is what a servo's torque is held against."""
 
-    def __init__(self) -> None:
+    def __init__(self, torque_limit_nm: np.ndarray) -> None:
+        self.torque_limit_nm = torque_limit_nm
         self.reset()
 
     def reset(self) -> None:
         self.peak_rad_s, self.at_limit, self.samples = 0.0, 0, 0
+        self._servos: list[tuple[np.ndarray, np.ndarray]] = []  # summed up at the summary
+
+    def add_servos(self, qd: np.ndarray, torque_nm: np.ndarray) -> None:
+        """Samples (..., joints) of servos' joint speeds and torques, kept as they are and judged at the
+        summary: a walk stepped in Python adds one every control step, where numpy's reductions would
+        cost a third of the physics."""
+        self._servos.append((qd, torque_nm))
 
     def add(self, qd: np.ndarray, at_limit: np.ndarray) -> None:
         """Samples (..., joints) of joint speeds and whether each joint's torque was at its limit."""
@@ -48,6 +56,11 @@ class JointLog:
 
     def summary(self) -> dict[str, float]:
         """The trial's keys: peak_joint_speed_rad_s and torque_limit_fraction."""
+        if self._servos:
+            qd = np.concatenate([np.atleast_2d(speeds) for speeds, _ in self._servos])
+            torque = np.concatenate([np.atleast_2d(torques) for _, torques in self._servos])
+            self._servos = []
+            self.add(qd, np.abs(torque) >= AT_LIMIT * self.torque_limit_nm)
         fraction = self.at_limit / self.samples if self.samples else 0.0
         return {"peak_joint_speed_rad_s": self.peak_rad_s, "torque_limit_fraction": fraction}
 
@@ -69,7 +82,7 @@ class Drive:
         self.motor = gains is not None
         self.kp, self.kd = gains if gains is not None else (0.0, 0.0)
         self.limit = limit
-        self.log = JointLog()
+        self.log = JointLog(world.leg_torque_limit)
 
     def step(self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray | None = None) -> None:
         """Command leg targets (legs, joints) and head targets (rad), then advance one control period."""
@@ -77,7 +90,9 @@ class Drive:
         world.set_joint_targets(None if self.motor else leg_targets_rad, head_targets_rad)
         if not self.motor:
             world.step(self.substeps)
-            self.log_sensors(world.data.qvel[world.leg_dof], world.data.sensordata)
+            if world.leg_torque_adr is not None:  # copies of the live state
+                data = world.data
+                self.log.add_servos(data.qvel[world.leg_dof], data.sensordata[world.leg_torque_adr])
             return
         targets = np.asarray(leg_targets_rad).reshape(-1)
         actuator_limit = world.leg_torque_limit
@@ -95,7 +110,5 @@ class Drive:
     def log_sensors(self, qd: np.ndarray, sensordata: np.ndarray) -> None:
         """Log samples (..., leg dofs) of joint speeds and (..., nsensordata) sensor readings of servos."""
         world = self.world
-        if world.leg_torque_adr is None:
-            return
-        torque = np.abs(sensordata[..., world.leg_torque_adr])
-        self.log.add(qd, torque >= AT_LIMIT * world.leg_torque_limit)
+        if world.leg_torque_adr is not None:
+            self.log.add_servos(qd, sensordata[..., world.leg_torque_adr])
