@@ -6,8 +6,9 @@
 # BASE is any Debian bookworm image with Python 3.11 and its venv module: the official python image where
 # a registry is reachable, or one built from Debian's packages (deploy/debian-base.sh, as
 # deploy/check_compose.sh does: podman build --build-arg BASE=localhost/gaitevo-base:bookworm ...).
-# pip's downloads are kept in a build cache (RUN --mount=type=cache): a rebuild after a source change
-# installs from it.
+# The dependencies (pyproject.toml's, with the sim extra) are installed in a layer of their own, before
+# the sources are copied: a rebuild after a source change reinstalls only gaitevo. pip's downloads are
+# also kept in a build cache (RUN --mount=type=cache) where the index's answers may be cached.
 ARG BASE=python:3.11-slim-bookworm
 FROM ${BASE}
 
@@ -23,13 +24,19 @@ ENV MUJOCO_GL=egl \
     PATH=/opt/venv/bin:$PATH
 
 WORKDIR /opt/gaitevo
-COPY pyproject.toml README.md PROTOCOL.md ./
+COPY pyproject.toml ./
+RUN --mount=type=cache,target=/root/.cache/pip \
+    python3 -m venv /opt/venv \
+    && python3 -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; \
+print('\n'.join(p['dependencies'] + p['optional-dependencies']['sim']))" >/tmp/requirements.txt \
+    && pip install -r /tmp/requirements.txt && rm /tmp/requirements.txt
+COPY README.md PROTOCOL.md ./
 COPY protocol ./protocol
 COPY sim_field ./sim_field
 COPY robot_agent ./robot_agent
 COPY basestation ./basestation
 RUN --mount=type=cache,target=/root/.cache/pip \
-    python3 -m venv /opt/venv && pip install '.[sim]' && robot-agent --help >/dev/null && basestation --help >/dev/null
+    pip install '.[sim]' && robot-agent --help >/dev/null && basestation --help >/dev/null
 COPY deploy ./deploy
 
 # Run as a plain user. /data is the working directory: runs go to /data/runs (a volume in compose), and

@@ -251,3 +251,4 @@ def test_a_base_station_killed_and_resumed_accepts_what_its_agents_walked_meanwh
         assert not any(f"walking {cid} attempt 2" in procs.log(a) for a in net.agent_ids)
     events = (net.run_dir / "events.log").read_text()
     assert "not dispatched" not in events
+    assert "holding under the leases of the session before: " in events
