@@ -11,7 +11,7 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[sim,test]'
 	touch $@
 
-.PHONY: setup system-packages browser-packages demo test test-fast lint compose-check router-check
+.PHONY: setup system-packages browser-packages demo test test-fast lint compose-check
 setup: system-packages browser-packages $(BIN)/.installed
 
 # the Debian packages offscreen rendering needs, installed if missing (as root; else it says what to run)
