@@ -65,7 +65,7 @@ def test_the_replay_and_report_hints_run_as_printed(procs, tmp_path):
     again = run_as_printed(f"{BIN / 'basestation'} resume runs/demo", tmp_path, env)
     assert again.returncode == 0 and "already complete" in again.stdout
     report = run_as_printed(printed(again.stdout, "see "), tmp_path, env)
-    assert report.returncode == 0 and "evaluations recorded; complete" in report.stdout
+    assert report.returncode == 0 and "evaluations (and 15 replay trials) recorded; complete" in report.stdout
 
 
 def test_after_ctrl_c_in_a_terminal_the_resume_hint_is_last_and_runs_as_printed(procs, tmp_path):

@@ -121,7 +121,8 @@ def run_compose(procs, tmp_path: Path, *files: str) -> Path:
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["finished"] and summary["generations"] == 2 and summary["evaluations"] == EXPECTED
     ids = Counter(r["candidate_id"] for r in read_records(run_dir))
-    assert len(ids) == EXPECTED and set(ids.values()) == {1}
+    searched = [i for i in ids if not i.startswith("replay-")]  # then its 3 best gaits on 5 seeds each
+    assert len(searched) == EXPECTED and len(ids) == EXPECTED + 15 and set(ids.values()) == {1}
 
     again = procs.start("again", *station.argv(), cwd=data, env=station.environment())  # `compose up` again
     assert procs.wait(again, 30, "again") == 0 and "already complete" in procs.log("again")
