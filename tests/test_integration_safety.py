@@ -46,7 +46,16 @@ def test_a_second_resume_of_a_running_run_refuses_at_once_naming_the_holder(proc
 
 def test_agents_without_a_renderer_stop_the_run_loudly_and_it_resumes_once_fixed(procs, tmp_path):
     run_dir = tmp_path / "run"
-    argv = [str(BIN / "basestation"), "evolve", "--generations", "2", "--population", "4"]
+    argv = [
+        str(BIN / "basestation"),
+        "evolve",
+        "--generations",
+        "2",
+        "--population",
+        "4",
+        "--replay-best",
+        "0",
+    ]
     argv += ["--run-dir", str(run_dir), "--listen", procs.endpoint]
     broken = subprocess.run(
         argv, capture_output=True, text=True, timeout=90, env={**os.environ, **NO_RENDERER}
