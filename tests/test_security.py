@@ -78,7 +78,18 @@ def start(procs, cwd: Path, name: str, *argv: str) -> subprocess.Popen[bytes]:
 
 def station(procs, secrets: Path, config: str, endpoint: str, run_dir: Path) -> subprocess.Popen[bytes]:
     """A one-generation run of two candidates, waiting for remote agents, with an example configuration."""
-    argv = ["basestation", "evolve", "--generations", "1", "--population", "2", "--agents", "0"]
+    argv = [
+        "basestation",
+        "evolve",
+        "--generations",
+        "1",
+        "--population",
+        "2",
+        "--agents",
+        "0",
+        "--replay-best",
+        "0",
+    ]
     argv += [
         "--fitness",
         "true",
@@ -327,7 +338,18 @@ def test_under_access_control_another_agents_credentials_forge_no_record(
     monkeypatch.chdir(secrets)
     run_dir, certs = tmp_path / "secure", secrets / "certs"
     endpoint = f"tls/localhost:{procs.port}"
-    argv = ["basestation", "evolve", "--generations", "2", "--population", "4", "--agents", "0"]
+    argv = [
+        "basestation",
+        "evolve",
+        "--generations",
+        "2",
+        "--population",
+        "4",
+        "--agents",
+        "0",
+        "--replay-best",
+        "0",
+    ]
     argv += ["--fitness", "true", "--run-dir", str(run_dir), "--listen", f"tls/127.0.0.1:{procs.port}"]
     proc = procs.start("basestation", *argv, "--zenoh-config", str(EXAMPLES / "basestation-acl.json5"))
     for name in ("agent-1", "agent-2"):
