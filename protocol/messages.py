@@ -21,7 +21,7 @@ from protocol.errors import ProtocolError
 from protocol.gait_space import GaitSpace
 from protocol.keys import ID_ALLOWED, check_id
 
-PROTOCOL_VERSION = 5
+PROTOCOL_VERSION = 6
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
