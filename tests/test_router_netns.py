@@ -77,6 +77,8 @@ class Net:
             str(lease_s),
             "--run-dir",
             str(self.run_dir),
+            "--replay-best",  # the counts below are the search's own: no final replay
+            "0",
         ]
         if self.tls is None:
             return self.basestation(*args, "--listen", STATION_ENDPOINT)
