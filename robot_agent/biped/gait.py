@@ -39,7 +39,7 @@ from protocol import BIPED
 from robot_agent.biped.kinematics import ankle_joints, inverse
 from robot_agent.closed_loop import Record, control_step
 from robot_agent.cpg.attitude import Attitude, update
-from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate
+from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, kernel_arguments
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
 from robot_agent.jit import njit
@@ -225,10 +225,7 @@ class BipedGait:
         """Joint targets (2, 6), rad, after integrating the oscillators over control step ``step`` with the
         pitch and roll of ``sensors`` fed back and the support switched by the foot contacts; clipped to the
         joint limits."""
-        cpg = self.cpg
-        if cpg is None:
-            raise CpgError("start() must be called before targets()")
-        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        coordination = kernel_arguments(self.cpg, "targets")
         sensed = (
             sensors.accelerometer_m_s2,
             sensors.gyro_rad_s,
@@ -244,10 +241,7 @@ class BipedGait:
         """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
         loop would, in compiled code (robot_agent.closed_loop); the Record's row 0 holds the reading
         before step ``first``."""
-        cpg = self.cpg
-        if cpg is None:
-            raise CpgError("start() must be called before roll()")
-        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        coordination = kernel_arguments(self.cpg, "roll")
         amplitudes = self._amplitude[first : first + len(noise)]
         args = (self._bank, coordination, self.attitude.state, self.state, self._gains)
         _roll(*args, (self.pelvis_m, self.swing_m), self._dt, amplitudes, physics, substeps, noise, record)

@@ -230,6 +230,15 @@ class CoordinatedCpg:
         return bank.advance()
 
 
+def kernel_arguments(cpg: CoordinatedCpg | None, caller: str) -> tuple:
+    """What an engine's compiled step hands ``coordinate`` of its CPG: the targets, the phase map's table,
+    the track, the external inputs and whether coordinated; CpgError if the engine's start() has not made
+    the CPG yet (``caller``: the method that needs it)."""
+    if cpg is None:
+        raise CpgError(f"start() must be called before {caller}()")
+    return cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated
+
+
 def upward_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Times (s) at which y crosses zero upwards, interpolated between samples."""
     y = np.asarray(y, dtype=float)

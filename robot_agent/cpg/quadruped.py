@@ -36,7 +36,7 @@ import numpy as np
 from protocol import CPG
 from robot_agent.closed_loop import Record, control_step
 from robot_agent.cpg.attitude import Attitude, update
-from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate
+from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, kernel_arguments
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
 from robot_agent.jit import njit
@@ -194,10 +194,7 @@ class CpgGait:
     def targets(self, step: int, sensors: Sensors) -> np.ndarray:
         """Joint targets (4, 3), rad, after integrating the oscillators over control step ``step`` with the
         pitch and roll of ``sensors`` fed back."""
-        cpg = self.cpg
-        if cpg is None:
-            raise CpgError("start() must be called before targets()")
-        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        coordination = kernel_arguments(self.cpg, "targets")
         sensed = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt, float(self._amplitude[step]))
         return _targets(self._bank, coordination, self.attitude.state, self._feet, self._legs_now, sensed)
 
@@ -205,10 +202,7 @@ class CpgGait:
         """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
         loop would, in compiled code (robot_agent.closed_loop); the Record's row 0 holds the reading
         before step ``first``."""
-        cpg = self.cpg
-        if cpg is None:
-            raise CpgError("start() must be called before roll()")
-        coordination = (cpg.targets, cpg.map.table, cpg.track, cpg.external, cpg.coordinated)
+        coordination = kernel_arguments(self.cpg, "roll")
         amplitudes = self._amplitude[first : first + len(noise)]
         args = (self._bank, coordination, self.attitude.state, self._feet, self._legs_now, self._dt)
         _roll(*args, amplitudes, physics, substeps, noise, record)
