@@ -56,7 +56,9 @@ def test_a_tiny_biped_evolution_runs_end_to_end(tmp_path, procs):
     assert config["trial"]["time_limit_s"] == 4.0 and config["trial"]["course_m"] == 10.0
     records = read_records(run_dir)
     assert len(records) == 4 + 2 and all(r["outcome"] == "result" for r in records)
-    assert len({r["agent_id"] for r in records}) == 2
+    # the run's local agents walked them: one or both, as a 4 s biped walk costs tens of ms (rolled in
+    # compiled code), and the first agent up may walk all six before the second asks
+    assert {r["agent_id"].rsplit("-", 1)[0] for r in records} == {f"local-{proc.pid}"}
     best = json.loads((run_dir / "best_gait.json").read_text())
     assert best["gait_kind"] == "biped" and set(best["params"]) == set(BIPED.names)
     walked = subprocess.run(
