@@ -22,7 +22,9 @@ class WalkEngine(Protocol):
     """What the trial needs of a walk engine. Angles in rad, lengths in m, times in s.
 
     ``open_loop``: the targets are a function of time alone, and after start() ``plan`` holds them all
-    (steps, legs, joints); the trial may then hand the whole plan to the physics (robot_agent.trial)."""
+    (steps, legs, joints); the trial may then hand the whole plan to the physics (robot_agent.trial). A
+    closed-loop engine may also offer ``roll(first, physics, substeps, noise, record)``: its control steps
+    stepped with the physics in compiled code (robot_agent.closed_loop), which the trial then uses."""
 
     open_loop: bool
 

@@ -18,8 +18,10 @@ must_beat_m_s, course length). Shape of a trial:
 
 How the physics is stepped does not change the walk: an open-loop gait (the locus gait's plan) with no
 camera and no hook is handed to MuJoCo's C rollout ROLL_STEPS control steps at a time and judged step by
-step afterwards (``Trial._roll``), bit for bit the walk of the step-by-step loop at a fraction of its cost
-(tests/test_trial.py checks both ways agree).
+step afterwards (``Trial._roll``), bit for bit the walk of the step-by-step loop at a fraction of its cost;
+a closed-loop engine that has a ``roll`` (the CPG and biped engines) runs with the physics in compiled
+code the same number of steps at a time (``Trial._roll_closed``, robot_agent.closed_loop) and is judged
+the same way (tests/test_trial.py checks that every way agrees with the step-by-step loop).
 
 "Believes" is the point: with fitness "vision" the positions come from the robot's own head camera and
 self-localisation (robot_agent.perception), as in the paper; with "true" from the ground truth. The
