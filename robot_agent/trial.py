@@ -45,7 +45,7 @@ from robot_agent.engines import WalkEngine
 from robot_agent.evaluation import TrialResult
 from robot_agent.perception import FallDetector, Perception
 from robot_agent.robots import Layout, Robot
-from sim_field import World
+from sim_field import World, native
 from sim_field.camera import HeadCamera
 from sim_field.world import IMU_NOISE_SD, NON_FINITE, UNSTABLE
 
@@ -293,7 +293,7 @@ class Trial:
                 end, resume_at, judge = self._roll(
                     engine, t_walk, head, judge
                 )  # then step by step from there
-            elif hasattr(engine, "roll"):
+            elif hasattr(engine, "roll") and native.AVAILABLE:
                 end, resume_at = self._roll_closed(engine, t_walk, sensors, judge)
         k = resume_at
         if end is None and resume_at < walk_steps:

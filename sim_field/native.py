@@ -8,11 +8,16 @@ bit the same), the addresses of the world's mjModel and mjData, and numpy views 
 and writes. The functions are numba "first-class functions" (the wrapper address protocol): compiled
 code calls them through their address, and a kernel that takes them stays cacheable, its type being
 the signature alone.
+
+The library is looked up beside the mujoco package's extension modules, where its wheels ship it. A
+mujoco installed another way may keep it elsewhere: then ``AVAILABLE`` is False, ``UNAVAILABLE`` says
+why, and trials step closed-loop walks from Python instead (the same walk, only slower).
 """
 
 from __future__ import annotations
 
 import ctypes
+import logging
 from pathlib import Path
 from typing import NamedTuple
 
@@ -22,7 +27,33 @@ import numba.experimental.function_type
 import numpy as np
 from numba import types
 
-_LIBRARY = ctypes.CDLL(str(next(Path(mujoco.__file__).parent.glob("libmujoco.so*"))))
+LIBRARY_NAMES = ("libmujoco.so*", "libmujoco.*.dylib", "libmujoco.dylib", "mujoco.dll")  # wheels'
+
+
+def find_library(directory: Path) -> Path | None:
+    """The MuJoCo shared library in ``directory`` (Linux, macOS or Windows wheels' name), or None."""
+    for pattern in LIBRARY_NAMES:
+        found = sorted(directory.glob(pattern))
+        if found:
+            return found[-1]
+    return None
+
+
+def _load(directory: Path) -> tuple[ctypes.CDLL | None, str | None]:
+    """(the library, None), or (None, why it cannot be had)."""
+    path = find_library(directory)
+    if path is None:
+        return None, f"no MuJoCo shared library ({', '.join(LIBRARY_NAMES)}) in {directory}"
+    try:
+        return ctypes.CDLL(str(path)), None
+    except OSError as exc:
+        return None, f"{path} does not load: {exc}"
+
+
+_LIBRARY, UNAVAILABLE = _load(Path(mujoco.__file__).parent)
+AVAILABLE = _LIBRARY is not None
+if not AVAILABLE:
+    logging.getLogger(__name__).warning("closed-loop walks are stepped from Python: %s", UNAVAILABLE)
 STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)  # what World saves and restores: time, qpos, qvel, ...
 
 
@@ -40,8 +71,11 @@ class _Function(numba.types.WrapperAddressProtocol):
         return self._signature
 
 
-MJ_STEP = _Function("mj_step", types.void(types.intp, types.intp))  # (model, data)
-MJ_GETSTATE = _Function("mj_getState", types.void(types.intp, types.intp, types.uintp, types.int32))
+if AVAILABLE:
+    MJ_STEP = _Function("mj_step", types.void(types.intp, types.intp))  # (model, data)
+    MJ_GETSTATE = _Function("mj_getState", types.void(types.intp, types.intp, types.uintp, types.int32))
+else:
+    MJ_STEP = MJ_GETSTATE = None
 
 
 class Physics(NamedTuple):

@@ -324,7 +324,9 @@ class World:
         return None
 
     def physics(self) -> native.Physics:
-        """The world's physics for compiled code (sim_field.native)."""
+        """The world's physics for compiled code (sim_field.native; RuntimeError if it is not available)."""
+        if not native.AVAILABLE:
+            raise RuntimeError(f"MuJoCo's functions are not available to compiled code: {native.UNAVAILABLE}")
         m, d = self.model, self.data
         return native.Physics(
             native.MJ_STEP,

@@ -8,6 +8,7 @@ import pytest
 from protocol import LOCUS, ProtocolError, gait_space
 from robot_agent.robots import robot
 from robot_agent.trial import ROLL_STEPS, Trial
+from sim_field import native
 
 ERS7 = robot("ers7")
 
@@ -229,3 +230,27 @@ def test_mujocos_warning_during_a_closed_loop_roll_ends_the_walk_where_stepping_
     rolled = trial.walk("cpg", params, settings)
     assert len(chunks) == 3 and stepped.cut_reason == "diverged" and "MuJoCo" in stepped.detail
     assert _same(rolled, stepped)
+
+
+def test_without_mujocos_library_for_compiled_code_a_closed_loop_walk_is_stepped_the_same(monkeypatch):
+    """A mujoco whose shared library is not where its wheels ship it (sim_field.native.AVAILABLE False):
+    the trial steps the walk from Python, with the same result, and World.physics() says why it cannot."""
+    trial, params = Trial(ERS7), gait_space("cpg").defaults
+    settings = ERS7.settings("true", seed=2, time_limit_s=3.0)
+    rolled = trial.walk("cpg", params, settings)
+    monkeypatch.setattr(native, "AVAILABLE", False)
+    monkeypatch.setattr(native, "UNAVAILABLE", "no MuJoCo shared library in /nowhere")
+    chunks = _rolls(monkeypatch, type(ERS7.engine("cpg", params)))
+    assert _same(trial.walk("cpg", params, settings), rolled) and not chunks
+    with pytest.raises(RuntimeError, match="not available to compiled code: no MuJoCo shared library in /no"):
+        trial.world.physics()
+
+
+def test_mujocos_shared_library_is_found_by_the_names_its_wheels_give_it(tmp_path):
+    assert native.find_library(tmp_path) is None
+    (tmp_path / "libmujoco_filament.so").touch()  # the renderer's plug-in, not MuJoCo
+    assert native.find_library(tmp_path) is None
+    for name in ("libmujoco.so.4.2.0", "libmujoco.3.3.0.dylib", "mujoco.dll"):
+        (tmp_path / name).touch()
+    assert native.find_library(tmp_path).name == "libmujoco.so.4.2.0"
+    assert native.AVAILABLE and native.UNAVAILABLE is None  # this machine's mujoco, from pip
