@@ -57,3 +57,27 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 def njit(function):
     """numba.njit(cache=True) of ``function``, cached as the module docstring says."""
     return numba.njit(cache=True)(function)
+
+
+class Bound:
+    """An njit kernel called without numba's dispatch after its first call.
+
+    Dispatch types every argument on every call, in Python for tuples: about 0.2 ms a call for the
+    closed-loop engines' nested tuples of arrays (robot_agent.cpg, robot_agent.biped), against about 13 us
+    through the machine code's own entry. At its first call a Bound compiles the kernel (or loads it from
+    the cache) for the arguments' types and keeps that entry; later calls go straight to it. So a Bound is
+    only for calls whose arguments keep their types (the same dtypes, dimensions and layouts, tuples of
+    the same shape): an engine makes its own at the start of each walk.
+    """
+
+    def __init__(self, kernel) -> None:
+        self.kernel = kernel
+        self._entry = None
+
+    def __call__(self, *args):
+        if self._entry is None:
+            signature = tuple(self.kernel.typeof_pyval(value) for value in args)
+            if signature not in self.kernel.overloads:
+                self.kernel.compile(signature)
+            self._entry = self.kernel.overloads[signature].entry_point
+        return self._entry(*args)

@@ -42,7 +42,7 @@ from robot_agent.cpg.attitude import Attitude, update
 from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, kernel_arguments
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
-from robot_agent.jit import njit
+from robot_agent.jit import Bound, njit
 from sim_field import Sensors
 from sim_field.biped import ANKLE_HEIGHT, HIP_WIDTH, LEG_JOINTS, LEGS, joint_limits_rad
 from sim_field.native import Physics
@@ -220,6 +220,7 @@ class BipedGait:
         self.state[:] = 0.0
         b = cpg.bank
         self._bank = (b.z, b.matrices, b.which, b.region, b.y, b.substeps)
+        self._targets, self._roll = Bound(_targets), Bound(_roll)  # this walk's arguments' types
 
     def targets(self, step: int, sensors: Sensors) -> np.ndarray:
         """Joint targets (2, 6), rad, after integrating the oscillators over control step ``step`` with the
@@ -235,7 +236,7 @@ class BipedGait:
             self.pelvis_m,
             self.swing_m,
         )
-        return _targets(self._bank, coordination, self.attitude.state, self.state, self._gains, sensed)
+        return self._targets(self._bank, coordination, self.attitude.state, self.state, self._gains, sensed)
 
     def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
         """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
@@ -244,4 +245,5 @@ class BipedGait:
         coordination = kernel_arguments(self.cpg, "roll")
         amplitudes = self._amplitude[first : first + len(noise)]
         args = (self._bank, coordination, self.attitude.state, self.state, self._gains)
-        _roll(*args, (self.pelvis_m, self.swing_m), self._dt, amplitudes, physics, substeps, noise, record)
+        shape = (self.pelvis_m, self.swing_m)
+        self._roll(*args, shape, self._dt, amplitudes, physics, substeps, noise, record)

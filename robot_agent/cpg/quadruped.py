@@ -39,7 +39,7 @@ from robot_agent.cpg.attitude import Attitude, update
 from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, kernel_arguments
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
-from robot_agent.jit import njit
+from robot_agent.jit import Bound, njit
 from robot_agent.kinematics import REACHED_M, solve
 from sim_field import LEGS, Sensors
 from sim_field.native import Physics
@@ -189,6 +189,7 @@ class CpgGait:
         self._joints[:] = standing
         b = cpg.bank
         self._bank = (b.z, b.matrices, b.which, b.region, b.y, b.substeps)
+        self._targets, self._roll = Bound(_targets), Bound(_roll)  # this walk's arguments' types
         self._legs_now = (*self._legs, standing, self._joints, self.feet_m)
 
     def targets(self, step: int, sensors: Sensors) -> np.ndarray:
@@ -196,7 +197,8 @@ class CpgGait:
         pitch and roll of ``sensors`` fed back."""
         coordination = kernel_arguments(self.cpg, "targets")
         sensed = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, self._dt, float(self._amplitude[step]))
-        return _targets(self._bank, coordination, self.attitude.state, self._feet, self._legs_now, sensed)
+        args = (self._bank, coordination, self.attitude.state, self._feet, self._legs_now)
+        return self._targets(*args, sensed)
 
     def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
         """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
@@ -205,4 +207,4 @@ class CpgGait:
         coordination = kernel_arguments(self.cpg, "roll")
         amplitudes = self._amplitude[first : first + len(noise)]
         args = (self._bank, coordination, self.attitude.state, self._feet, self._legs_now, self._dt)
-        _roll(*args, amplitudes, physics, substeps, noise, record)
+        self._roll(*args, amplitudes, physics, substeps, noise, record)
