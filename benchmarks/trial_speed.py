@@ -12,7 +12,9 @@ Each trial's factor is simulated time (settling and walk) over the process's CPU
 each trial, the same compiled world replays the physics alone: the state the trial started from and the
 controls it applied at every step, stepped by bare ``mj_step`` with nothing else in the loop. Its factor
 is what the trial would reach if the robot's mind cost nothing; the fraction says how much of a trial's
-CPU is physics. Wall-clock factors are printed too: on a busy machine they drop while the CPU figures
+CPU is physics. For the modes with the head camera, the replay also renders the camera's frames where the
+trial rendered them ("physics + frames"): what a trial that sees costs at the least with this renderer,
+its floor. Wall-clock factors are printed too: on a busy machine they drop while the CPU figures
 stay close to what a core of its own gives.
 """
 
@@ -62,9 +64,17 @@ class _Recorder:
         self.start: tuple[np.ndarray, np.ndarray, float] | None = None
         self.steps: list[tuple[np.ndarray, int]] = []
         self.records: list[Record] = []  # after the steps: a closed-loop chunk follows the settling
-        self.substeps, self.empty = substeps, Record.__dict__["empty"]
+        self.frames: list[tuple[HeadCamera, int]] = []  # each head-camera frame: after how many steps
+        self.substeps, self.empty, self.frame = substeps, Record.__dict__["empty"], HeadCamera.frame
         world.step, world.roll = self._step, self._roll  # type: ignore[method-assign]
         Record.empty = self._record  # type: ignore[method-assign]
+        recorder = self
+
+        def frame(camera: HeadCamera) -> np.ndarray:
+            recorder.frames.append((camera, len(recorder.steps)))
+            return recorder.frame(camera)
+
+        HeadCamera.frame = frame  # type: ignore[method-assign]
 
     def _record(self, steps: int, physics) -> Record:
         record = self.empty.__func__(Record, steps, physics)
@@ -92,17 +102,21 @@ class _Recorder:
 
     def detach(self) -> None:
         self.world.step, self.world.roll = self.step, self.roll  # type: ignore[method-assign]
-        Record.empty = self.empty  # type: ignore[method-assign]
+        Record.empty, HeadCamera.frame = self.empty, self.frame  # type: ignore[method-assign]
         self.steps += [(ctrl, self.substeps) for record in self.records for ctrl in record.controls[1:]]
 
-    def replay_cpu_s(self) -> float:
-        """CPU seconds to step the recorded controls from the recorded state with bare mj_step."""
+    def replay_cpu_s(self, frames: bool = False) -> float:
+        """CPU seconds to step the recorded controls from the recorded state with bare mj_step, and
+        with ``frames``, to render the head camera's frames after the steps the trial rendered them."""
         m, d = self.world.model, self.world.data
         qpos, qvel, t = self.start
         d.qpos[:], d.qvel[:], d.time = qpos, qvel, t
         mujoco.mj_forward(m, d)
+        at = {} if not frames else {after: camera for camera, after in self.frames}
         started = time.process_time()
-        for ctrl, n in self.steps:
+        for k, (ctrl, n) in enumerate(self.steps):
+            if k in at:
+                at[k].frame()
             d.ctrl[:] = ctrl
             mujoco.mj_step(m, d, nstep=n)
         return time.process_time() - started
@@ -134,14 +148,15 @@ MODES = (
 
 def factors(mode: Mode, repeats: int, walk_s: float) -> dict[str, float]:
     """Medians over ``repeats`` trials of the mode: wall-clock factor, factor per CPU second, and the
-    physics-only factor per CPU second of the same steps (alternated with the trials)."""
+    physics-only factor per CPU second of the same steps (alternated with the trials), and for a mode
+    with the head camera, that of the same steps and frames ("frames")."""
     chosen = robot(mode.robot)
     wide = dataclasses.replace(chosen.layout, half_width_m=10 * chosen.layout.half_width_m)  # never left
     trial = Trial(chosen, layout=wide)
     hook: Callable[[World, float], None] | None = _CameraOnly(trial, 30.0) if mode.camera_only else None
     settings = mode.settings(walk_s)
     trial.walk(mode.kind, mode.params, settings, on_control_step=hook)  # warm up (renderer, caches)
-    wall, cpu, physics = [], [], []
+    wall, cpu, physics, frames = [], [], [], []
     for seed in range(repeats):
         recorder = _Recorder(trial.world, trial.drive.substeps)
         cpu_s = time.process_time()
@@ -152,7 +167,10 @@ def factors(mode: Mode, repeats: int, walk_s: float) -> dict[str, float]:
         wall.append(simulated_s / result.wall_s)
         cpu.append(simulated_s / cpu_s)
         physics.append(simulated_s / recorder.replay_cpu_s())
-    return {key: statistics.median(v) for key, v in (("wall", wall), ("cpu", cpu), ("physics", physics))}
+        if recorder.frames:
+            frames.append(simulated_s / recorder.replay_cpu_s(frames=True))
+    kept = {"wall": wall, "cpu": cpu, "physics": physics, "frames": frames}
+    return {key: statistics.median(v) for key, v in kept.items() if v}
 
 
 def main() -> None:
@@ -166,11 +184,15 @@ def main() -> None:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     print(f"trial real-time factor on one core ({args.repeats} trials of {args.walk_s:.0f} s each)")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'mode':>15} {'wall':>8} {'per CPU s':>10} {'physics only':>13} {'fraction':>9}")
+    header = f"{'mode':>15} {'wall':>8} {'per CPU s':>10} {'physics only':>13} {'fraction':>9}"
+    print(f"{header} {'physics + frames':>17} {'fraction':>9}")
     for mode in (keys[key] for key in args.modes):
         f = factors(mode, args.repeats, args.walk_s)
         fraction = f["cpu"] / f["physics"]
-        print(f"{mode.label:>15} {f['wall']:7.1f}x {f['cpu']:9.1f}x {f['physics']:12.1f}x {fraction:9.2f}")
+        line = f"{mode.label:>15} {f['wall']:7.1f}x {f['cpu']:9.1f}x {f['physics']:12.1f}x {fraction:9.2f}"
+        if "frames" in f:
+            line += f" {f['frames']:16.1f}x {f['cpu'] / f['frames']:9.2f}"
+        print(line)
 
 
 if __name__ == "__main__":
