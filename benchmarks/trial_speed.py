@@ -55,18 +55,19 @@ class _CameraOnly:
 
 
 class _Recorder:
-    """Wraps a world's step() and roll() to keep the state before the first step and every control
-    period's controls, whichever way the trial stepped the physics; a closed-loop walk's compiled chunks
-    (robot_agent.closed_loop) keep their own controls in their Records, which it keeps too."""
+    """Wraps a world's step() to keep the state before the first step and every control period's
+    controls, whichever way the trial stepped the physics: a walk's compiled chunks
+    (robot_agent.closed_loop) keep their own controls in their Records, which it keeps too; and where the
+    head camera's frames were rendered."""
 
     def __init__(self, world: World, substeps: int) -> None:
-        self.world, self.step, self.roll = world, world.step, world.roll
+        self.world, self.step = world, world.step
         self.start: tuple[np.ndarray, np.ndarray, float] | None = None
         self.steps: list[tuple[np.ndarray, int]] = []
         self.records: list[Record] = []  # after the steps: a closed-loop chunk follows the settling
         self.frames: list[tuple[HeadCamera, int]] = []  # each head-camera frame: after how many steps
         self.substeps, self.empty, self.frame = substeps, Record.__dict__["empty"], HeadCamera.frame
-        world.step, world.roll = self._step, self._roll  # type: ignore[method-assign]
+        world.step = self._step  # type: ignore[method-assign]
         Record.empty = self._record  # type: ignore[method-assign]
         recorder = self
 
@@ -81,27 +82,15 @@ class _Recorder:
         self.records.append(record)
         return record
 
-    def _begin(self) -> None:
+    def _step(self, n: int = 1) -> None:
         d = self.world.data
         if self.start is None:
             self.start = (d.qpos.copy(), d.qvel.copy(), float(d.time))
-
-    def _step(self, n: int = 1) -> None:
-        self._begin()
         self.steps.append((self.world.data.ctrl.copy(), n))
         self.step(n)
 
-    def _roll(self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray, substeps: int):
-        self._begin()
-        world, ctrl = self.world, self.world.data.ctrl.copy()
-        for targets in leg_targets_rad:  # the controls roll() holds for each period
-            world.set_joint_targets(targets, head_targets_rad)
-            self.steps.append((world.data.ctrl.copy(), substeps))
-        world.data.ctrl[:] = ctrl
-        return self.roll(leg_targets_rad, head_targets_rad, substeps)
-
     def detach(self) -> None:
-        self.world.step, self.world.roll = self.step, self.roll  # type: ignore[method-assign]
+        self.world.step = self.step  # type: ignore[method-assign]
         Record.empty, HeadCamera.frame = self.empty, self.frame  # type: ignore[method-assign]
         self.steps += [(ctrl, self.substeps) for record in self.records for ctrl in record.controls[1:]]
 

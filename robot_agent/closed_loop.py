@@ -1,13 +1,13 @@
-"""Closed-loop walks stepped by compiled code, a chunk of control steps at a time.
+"""Walks stepped by compiled code, a chunk of control steps at a time (an engine's ``roll``).
 
 A closed-loop engine (the CPG gaits: robot_agent.cpg, robot_agent.biped) turns what the robot senses into
-joint targets at every control step, so its walk cannot be handed to MuJoCo's rollout as an open-loop
-plan is. Instead the engine's own kernel and the physics run together in compiled code (the engine's
-``roll``): for each control step, read the last step's sensors from the Record, compute the targets,
-hold them for the control period with MuJoCo's mj_step (sim_field.native), then record what the robot
-senses now, with the IMU noise the trial drew for the chunk, and the state. The trial then judges the
-chunk step by step, as it judges a rolled open-loop walk (robot_agent.trial): the same walk, bit for bit,
-as the step-by-step loop with its noise drawn step by step, without Python at every step.
+joint targets at every control step. Its own kernel and the physics run together in compiled code: for
+each control step, read the last step's sensors from the Record, compute the targets, hold them for the
+control period with MuJoCo's mj_step (sim_field.native, ``control_step``), then record what the robot
+senses now, with the IMU noise the trial drew for the chunk, and the state. An open-loop engine (the
+locus gait) plays its plan through the same step (``play``). The trial then judges the chunk step by step
+(robot_agent.trial): the same walk, bit for bit, as the step-by-step loop with its noise drawn step by
+step, without Python at every step.
 """
 
 from __future__ import annotations
@@ -81,3 +81,11 @@ def control_step(
     elif physics.warnings[BAD_QACC] > 0:
         record.health[row] = UNSTABLE
     physics.get_state(physics.model, physics.data, record.states[row].ctypes.data, np.int32(STATE))
+
+
+@njit
+def play(plan: np.ndarray, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
+    """An open-loop engine's planned control steps (n, legs, joints), rad, one after the other: its
+    ``roll`` (the locus gait's plan needs no engine in the loop)."""
+    for i in range(plan.shape[0]):
+        control_step(physics, substeps, plan[i], noise, i, record)

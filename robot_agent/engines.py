@@ -21,12 +21,9 @@ from sim_field import Sensors
 class WalkEngine(Protocol):
     """What the trial needs of a walk engine. Angles in rad, lengths in m, times in s.
 
-    ``open_loop``: the targets are a function of time alone, and after start() ``plan`` holds them all
-    (steps, legs, joints); the trial may then hand the whole plan to the physics (robot_agent.trial). A
-    closed-loop engine may also offer ``roll(first, physics, substeps, noise, record)``: its control steps
-    stepped with the physics in compiled code (robot_agent.closed_loop), which the trial then uses."""
-
-    open_loop: bool
+    An engine may also offer ``roll(first, physics, substeps, noise, record)``: its control steps stepped
+    with the physics in compiled code (robot_agent.closed_loop), which the trial then uses when nothing
+    needs Python at every step (no camera, no hook, servos)."""
 
     def standing_joints(self) -> np.ndarray:
         """Leg joint angles (legs, joints) of the stance the robot is placed in before walking."""

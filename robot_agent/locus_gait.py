@@ -26,7 +26,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from protocol import LOCUS
+from robot_agent.closed_loop import Record, play
+from robot_agent.jit import Bound
 from sim_field import LEGS, Sensors
+from sim_field.native import Physics
 
 if TYPE_CHECKING:
     from robot_agent.engines import LegRobot
@@ -45,7 +48,6 @@ class LocusGait:
     validates; ProtocolError on bad ones."""
 
     kind = LOCUS.kind
-    open_loop = True  # targets from time alone: ``plan``
 
     def __init__(self, params: Mapping[str, object], robot: LegRobot) -> None:
         self.robot = robot
@@ -162,6 +164,7 @@ class LocusGait:
             self._period() if not ramp.all() else (),
         )
         self._plan = self.joint_targets(t, a)
+        self._play = Bound(play)  # this walk's arguments' types
 
     @property
     def plan(self) -> np.ndarray:
@@ -172,3 +175,8 @@ class LocusGait:
         """Joint targets (4, 3), rad, for control step ``step`` of the planned trial (open loop: the
         sensors are not used)."""
         return self._plan[step]
+
+    def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
+        """Walk planned control steps first... (one per row of ``noise``) in compiled code
+        (robot_agent.closed_loop.play)."""
+        self._play(self._plan[first : first + len(noise)], physics, substeps, noise, record)

@@ -16,12 +16,11 @@ must_beat_m_s, course length). Shape of a trial:
    and odometry alone would carry the estimate across the finish at the gait's nominal speed whatever the
    feet do. A lost robot cannot tell how far it walked, so its measured speed is 0.
 
-How the physics is stepped does not change the walk: an open-loop gait (the locus gait's plan) with no
-camera and no hook is handed to MuJoCo's C rollout ROLL_STEPS control steps at a time and judged step by
-step afterwards (``Trial._roll``), bit for bit the walk of the step-by-step loop at a fraction of its cost;
-a closed-loop engine that has a ``roll`` (the CPG and biped engines) runs with the physics in compiled
-code the same number of steps at a time (``Trial._roll_closed``, robot_agent.closed_loop) and is judged
-the same way (tests/test_trial.py checks that every way agrees with the step-by-step loop).
+How the physics is stepped does not change the walk: with no camera and no hook, an engine that has a
+``roll`` (every engine here: the locus gait plays its plan, the CPG and biped engines run their kernels)
+runs with the physics in compiled code ROLL_STEPS control steps at a time (robot_agent.closed_loop) and
+is judged step by step afterwards (``Trial._roll``), bit for bit the walk of the step-by-step loop at a
+fraction of its cost (tests/test_trial.py checks that both ways agree).
 
 "Believes" is the point: with fitness "vision" the positions come from the robot's own head camera and
 self-localisation (robot_agent.perception), as in the paper; with "true" from the ground truth. The
@@ -30,7 +29,6 @@ ground-truth speed over the same interval is always recorded beside it, as ``tru
 
 from __future__ import annotations
 
-import copy
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -51,7 +49,7 @@ from sim_field.world import IMU_NOISE_SD, NON_FINITE, UNSTABLE
 
 START_SD = (0.03, 0.03, 0.03)  # how well the robot knows where it was put: m, m, rad
 DIVERGENCE_CHECK_EVERY = 5  # control steps between checks that the simulation is still sound
-ROLL_STEPS = 32  # control steps an open-loop walk hands MuJoCo's rollout at once
+ROLL_STEPS = 32  # control steps rolled in compiled code at once
 
 
 def placement(layout: Layout, rng: np.random.Generator) -> tuple[float, float, float]:
@@ -102,13 +100,6 @@ class _Judge:
         self.lost_sd_m = lost_sd_m if perception is not None else math.inf
         self.falls = FallDetector()
 
-    def copy(self) -> _Judge:
-        """A judge that goes on from where this one is, independently (the fall detector and the course
-        are copied; their fields are numbers, tuples and arrays never changed in place)."""
-        twin = copy.copy(self)
-        twin.falls, twin.course = copy.copy(self.falls), copy.copy(self.course)
-        return twin
-
     def step(
         self, k: int, t: float, accelerometer_m_s2, diverged: Callable[[], str | None], believed, true_xy
     ) -> tuple[str | None, bool, str] | None:
@@ -154,38 +145,9 @@ class Trial:
         return walk_schedule(settings, self.control_period_s)
 
     def _roll(
-        self, engine: WalkEngine, t_walk: np.ndarray, head: np.ndarray, judge: _Judge
-    ) -> tuple[tuple[str | None, bool, str] | None, int, _Judge]:
-        """Walk an open-loop engine's plan (no camera, no hook, servos) ROLL_STEPS control steps at a time
-        in MuJoCo's C rollout (sim_field.World.roll), judging each step as the step-by-step loop does,
-        with the same noise draws: the same walk, bit for bit, at nearly the physics' own cost.
-        (end, k of the end, judge), or (None, k, judge) to walk on step by step from k: MuJoCo warned
-        during a roll (its warnings are known only after one, so that roll is undone) or the plan is over
-        (k = its length)."""
-        world, n = self.world, t_walk.size
-        k0 = 0
-        while k0 < n and world.instability_warnings == 0:
-            k1 = min(n, k0 + ROLL_STEPS)
-            saved = world.save_state(), judge.copy(), world.rng.bit_generator.state
-            rolled = world.roll(engine.plan[k0:k1], head, self.drive.substeps)
-            if world.instability_warnings > 0:  # undo the roll: stepping finds the step it happened at
-                world.load_state(saved[0])
-                world.instability_warnings, world.rng.bit_generator.state = 0, saved[2]
-                return None, k0, saved[1]
-            noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
-            health = np.where(rolled.finite(), SOUND, closed_loop.NON_FINITE)
-            accelerometers = rolled.accelerometer() + noise[:, :3]
-            chunk = (rolled.true_xy(), rolled.states, rolled.sensordata)
-            end = self._judge_chunk(judge, k0, t_walk, accelerometers, health, *chunk)
-            if end is not None:
-                return *end, judge
-            k0 = k1
-        return None, k0, judge
-
-    def _roll_closed(
         self, engine: WalkEngine, t_walk: np.ndarray, sensors, judge: _Judge
     ) -> tuple[tuple[str | None, bool, str] | None, int]:
-        """Walk a closed-loop engine that rolls (its ``roll``: engine and physics in compiled code,
+        """Walk an engine that rolls (its ``roll``: engine and physics in compiled code,
         robot_agent.closed_loop) ROLL_STEPS control steps at a time from what the robot senses now
         (``sensors``), judging each step as the step-by-step loop does, with the same noise draws: the
         same walk, bit for bit. (end, k of the end), or (None, the plan's length)."""
@@ -287,19 +249,14 @@ class Trial:
         judge = _Judge(settings, dt, course, perception if vision else None, layout.lost_sd_m)
 
         sensors = world.sensors()
-        end, resume_at = None, 0
-        if perception is None and on_control_step is None and not self.drive.motor:
-            if engine.open_loop:
-                end, resume_at, judge = self._roll(
-                    engine, t_walk, head, judge
-                )  # then step by step from there
-            elif hasattr(engine, "roll") and native.AVAILABLE:
-                end, resume_at = self._roll_closed(engine, t_walk, sensors, judge)
-        k = resume_at
-        if end is None and resume_at < walk_steps:
+        end, k = None, 0
+        rolls = hasattr(engine, "roll") and native.AVAILABLE and not self.drive.motor
+        if rolls and perception is None and on_control_step is None:
+            end, k = self._roll(engine, t_walk, sensors, judge)
+        else:
             times = t_walk.tolist()  # floats: the judge and the course do arithmetic on them every step
             odometry = odometry_m.tolist() if perception is not None else None
-            for k in range(resume_at, walk_steps):
+            for k in range(walk_steps):
                 self.drive.step(engine.targets(k, sensors), head)
                 t = times[k]
                 sensors = world.sensors()
@@ -313,7 +270,6 @@ class Trial:
                 end = judge.step(k, t, accelerometer, world.diverged, believed, true_xy)
                 if end is not None:
                     break
-        course = judge.course  # the one the walk was judged on (a roll undone gives back its copy)
         cut, fell, detail = end if end is not None else (course.timeout_cut, False, "")
         k = min(k, walk_steps - 1)
 

@@ -20,7 +20,6 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
 from sim_field import biped, native
 from sim_field.compose import Composed, compose, compose_module, sensor
@@ -57,33 +56,6 @@ class Sensors(NamedTuple):
 _STATE = native.STATE  # time, qpos, qvel, act, history, plugins
 NON_FINITE = "non-finite state"  # why diverged() gives up on a simulation
 UNSTABLE = "MuJoCo reported bad accelerations (simulation unstable)"
-
-
-@dataclass(frozen=True)
-class Rolled:
-    """What a roll (World.roll) went through, one row per control period's end: the physics states
-    (mjSTATE_FULLPHYSICS, to restore), and the sensor readings without their noise."""
-
-    states: np.ndarray
-    sensordata: np.ndarray
-    root_qpos: int
-    nq: int
-    nv: int
-    accel: slice  # the accelerometer's readings in sensordata
-
-    def true_xy(self) -> list[tuple[float, float]]:
-        """The torso's ground-truth (x, y), m, at the end of each period (World.true_xy's)."""
-        q = 1 + self.root_qpos  # FULLPHYSICS starts with the time
-        return list(zip(self.states[:, q].tolist(), self.states[:, q + 1].tolist(), strict=True))
-
-    def accelerometer(self) -> np.ndarray:
-        """(n, 3): the accelerometer's reading at the end of each period, m/s^2, without noise
-        (World.sensors')."""
-        return self.sensordata[:, self.accel]
-
-    def finite(self) -> np.ndarray:
-        """(n,) bool: qpos and qvel are finite at the end of each period (World.diverged's first check)."""
-        return np.isfinite(self.states[:, 1 : 1 + self.nq + self.nv]).all(axis=1)
 
 
 @dataclass(frozen=True)
@@ -194,7 +166,6 @@ class World:
         self._reads = tuple(_index(p) for p in (self._leg_qpos, self._head_qpos, imu, self._touch))
         self.root_body = model.body(root_body).id
         self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
-        self._rollout: rollout.Rollout | None = None  # made on the first roll()
         self._bad_qacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]  # a view: reading it is cheap
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
@@ -250,63 +221,16 @@ class World:
         """Advance the physics by n timesteps."""
         mujoco.mj_step(self.model, self.data, nstep=n)
 
-    def roll(self, leg_targets_rad: np.ndarray, head_targets_rad: np.ndarray, substeps: int) -> Rolled:
-        """Hold each of n servo targets (n, legs, joints) for ``substeps`` physics steps, in MuJoCo's C
-        rollout: bit for bit what set_joint_targets and step(substeps) would do n times, without Python in
-        between. The world is left where the last step ends; MuJoCo's warnings count as in step().
-        (One rollout kept for the world, on the calling thread, its checks skipped: the shapes are the
-        world's own; they cost 75 us a call.)"""
-        m, d = self.model, self.data
-        n = len(leg_targets_rad)
-        nstate = mujoco.mj_stateSize(m, _STATE)
-        state = np.empty((1, nstate))
-        mujoco.mj_getState(m, d, state[0], _STATE)
-        controls = np.repeat(d.ctrl[None], n, axis=0)
-        controls[:, self._leg_act] = np.asarray(leg_targets_rad).reshape(n, -1)
-        if len(head_targets_rad):
-            controls[:, self._head_act] = head_targets_rad
-        steps = n * substeps
-        states, sensordata = np.empty((1, steps, nstate)), np.empty((1, steps, m.nsensordata))
-        if self._rollout is None:
-            self._rollout = rollout.Rollout(nthread=0)
-        self._rollout.rollout(
-            [m],
-            [d],
-            state,
-            np.repeat(controls, substeps, axis=0)[None],
-            skip_checks=True,
-            nstep=steps,
-            initial_warmstart=d.qacc_warmstart[None],
-            state=states,
-            sensordata=sensordata,
-        )
-        ends = states[0, substeps - 1 :: substeps]
-        mujoco.mj_setState(m, d, ends[-1], _STATE)
-        d.ctrl[:] = controls[-1]
-        return Rolled(ends, sensordata[0, substeps - 1 :: substeps], self._root_qpos, m.nq, m.nv, self._accel)
-
-    def save_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The physics state with MuJoCo's warmstart and the controls, for load_state: stepping on from it
-        goes exactly as stepping on from here."""
-        state = np.empty(mujoco.mj_stateSize(self.model, _STATE))
-        mujoco.mj_getState(self.model, self.data, state, _STATE)
-        return state, self.data.qacc_warmstart.copy(), self.data.ctrl.copy()
-
-    def load_state(self, saved: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
-        """Return to a save_state()."""
-        state, warmstart, ctrl = saved
-        self.restore(state)
-        self.data.qacc_warmstart[:], self.data.ctrl[:] = warmstart, ctrl
-
     def restore(self, state: np.ndarray) -> None:
-        """Return to a state a roll passed through (Rolled.states[k]), e.g. where a walk ended."""
+        """Return to a state a roll passed through (robot_agent.closed_loop's Record.states[k]), e.g.
+        where a walk ended."""
         mujoco.mj_setState(self.model, self.data, state, _STATE)
         mujoco.mj_forward(self.model, self.data)
 
     @property
     def instability_warnings(self) -> int:
         """How often MuJoCo warned of bad accelerations since the robot was placed (the simulation is then
-        unstable: diverged()); settable, so that an undone roll can undo its warnings too."""
+        unstable: diverged()); settable, as tests raise it where MuJoCo would warn."""
         return self._bad_qacc.number
 
     @instability_warnings.setter

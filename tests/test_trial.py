@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from protocol import LOCUS, ProtocolError, gait_space
+from robot_agent.locus_gait import LocusGait
 from robot_agent.robots import robot
 from robot_agent.trial import ROLL_STEPS, Trial
 from sim_field import native
@@ -125,48 +126,6 @@ def test_a_trial_with_a_camera_the_robot_lacks_is_refused():
         Trial(biped).walk("biped", biped.gait_space().defaults, biped.settings().replace(camera_hz=30.0))
 
 
-def test_an_open_loop_walk_rolled_in_mujoco_is_the_step_by_step_walk_bit_for_bit(trial, monkeypatch):
-    """No camera, no hook: the locus gait's plan goes to MuJoCo's rollout a chunk at a time. A hook that
-    does nothing forces the step-by-step loop; every way a walk ends must come out the same."""
-    roll, rolls = trial.world.roll, []
-    monkeypatch.setattr(trial.world, "roll", lambda *args: rolls.append(1) or roll(*args))
-    rng = np.random.default_rng(4)
-    gaits = [LOCUS.defaults, dict(LOCUS.defaults, stride_m=0.0), SKY_GAZER]
-    gaits += [LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs)) for _ in range(12)]
-    ends = set()
-    for k, params in enumerate(gaits):
-        must_beat = 0.3 if k % 3 == 1 else None
-        settings = ERS7.settings("true", seed=k, must_beat_m_s=must_beat, time_limit_s=6.0)
-        before = len(rolls)
-        rolled = trial.walk("locus", params, settings)
-        after = len(rolls)
-        stepped = trial.walk("locus", params, settings, on_control_step=lambda world, t: None)
-        assert after > before and len(rolls) == after  # the first walk rolled, the second stepped
-        assert _same(rolled, stepped), (k, rolled, stepped)
-        ends.add(rolled.cut_reason)
-    assert {None, "fall", "time", "hopeless"} <= ends  # the gaits end in every usual way
-
-
-def test_a_roll_during_which_mujoco_warns_is_undone_and_walked_step_by_step(monkeypatch):
-    """MuJoCo's warnings are known only after a roll: the trial undoes that roll (state, noise generator,
-    fall detector and course) and walks on step by step, so it ends on the very step it would have."""
-    trial = Trial(ERS7)
-    settings = ERS7.settings("true", seed=3)
-    stepped = trial.walk("locus", LOCUS.defaults, settings, on_control_step=lambda world, t: None)
-    roll, rolls = trial.world.roll, []
-
-    def warning_roll(*args):  # the third roll "warns" (as a bad acceleration would)
-        rolled = roll(*args)
-        rolls.append(len(rolls))
-        if len(rolls) == 3:
-            trial.world.instability_warnings += 1
-        return rolled
-
-    monkeypatch.setattr(trial.world, "roll", warning_roll)
-    undone = trial.walk("locus", LOCUS.defaults, settings)
-    assert len(rolls) == 3 and _same(undone, stepped)
-
-
 def _rolls(monkeypatch, engine_class, before=None):
     """Count the chunks a closed-loop engine class rolls; ``before(n)`` runs before the n-th (from 0)."""
     roll, chunks = engine_class.roll, []
@@ -179,6 +138,28 @@ def _rolls(monkeypatch, engine_class, before=None):
 
     monkeypatch.setattr(engine_class, "roll", counted)
     return chunks
+
+
+def test_a_planned_walk_rolled_in_compiled_code_is_the_step_by_step_walk_bit_for_bit(trial, monkeypatch):
+    """No camera, no hook: the locus gait's plan is played with the physics in compiled code a chunk at a
+    time (robot_agent.closed_loop.play). A hook that does nothing forces the step-by-step loop; every way
+    a walk ends must come out the same."""
+    chunks = _rolls(monkeypatch, LocusGait)
+    rng = np.random.default_rng(4)
+    gaits = [LOCUS.defaults, dict(LOCUS.defaults, stride_m=0.0), SKY_GAZER]
+    gaits += [LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs)) for _ in range(12)]
+    ends = set()
+    for k, params in enumerate(gaits):
+        must_beat = 0.3 if k % 3 == 1 else None
+        settings = ERS7.settings("true", seed=k, must_beat_m_s=must_beat, time_limit_s=6.0)
+        before = len(chunks)
+        rolled = trial.walk("locus", params, settings)
+        after = len(chunks)
+        stepped = trial.walk("locus", params, settings, on_control_step=lambda world, t: None)
+        assert after > before and len(chunks) == after  # the first walk rolled, the second stepped
+        assert _same(rolled, stepped), (k, rolled, stepped)
+        ends.add(rolled.cut_reason)
+    assert {None, "fall", "time", "hopeless"} <= ends  # the gaits end in every usual way
 
 
 @pytest.mark.parametrize("name, kind", [("ers7", "cpg"), ("biped", "biped")])
@@ -207,12 +188,13 @@ def test_a_closed_loop_walk_rolled_in_compiled_code_is_the_step_by_step_walk_bit
     assert len(ends) >= 2, ends
 
 
-def test_mujocos_warning_during_a_closed_loop_roll_ends_the_walk_where_stepping_would(monkeypatch):
+@pytest.mark.parametrize("kind", ["locus", "cpg"])
+def test_mujocos_warning_during_a_roll_ends_the_walk_where_stepping_would(monkeypatch, kind):
     """A bad-acceleration warning before the third chunk: the walk is cut "diverged" at the first
     divergence check after it, as the step-by-step loop cuts it when the warning comes at that step."""
     trial = Trial(ERS7)
     settings = ERS7.settings("true", seed=1)
-    params = gait_space("cpg").defaults
+    params = gait_space(kind).defaults
     calls = []
 
     def warn_after_two_chunks(world, t):  # after step 2 * ROLL_STEPS - 1, the third chunk's eve
@@ -220,14 +202,14 @@ def test_mujocos_warning_during_a_closed_loop_roll_ends_the_walk_where_stepping_
         if len(calls) == 2 * ROLL_STEPS:
             world.instability_warnings += 1
 
-    stepped = trial.walk("cpg", params, settings, on_control_step=warn_after_two_chunks)
+    stepped = trial.walk(kind, params, settings, on_control_step=warn_after_two_chunks)
 
     def warn(chunk):
         if chunk == 2:
             trial.world.instability_warnings += 1
 
-    chunks = _rolls(monkeypatch, type(ERS7.engine("cpg", params)), warn)
-    rolled = trial.walk("cpg", params, settings)
+    chunks = _rolls(monkeypatch, type(ERS7.engine(kind, params)), warn)
+    rolled = trial.walk(kind, params, settings)
     assert len(chunks) == 3 and stepped.cut_reason == "diverged" and "MuJoCo" in stepped.detail
     assert _same(rolled, stepped)
 

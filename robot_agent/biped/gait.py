@@ -156,7 +156,6 @@ class BipedGait:
     """A biped gait from validated feedback gains (protocol.BIPED); ProtocolError on bad ones."""
 
     kind = BIPED.kind
-    open_loop = False  # pitch, roll and the foot switches are fed back
 
     def __init__(self, params: Mapping[str, object]) -> None:
         self.params = p = BIPED.validate(params)

@@ -116,7 +116,6 @@ class CpgGait:
     validates; ProtocolError on bad ones."""
 
     kind = CPG.kind
-    open_loop = False  # the body's pitch and roll are fed back
 
     def __init__(self, params: Mapping[str, object], robot: LegRobot) -> None:
         self.robot = robot
