@@ -15,7 +15,7 @@ FROM ${BASE}
 # Mesa's EGL and OpenGL on the CPU: MuJoCo renders the head camera offscreen with MUJOCO_GL=egl, no GPU,
 # no display. (For OSMesa instead: add libosmesa6 and set MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa.)
 COPY deploy/system-packages.sh /tmp/system-packages.sh
-RUN sh /tmp/system-packages.sh && rm -rf /var/lib/apt/lists/* /tmp/system-packages.sh
+RUN sh /tmp/system-packages.sh rendering && rm -rf /var/lib/apt/lists/* /tmp/system-packages.sh
 
 ENV MUJOCO_GL=egl \
     PYOPENGL_PLATFORM=egl \

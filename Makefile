@@ -14,20 +14,13 @@ $(BIN)/.installed: pyproject.toml
 .PHONY: setup system-packages browser-packages demo test test-fast lint compose-check
 setup: system-packages browser-packages $(BIN)/.installed
 
-# the Debian packages offscreen rendering needs, installed if missing (as root; else it says what to run)
+# the Debian packages offscreen rendering needs, and Chromium and its driver for the dashboard's browser
+# test (tests/test_dashboard_browser.py): installed if missing (as root; else it says what to run)
 system-packages:
-	sh deploy/system-packages.sh
+	sh deploy/system-packages.sh rendering
 
-# Debian's Chromium and its driver, for the dashboard's browser test (tests/test_dashboard_browser.py):
-# installed when missing and this runs as root (CI, the development machines); else it says what to run.
 browser-packages:
-	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \
-		if [ "$$(id -u)" = 0 ]; then \
-			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; \
-		else \
-			echo "the browser test needs: sudo apt-get install chromium chromium-driver"; \
-		fi; \
-	fi
+	sh deploy/system-packages.sh browser
 
 demo: setup
 	$(BIN)/basestation evolve --agents 2 --generations 8
@@ -48,6 +41,6 @@ lint: setup
 # debootstrap (as root), podman-compose into .venv, builds the image on a Debian base made here, runs both
 # compose files with three agents and checks their runs. Not in `make test`: minutes, and root.
 compose-check: setup
-	sh deploy/container-packages.sh
+	sh deploy/system-packages.sh containers
 	$(BIN)/pip install --quiet 'podman-compose>=1.1'
 	bash deploy/check_compose.sh

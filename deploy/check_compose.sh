@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The compose demo in real containers, end to end, with podman (no Docker engine needed): `make
-# compose-check` runs this after installing what it needs (deploy/container-packages.sh: podman, runc,
+# compose-check` runs this after installing what it needs (deploy/system-packages.sh containers: podman, runc,
 # debootstrap; podman-compose from PyPI into .venv).
 #
 #   deploy/check_compose.sh [plain|secure ...]      # default: both

@@ -7,7 +7,7 @@
 #
 # The image has Python 3.11 with venv (what the Dockerfile needs of python:3.11-slim-bookworm) and
 # nothing else beyond Debian's minimal base. It is built once: an existing IMAGE is kept (podman rmi it
-# to rebuild). Needs root, debootstrap and podman (deploy/container-packages.sh).
+# to rebuild). Needs root, debootstrap and podman (deploy/system-packages.sh containers).
 set -euo pipefail
 image=${1:-localhost/gaitevo-base:bookworm}
 mirror=${DEBIAN_MIRROR:-http://deb.debian.org/debian}

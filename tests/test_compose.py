@@ -177,15 +177,16 @@ def test_compose_files_name_only_what_exists(name):
 
 def test_the_rendering_packages_are_listed_once_installed_by_make_setup_and_named_in_the_readme():
     script = ROOT / "deploy" / "system-packages.sh"
-    packages = re.search(r'^PACKAGES="([^"]+)"', script.read_text(), re.M).group(1).split()
+    packages = re.search(r'^rendering\)\n +PACKAGES="([^"]+)"', script.read_text(), re.M).group(1).split()
     assert {"libegl1", "libegl-mesa0", "libgl1", "libgl1-mesa-dri", "libgles2"} <= set(packages)
     makefile = (ROOT / "Makefile").read_text()
     assert re.search(r"^setup: system-packages ", makefile, re.M)
-    assert "\tsh deploy/system-packages.sh" in makefile
+    assert "\tsh deploy/system-packages.sh rendering" in makefile
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert " ".join(packages) in readme
     # on this machine they are installed: the step finds nothing to do, says nothing and succeeds
-    done = subprocess.run(["sh", str(script)], capture_output=True, text=True, timeout=60, check=False)
+    argv = ["sh", str(script), "rendering"]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0 and done.stdout == "", done.stdout + done.stderr
 
 
