@@ -2,10 +2,12 @@
 
 import dataclasses
 
+import numba
 import numpy as np
 import pytest
 
 from protocol import LOCUS, ProtocolError, gait_space
+from robot_agent.jit import Bound
 from robot_agent.locus_gait import LocusGait
 from robot_agent.robots import robot
 from robot_agent.trial import ROLL_STEPS, Trial
@@ -236,3 +238,19 @@ def test_mujocos_shared_library_is_found_by_the_names_its_wheels_give_it(tmp_pat
         (tmp_path / name).touch()
     assert native.find_library(tmp_path).name == "libmujoco.so.4.2.0"
     assert native.AVAILABLE and native.UNAVAILABLE is None  # this machine's mujoco, from pip
+
+
+def test_a_bound_kernel_keeps_the_machine_code_of_its_first_call():
+    """robot_agent.jit.Bound: after the first call the engines' kernels go straight to its machine code,
+    with no dispatch (which would compile the kernel again for an integer where the first call had a
+    float: a Bound converts it instead)."""
+
+    @numba.njit
+    def kernel(pair, scale):
+        return (pair[0] * scale).sum() + pair[1]
+
+    bound = Bound(kernel)
+    assert bound((np.arange(3.0), 2.0), 1.5) == 6.5
+    assert bound((np.ones(3), -1.0), 4) == 11.0
+    assert len(kernel.signatures) == 1
+    assert kernel((np.ones(3), -1.0), 4) == 11.0 and len(kernel.signatures) == 2  # dispatch compiles
