@@ -20,7 +20,7 @@ def test_a_short_run_evaluates_every_candidate_exactly_once(tmp_path, procs):
     run_dir = tmp_path / "run"
     args = ["--generations", str(GENERATIONS), "--population", str(POPULATION), "--seed", "3"]
     proc = procs.basestation("evolve", *args, "--run-dir", str(run_dir), "--listen", procs.endpoint)
-    assert procs.wait(proc, 30) == 0, procs.log("basestation")
+    assert procs.wait(proc, 60) == 0, procs.log("basestation")  # about 15 s quiet; under load, more
     output = procs.log("basestation")
     assert f"results in {run_dir}" in output and "best_gait.json" in output
 

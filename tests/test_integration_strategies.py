@@ -1,4 +1,7 @@
-"""Every strategy end to end over real Zenoh: an evaluation budget, a SIGKILLed base station, a resume."""
+"""Every strategy end to end over real Zenoh: an evaluation budget, a SIGKILLed base station, a resume.
+
+Two agents started by the test serve all three sessions of a case (the killed one, its resume and a
+straight run): they outlive the kill, as robots on the field do, and no session waits for agents to start."""
 
 import json
 import os
@@ -27,9 +30,9 @@ CASES = {
 }
 
 
-def evolve_args(case, run_dir, endpoint, *extra):
-    budget = ["--evaluations", str(EVALUATIONS), "--seed", "4", "--fitness", "true"]
-    return ["evolve", *CASES[case], *budget, "--run-dir", str(run_dir), "--listen", endpoint, *extra]
+def evolve_args(case, run_dir, endpoint):
+    budget = ["--evaluations", str(EVALUATIONS), "--seed", "4", "--fitness", "true", "--agents", "0"]
+    return ["evolve", *CASES[case], *budget, "--run-dir", str(run_dir), "--listen", endpoint]
 
 
 def key(record):
@@ -39,7 +42,9 @@ def key(record):
 @pytest.mark.parametrize("case", CASES)
 def test_a_killed_run_of_every_strategy_resumes_as_if_never_stopped(tmp_path, procs, case):
     run_dir = tmp_path / "run"
-    station = procs.basestation(*evolve_args(case, run_dir, procs.endpoint, "--agent-pace", "8"))
+    for k in range(2):
+        procs.agent(f"a{k}", "--pace", "8")  # walks of about half a second: the kill lands mid-run
+    station = procs.basestation(*evolve_args(case, run_dir, procs.endpoint))
     wait_until(lambda: len(read_records(run_dir)) >= 5, 25, "5 recorded results")
     os.kill(station.pid, signal.SIGKILL)
     station.wait()
@@ -58,7 +63,6 @@ def test_a_killed_run_of_every_strategy_resumes_as_if_never_stopped(tmp_path, pr
     assert summary["walking_time_s"] == pytest.approx(sum(r["duration_s"] for r in records), abs=1e-3)
     first = next(r for r in records if r["candidate_id"] == "g000-c00")
     assert summary["initial_speed_m_s"] == first["speed_m_s"]
-    assert wait_until(lambda: not procs.agents_on_port(), 10, "the first session's agents to exit")
 
     straight = tmp_path / "straight"
     proc = procs.basestation(*evolve_args(case, straight, procs.endpoint), name="straight")
