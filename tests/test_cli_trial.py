@@ -8,10 +8,12 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from protocol import LOCUS
+from robot_agent.cli import app
 
-pytestmark = pytest.mark.slow  # every test runs robot-agent as a process
+pytestmark = pytest.mark.slow  # robot-agent runs as a process, or walks
 AGENT = [str(Path(sys.executable).with_name("robot-agent"))]
 
 
@@ -71,11 +73,12 @@ def _params(**changes):
     ],
 )
 def test_a_bad_gait_file_exits_2_naming_the_parameter(tmp_path, content, message):
+    """In this process (the console script's own exit is test_a_missing_or_malformed_gait_file_exits_2)."""
     gait = tmp_path / "gait.json"
     gait.write_text(json.dumps(content))
-    proc = _run("--gait", str(gait))
-    assert proc.returncode == 2
-    assert message in " ".join(proc.stderr.split())
+    result = CliRunner().invoke(app, ["trial", "--gait", str(gait)])
+    assert result.exit_code == 2
+    assert message in " ".join(result.stderr.split())
 
 
 def test_a_missing_or_malformed_gait_file_exits_2(tmp_path):
