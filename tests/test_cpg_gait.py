@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from protocol import CPG, ProtocolError
+from robot_agent.cli import app
 from robot_agent.cpg.attitude import Attitude
 from robot_agent.cpg.contact_phase import relation_errors, relation_events
 from robot_agent.cpg.quadruped import CpgGait
@@ -135,17 +137,14 @@ def _trial_cli(*args):
 def test_robot_agent_trial_runs_the_cpg_by_kind_or_gait_file(tmp_path):
     code, out, err = _trial_cli("--kind", "cpg")
     assert code == 0, err
-    assert json.loads(out)["true_speed_m_s"] > 0.28
+    default_speed = json.loads(out)["true_speed_m_s"]
+    assert default_speed > 0.28
     gait = tmp_path / "best_gait.json"
     gait.write_text(json.dumps({"gait_kind": "cpg", "params": dict(CPG.defaults, stride_m=0.05)}))
     code, out, err = _trial_cli("--gait", str(gait))
     assert code == 0, err
-    assert (
-        0.15
-        < json.loads(out)["true_speed_m_s"]
-        < json.loads(_trial_cli("--kind", "cpg")[1])["true_speed_m_s"]
-    )
-    code, _, err = _trial_cli("--gait", str(gait), "--kind", "locus")
-    assert code == 2 and "has gait_kind 'cpg', but --kind is 'locus'" in err
-    code, _, err = _trial_cli("--kind", "trot")
-    assert code == 2 and "unknown gait kind 'trot'; known: locus, cpg" in err
+    assert 0.15 < json.loads(out)["true_speed_m_s"] < default_speed
+    refused = CliRunner().invoke(app, ["trial", "--gait", str(gait), "--kind", "locus"])  # in this process
+    assert refused.exit_code == 2 and "has gait_kind 'cpg', but --kind is 'locus'" in refused.stderr
+    unknown = CliRunner().invoke(app, ["trial", "--kind", "trot"])
+    assert unknown.exit_code == 2 and "unknown gait kind 'trot'; known: locus, cpg" in unknown.stderr
