@@ -91,8 +91,10 @@ def test_agents_killed_at_random_every_few_seconds_lose_nothing(tmp_path, procs)
     records = check_once(run_dir, expected_count(generations, population))
     assert len(killed) >= 3, killed
     events = (run_dir / "events.log").read_text()
-    for victim in killed[:-1]:  # the last one may die as the run ends
-        assert f"agent {victim} is gone" in events
+    # the last one may die as the run ends; a replacement killed before it was up (agents start in 2 s
+    # quiet, longer under load) was never alive to the base station
+    known = [victim for victim in killed[:-1] if f"agent {victim} is alive" in events]
+    assert known and all(f"agent {victim} is gone" in events for victim in known), (known, events)
     summary = json.loads((run_dir / "summary.json").read_text())
     interrupted = [r for r in records if r["attempt"] > 1]
     assert summary["redispatched"] >= 1 and interrupted  # some kills came mid-trial
