@@ -6,7 +6,7 @@ The process pins itself to one CPU (Mesa's llvmpipe renders in the calling threa
 LP_NUM_THREADS=0), so the figures are what one robot agent costs on one core. Modes: the ERS-7's default
 locus gait with no camera, with the head camera at 30 Hz (the noisy frames only: the cost of seeing), and
 with vision at 30 Hz (vision and self-localisation on every frame, measuring the speed, as in an
-evolution); the default CPG gait without a camera; the biped's walking gains.
+evolution); the default CPG gait without a camera, and with vision; the biped's walking gains.
 
 Each trial's factor is simulated time (settling and walk) over the process's CPU time. Alternated with
 each trial, the same compiled world replays the physics alone: the state the trial started from and the
@@ -131,6 +131,7 @@ MODES = (
     Mode("camera", "camera 30 Hz", "ers7", "locus", LOCUS.defaults, "true", camera_only=True),
     Mode("vision", "vision 30 Hz", "ers7", "locus", LOCUS.defaults, "vision"),
     Mode("cpg", "cpg, no camera", "ers7", "cpg", gait_space("cpg").defaults, "true"),
+    Mode("cpg-vision", "cpg, vision", "ers7", "cpg", gait_space("cpg").defaults, "vision"),
     Mode("biped", "biped", "biped", "biped", WALKING_BIPED, "true"),
 )
 
