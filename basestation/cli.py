@@ -28,7 +28,14 @@ from basestation.hooks import DisplayHooks, RunLog
 from basestation.local_agents import LocalAgents, typed_command
 from basestation.outcomes import Outcome, cut_reasons
 from basestation.robots import WAIT_S, NoRobotSpec, robot_name, wait_for_spec
-from basestation.run_config import MAX_AGENTS, MAX_POPULATION, check_choices, check_config, new_config
+from basestation.run_config import (
+    MAX_AGENTS,
+    MAX_POPULATION,
+    check_choices,
+    check_config,
+    new_config,
+    run_conditions,
+)
 from basestation.run_dir import (
     BEST_GAIT,
     FITNESS_PNG,
@@ -42,7 +49,7 @@ from basestation.run_dir import (
 )
 from basestation.strategies import BUDGET_ADVICE, OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, GaitFile, RobotSpec
-from protocol.cli import App, check_trial_options
+from protocol.cli import App, check_trial_options, condition_option, field_conditions
 from protocol.transport import (
     DEFAULT_ENDPOINT,
     ZenohSettings,
@@ -293,7 +300,8 @@ def _drive(
         with make_display(out, start) as display:
             display.message(
                 f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} "
-                f"gait of {config['trial']['robot']}, fitness {config['trial']['fitness']}, budget "
+                f"gait of {config['trial']['robot']}, fitness {config['trial']['fitness']}, "
+                f"{run_conditions(config).describe()}, budget "
                 f"{' or '.join(budget)}, from generation {start.generation}, "
                 f"{_plural(network.agents, 'local agent')}, listening on {', '.join(_endpoints(network))}"
             )
@@ -421,6 +429,10 @@ def evolve(
     time_limit_s: float | None = typer.Option(
         None, metavar="S", help="Walking time allowed, s.", show_default="the robot's; ers7 12, biped 31"
     ),
+    carpet_friction: float | None = condition_option("carpet_friction"),
+    carpet_softness: float | None = condition_option("carpet_softness"),
+    slope_deg: float | None = condition_option("slope_deg"),
+    payload_kg: float | None = condition_option("payload_kg"),
     hopeless_cut: bool = typer.Option(True, "--hopeless-cut/--no-hopeless-cut", help=HOPELESS_HELP),
     seed: int = typer.Option(
         0,
@@ -473,6 +485,14 @@ def evolve(
                 raise ValueError("give the population as --population or as a strategy option, not both")
             options["population"] = population
         check_trial_options({"--fitness": fitness, "--course-m": course_m, "--time-limit-s": time_limit_s})
+        conditions = field_conditions(
+            {
+                "carpet_friction": carpet_friction,
+                "carpet_softness": carpet_softness,
+                "slope_deg": slope_deg,
+                "payload_kg": payload_kg,
+            }
+        )
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
         RunDir.check_new(path)
@@ -499,6 +519,7 @@ def evolve(
                     robots_dir=name.profile_dir,
                     gait_kind=gait,
                     hopeless_cut=hopeless_cut,
+                    conditions=conditions,
                     **choices,
                     **budget,
                     lease_s=lease_s,
@@ -741,6 +762,7 @@ def report(
     replayed = len(every) - len(records)
     also = f" (and {_plural(replayed, 'replay trial')})" if replayed else ""
     out.print(f"{_plural(len(records), 'evaluation')}{also} recorded; {state}", highlight=False)
+    out.print(f"field: {run_conditions(config).describe()}", highlight=False)
     _print_endings(every)
     _print_replay(summary.get("replay"))
     if line := _trial_share_line(run):

@@ -6,7 +6,8 @@ defaults filled in), ``reevaluate`` (k survivors re-measured per generation, 0: 
 ``generations`` and ``evaluations`` (the budget: either or both; null for no limit), ``robot`` (the robot's
 RobotSpec map, as the agents described it), ``gait_kind``, ``gait_space`` (the robot's space of that kind,
 as GaitSpace.to_dict), ``robots_dir`` (the directory of the robot's profile, for local agents; null for a
-robot they find by name), ``trial`` (TrialSettings fields but the seed, the robot's name among them) and
+robot they find by name), ``trial`` (TrialSettings fields but the seed, the robot's name and the field's
+``conditions`` among them: runs made before protocol version 7 have none and walked the nominal field) and
 ``hopeless_cut`` (pass the strategy's must_beat() to agents), ``replay_best`` and ``replay_trials`` (the
 best gaits walked again at the end, and on how many fresh seeds: basestation.replay; runs made before had
 none), ``from_run`` (the run whose best gait is the initial gait, `evolve --from`; null: none), plus the
@@ -24,6 +25,8 @@ from basestation import replay
 from basestation.strategies import check_strategy, make_strategy
 from protocol import (
     FITNESS_KINDS,
+    NOMINAL_FIELD,
+    FieldConditions,
     GaitSpace,
     RobotSpec,
     TrialSettings,
@@ -85,12 +88,13 @@ def new_config(
     hopeless_cut: bool = True,
     replay_best: int = replay.DEFAULT_BEST,
     replay_trials: int = replay.DEFAULT_TRIALS,
+    conditions: FieldConditions = NOMINAL_FIELD,
     **extra: Any,
 ) -> dict[str, Any]:
     """config.json of a new run: the strategy's full options, the budget, the robot's spec and the gait
-    space searched, the trial settings and extra. The gait kind, fitness (its own vision if it can see),
-    course and time limit default to the robot's; robots_dir is its profile's directory when given as a
-    path.
+    space searched, the trial settings (the field's conditions among them) and extra. The gait kind,
+    fitness (its own vision if it can see), course and time limit default to the robot's; robots_dir is
+    its profile's directory when given as a path.
 
     ValueError (ProtocolError included) for an unknown strategy or fitness, a gait kind or fitness the
     robot cannot walk or measure, a bad option, a budget without any limit, or trial settings out of their
@@ -110,7 +114,9 @@ def new_config(
     )
     space = robot.gait_space(gait_kind)
     chosen = make_strategy(strategy, space, seed, reevaluate=reevaluate, **options)
-    trial = robot.trial_settings(fitness, course_m=course_m, time_limit_s=time_limit_s).to_map()
+    trial = robot.trial_settings(
+        fitness, course_m=course_m, time_limit_s=time_limit_s, conditions=conditions
+    ).to_map()
     del trial["seed"]  # each candidate has its own
     return {
         "run_id": run_id,
@@ -211,3 +217,8 @@ def run_robot(config: Mapping[str, Any]) -> RobotSpec | None:
 def trial_settings(config: Mapping[str, Any], seed: int, must_beat_m_s: float | None) -> TrialSettings:
     """The TrialSettings of one candidate of the run."""
     return TrialSettings(**{**config["trial"], "must_beat_m_s": must_beat_m_s}, seed=seed)
+
+
+def run_conditions(config: Mapping[str, Any]) -> FieldConditions:
+    """The field a run's trials walk on (runs made before protocol version 7: the nominal field)."""
+    return trial_settings(config, 0, None).conditions

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperOption
 
-from protocol.messages import TrialSettings
+from protocol.messages import NOMINAL_FIELD, FieldConditions, TrialSettings
 
 
 class Command(TyperCommand):
@@ -50,3 +50,43 @@ def check_trial_options(values: Mapping[str, object]) -> None:
     for option, value in values.items():
         if value is not None:
             TrialSettings.check_field(option.removeprefix("--").replace("-", "_"), value, option)
+
+
+CONDITION_HELP = {  # FieldConditions' fields, as options of both command lines (protocol.FieldConditions)
+    "carpet_friction": (
+        "X",
+        "Carpet friction: a factor on the feet's nominal sliding friction, in [0.25, 2].",
+    ),
+    "carpet_softness": (
+        "X",
+        "Carpet softness: a factor on the contacts' nominal time constant (10 ms on the ERS-7), in [1, 5]; "
+        "the contact spring's stiffness falls with its square.",
+    ),
+    "slope_deg": (
+        "DEG",
+        "Slope of the field along the walking direction, degrees in [-10, 10]; positive is uphill.",
+    ),
+    "payload_kg": ("KG", "Payload fastened at the torso's centre of mass, kg in [0, 1]."),
+}
+
+
+def condition_option(name: str, shown: str = "the nominal field's"):
+    """The command-line option of a FieldConditions field (``--carpet-friction`` for carpet_friction);
+    None when not given."""
+    metavar, help_text = CONDITION_HELP[name]
+    return typer.Option(
+        None, f"--{name.replace('_', '-')}", metavar=metavar, help=help_text, show_default=shown
+    )
+
+
+def field_conditions(
+    values: Mapping[str, float | None], base: FieldConditions = NOMINAL_FIELD
+) -> FieldConditions:
+    """``base`` with the conditions given as options (``{"carpet_friction": 0.5}``, None: not given), each
+    checked against its bounds so that a ProtocolError names the option the user typed."""
+    changes = {
+        name: FieldConditions.check_field(name, value, f"--{name.replace('_', '-')}")
+        for name, value in values.items()
+        if value is not None
+    }
+    return base.replace(**changes) if changes else base

@@ -26,7 +26,7 @@ from typing import Any
 
 from protocol.errors import ProtocolError
 from protocol.keys import check_id
-from protocol.messages import MAX_PARAMS, TrialSettings
+from protocol.messages import MAX_PARAMS, NOMINAL_FIELD, TrialSettings
 
 KEYS = ("gait_kind", "params", "trial", "speed_m_s")
 
@@ -71,7 +71,8 @@ class GaitFile:
         if trial is not None:
             if not isinstance(trial, Mapping):
                 raise ProtocolError(f"{where} trial must be a TrialSettings map or null, got {trial!r}")
-            trial = TrialSettings.from_map(trial, f"{where} trial")
+            # files written before protocol version 7 were walked on the nominal field
+            trial = TrialSettings.from_map({"conditions": NOMINAL_FIELD, **trial}, f"{where} trial")
         speed = data.get("speed_m_s")
         if speed is not None and (
             isinstance(speed, bool) or not isinstance(speed, int | float) or not math.isfinite(speed)

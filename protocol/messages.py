@@ -21,7 +21,7 @@ from protocol.errors import ProtocolError
 from protocol.gait_space import GaitSpace
 from protocol.keys import ID_ALLOWED, check_id
 
-PROTOCOL_VERSION = 6
+PROTOCOL_VERSION = 7
 MAX_MESSAGE_BYTES = 64 * 1024
 MAX_PARAMS = 64
 MAX_NAMES = 32
@@ -415,6 +415,51 @@ class WorkRequest(Message):
             )
 
 
+# Field conditions' bounds (FieldConditions; PROTOCOL.md says why these): factors on the nominal contact
+FRICTION_FACTOR = _Number(0.25, 2.0, "x the nominal friction")
+SOFTNESS_FACTOR = _Number(1.0, 5.0, "x the nominal contact time constant")
+SLOPE_DEG = _Number(-10.0, 10.0, "degrees")
+PAYLOAD_KG = _Number(0.0, 1.0, "kg")
+
+
+@dataclass(frozen=True)
+class FieldConditions(_Record):
+    """The field a trial walks on, relative to the nominal field (the defaults are today's field exactly).
+
+    carpet_friction multiplies the sliding friction of the robot's contacts with the carpet (1: the
+    nominal carpet; 0.5: half as grippy); carpet_softness multiplies their contact time constant (1:
+    nominal, 10 ms on the ERS-7; 3: a spring nine times weaker, the feet sink deeper); slope_deg tilts
+    the field along the robot's walking direction (positive: uphill, degrees); payload_kg is a mass
+    fastened at the torso's centre of mass (kg).
+    """
+
+    carpet_friction: float = field(default=1.0, metadata=_meta(FRICTION_FACTOR))
+    carpet_softness: float = field(default=1.0, metadata=_meta(SOFTNESS_FACTOR))
+    slope_deg: float = field(default=0.0, metadata=_meta(SLOPE_DEG))
+    payload_kg: float = field(default=0.0, metadata=_meta(PAYLOAD_KG))
+
+    @property
+    def nominal(self) -> bool:
+        """Whether these are the nominal field's conditions."""
+        return self == NOMINAL_FIELD
+
+    def describe(self) -> str:
+        """The conditions in words, those that differ from the nominal field ("nominal field" if none)."""
+        parts = []
+        if self.carpet_friction != 1.0:
+            parts.append(f"carpet friction x{self.carpet_friction:g}")
+        if self.carpet_softness != 1.0:
+            parts.append(f"carpet softness x{self.carpet_softness:g}")
+        if self.slope_deg != 0.0:
+            parts.append(f"slope {self.slope_deg:+g} deg ({'uphill' if self.slope_deg > 0 else 'downhill'})")
+        if self.payload_kg != 0.0:
+            parts.append(f"payload {self.payload_kg:g} kg")
+        return ", ".join(parts) or "nominal field"
+
+
+NOMINAL_FIELD = FieldConditions()
+
+
 @dataclass(frozen=True)
 class TrialSettings(_Record):
     """How to run one speed trial (SI units; see PROTOCOL.md).
@@ -423,6 +468,7 @@ class TrialSettings(_Record):
     no camera, so fitness "vision" (speed from the robot's own vision) needs camera_hz > 0; "true" uses
     ground truth.
     must_beat_m_s is the speed a candidate must beat to survive selection (None: no "hopeless" cut).
+    conditions is the field walked on (FieldConditions; default: the nominal field).
     """
 
     robot: str = field(default=DEFAULT_ROBOT, metadata=_meta(ID))
@@ -433,6 +479,7 @@ class TrialSettings(_Record):
     camera_hz: float = field(default=30.0, metadata=_meta(_Number(0.0, 60.0, "Hz")))
     fitness: str = field(default="vision", metadata=_meta(_Text(choices=FITNESS_KINDS)))
     must_beat_m_s: float | None = field(default=None, metadata=_meta(_Optional(SPEED)))
+    conditions: FieldConditions = field(default=NOMINAL_FIELD, metadata=_meta(_Nested(FieldConditions)))
 
     @classmethod
     def _check_together(cls, values: dict[str, Any], where: str) -> None:
@@ -582,6 +629,7 @@ class RobotSpec(Message):
         time_limit_s: float | None = None,
         seed: int = 0,
         must_beat_m_s: float | None = None,
+        conditions: FieldConditions | None = None,
     ) -> TrialSettings:
         """The TrialSettings of a trial of this robot: its defaults, with the fitness (default its first;
         the camera runs only for "vision"), course and time limit given. ProtocolError for a fitness it
@@ -599,6 +647,7 @@ class RobotSpec(Message):
             camera_hz=VISION_CAMERA_HZ if fitness == "vision" else 0.0,
             fitness=fitness,
             must_beat_m_s=must_beat_m_s,
+            conditions=conditions or NOMINAL_FIELD,
         )
 
 

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from protocol import DEFAULT_ROBOT, VISION_CAMERA_HZ, GaitFile, ProtocolError
-from protocol.cli import App, check_trial_options
+from protocol.cli import App, check_trial_options, condition_option, field_conditions
 
 app = App(__doc__)
 err = Console(stderr=True, soft_wrap=True)  # error lines stay whole, for people and scripts
@@ -32,6 +32,7 @@ FITNESS_HELP = (
     "is the old spelling."
 )
 FROM_FILE = "the gait file's, else the robot's"
+FIELD_FROM_FILE = "the gait file's, else the nominal field's"
 
 
 def _fail(message: object) -> typer.Exit:
@@ -141,10 +142,14 @@ def trial(
         help="Longest walk before the trial is cut, s; the biped's fixed walk, ramp included.",
         show_default=f"{FROM_FILE}: ers7 12, biped 31",
     ),
+    carpet_friction: float | None = condition_option("carpet_friction", FIELD_FROM_FILE),
+    carpet_softness: float | None = condition_option("carpet_softness", FIELD_FROM_FILE),
+    slope_deg: float | None = condition_option("slope_deg", FIELD_FROM_FILE),
+    payload_kg: float | None = condition_option("payload_kg", FIELD_FROM_FILE),
     debug: bool = typer.Option(False, "--debug", help="Show the traceback of a trial that fails."),
 ) -> None:
     """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
-    a run's best_gait.json is walked on the course, time limit and fitness the run measured it on."""
+    a run's best_gait.json is walked on the course, time limit, fitness and field the run measured it on."""
     _needs_simulator()
 
     try:
@@ -161,6 +166,13 @@ def trial(
             time_limit_s=time_limit_s,
             seed=seed,
         )
+        conditions = {
+            "carpet_friction": carpet_friction,
+            "carpet_softness": carpet_softness,
+            "slope_deg": slope_deg,
+            "payload_kg": payload_kg,
+        }
+        settings = settings.replace(conditions=field_conditions(conditions, settings.conditions))
         if camera_video is not None:
             if not walker.camera:
                 raise ValueError(f"robot {walker.name!r} has no camera on a pan-tilt head for --camera-video")
@@ -191,8 +203,9 @@ def trial(
         course = f"a fixed walk of {settings.time_limit_s - settings.ramp_s:g} s"
     else:
         course = f"a {settings.course_m:g} m course within {settings.time_limit_s:g} s"
+    field = "" if settings.conditions.nominal else f" on a changed field ({settings.conditions.describe()})"
     console.print(
-        f"{walker.name}, {kind} gait, fitness {settings.fitness}, {course}: "
+        f"{walker.name}, {kind} gait, fitness {settings.fitness}, {course}{field}: "
         f"speed [bold]{result.speed_m_s * 100:.1f} cm/s[/bold] "
         f"(true {result.true_speed_m_s * 100:.1f} cm/s), "
         f"{status}, {result.duration_s:.2f} s walked in {result.wall_s:.2f} s",
