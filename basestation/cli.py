@@ -35,9 +35,12 @@ from basestation.run_config import (
     check_config,
     new_config,
     run_conditions,
+    run_space,
 )
 from basestation.run_dir import (
     BEST_GAIT,
+    CHECKPOINT,
+    CONFIG,
     FITNESS_PNG,
     GENERATIONS_CSV,
     RESULTS,
@@ -47,7 +50,14 @@ from basestation.run_dir import (
     RunLocked,
     generations_table,
 )
-from basestation.strategies import BUDGET_ADVICE, OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
+from basestation.strategies import (
+    BUDGET_ADVICE,
+    OPTION_DOCS,
+    STRATEGIES,
+    SUMMARIES,
+    parse_options,
+    strategy_from_state,
+)
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, GaitFile, RobotSpec
 from protocol.cli import App, check_trial_options, condition_option, field_conditions
 from protocol.transport import (
@@ -118,7 +128,9 @@ REPLAY_BEST_HELP = (
 REPLAY_TRIALS_HELP = "Fresh trial seeds each of the --replay-best gaits walks."
 FROM_HELP = (
     "Start from an earlier run's best gait (its best_gait.json) instead of the default gait: re-learning "
-    "after the field changed. Same robot and gait kind."
+    "after the field changed. Same robot and gait kind. With the earlier run's own strategy, its state "
+    "carries over where the strategy allows: cmaes and uh_cmaes start from its search distribution's mean "
+    "with its step size (at least 0.05; a --strategy-option sigma0 replaces it)."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -479,7 +491,7 @@ def evolve(
     try:
         options = parse_options(strategy_option or [])
         if from_run is not None:
-            gait = _start_from(from_run, options, gait)
+            gait, carried = _start_from(from_run, strategy, options, gait)
         if population is not None:
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
@@ -529,6 +541,7 @@ def evolve(
                     zenoh_config=None if zenoh_config is None else str(zenoh_config),
                     insecure=insecure,
                     from_run=None if from_run is None else str(from_run),
+                    from_carried=carried if from_run is not None else None,
                 )
                 run = _create(path, make_config, unique=run_dir is None)
                 evolution = Evolution(run)
@@ -554,9 +567,11 @@ def evolve(
             run.unlock()
 
 
-def _start_from(run_dir: Path, options: dict, gait: str | None) -> str:
-    """Make the earlier run's best gait the strategy's initial_gait; the gait kind to evolve (its own).
-    ValueError if the run has no best gait, or the options already name an initial gait or another kind."""
+def _start_from(run_dir: Path, strategy: str, options: dict, gait: str | None) -> tuple[str, list[str]]:
+    """Make the earlier run's best gait the strategy's initial_gait, then add what its strategy state
+    carries over (Strategy.carry_over) when the run used this strategy; the gait kind to evolve (its own)
+    and the names of the options carried from the state. ValueError if the run has no best gait, its
+    state cannot be read, or the options already name an initial gait or another kind."""
     path = run_dir / BEST_GAIT
     if not path.is_file():
         raise ValueError(f"--from {run_dir}: no {BEST_GAIT} there (not a run directory, or nothing walked)")
@@ -566,7 +581,31 @@ def _start_from(run_dir: Path, options: dict, gait: str | None) -> str:
     if gait is not None and gait != best.gait_kind:
         raise ValueError(f"--from {run_dir} holds a {best.gait_kind} gait, not --gait {gait}")
     options["initial_gait"] = dict(best.params)
-    return str(best.gait_kind)
+    carried = {
+        k: v for k, v in _carried_state(run_dir, strategy).items() if k == "initial_gait" or k not in options
+    }
+    options.update(carried)
+    return str(best.gait_kind), sorted(carried)
+
+
+def _carried_state(run_dir: Path, strategy: str) -> dict:
+    """What the strategy state of an earlier run of this strategy carries over to a new run ({} for another
+    strategy, or a directory without a config and checkpoint: a best gait alone); ValueError naming the run
+    if its state cannot be read."""
+    if not (run_dir / CONFIG).is_file():
+        return {}
+    try:
+        config = json.loads((run_dir / CONFIG).read_text(encoding="utf-8"))
+        if config.get("strategy") != strategy or not (run_dir / CHECKPOINT).is_file():
+            return {}
+        checkpoint = json.loads((run_dir / CHECKPOINT).read_text(encoding="utf-8"))
+        check_checkpoint(checkpoint)
+        earlier = strategy_from_state(run_space(config), checkpoint["strategy"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:  # JSONDecodeError and ProtocolError included
+        raise ValueError(
+            f"--from {run_dir}: cannot read its {strategy} state to carry it over: {exc}"
+        ) from None
+    return earlier.carry_over()
 
 
 def _create(path: Path, make_config: Callable[[Path], dict], unique: bool) -> RunDir:

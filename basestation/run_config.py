@@ -10,7 +10,8 @@ robot they find by name), ``trial`` (TrialSettings fields but the seed, the robo
 ``conditions`` among them: runs made before protocol version 7 have none and walked the nominal field) and
 ``hopeless_cut`` (pass the strategy's must_beat() to agents), ``replay_best`` and ``replay_trials`` (the
 best gaits walked again at the end, and on how many fresh seeds: basestation.replay; runs made before had
-none), ``from_run`` (the run whose best gait is the initial gait, `evolve --from`; null: none), plus the
+none), ``from_run`` (the run whose best gait is the initial gait, `evolve --from`; null: none) and
+``from_carried`` (the strategy options its strategy state gave the run, Strategy.carry_over), plus the
 session's network settings. The gait kind, fitness, course and time limit default to the robot's
 (RobotSpec).
 """
@@ -156,6 +157,7 @@ _CONFIG_FIELDS: dict[str, tuple[tuple[type, ...], bool]] = {  # name: (JSON type
     "replay_best": ((int,), False),
     "replay_trials": ((int,), False),
     "from_run": ((str, type(None)), False),
+    "from_carried": ((list, type(None)), False),
     "lease_s": ((int, float), False),
     "agents": ((int,), False),
     "agent_pace": ((int, float), False),

@@ -77,6 +77,11 @@ class Strategy(ABC):
         survivors, best first): they compete with its candidates. [] for a strategy that keeps none."""
         return []
 
+    def carry_over(self) -> dict[str, Any]:
+        """Options for a new run of this strategy that goes on from where this one is, on a changed field
+        (``basestation evolve --from``): {} by default, and the new run starts from this run's best gait."""
+        return {}
+
     @abstractmethod
     def best(self) -> tuple[np.ndarray, float] | None:
         """The best evaluated vector and its fitness, or None before any evaluation."""

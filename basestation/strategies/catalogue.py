@@ -38,6 +38,8 @@ OPTION_DOCS: dict[str, dict[str, str]] = {
         "r_mut": "probability of mutating each gene of a crossover child (0.05)",
         "a": "mutation amplitude, a fraction of each parameter's range (0.2)",
         "r_c": "probability that a child is a crossover rather than a mutant (0.6)",
+        "initial_population": "generation 0's gaits, a JSON list of population mappings (null: the initial "
+        "gait and its mutants; evolve --from a GA run gives its last population)",
         "delta_max": "largest extrapolation step of the interpolation crossover, eq. 2",
         "selection": "parents drawn 'uniform'ly or weighted by 'rank'",
         "interpolation": "eq. 2's w and delta drawn per 'gene' (children fill the box between the parents) "

@@ -40,6 +40,8 @@ from basestation.strategies import checks
 from basestation.strategies.base import BestSoFar, Strategy, match_told
 from protocol import GaitSpace
 
+CARRIED_SIGMA_MIN = 0.05  # the least step size a run started --from a CMA-ES run carries over (of each range)
+
 
 def _pycma_version() -> str:
     import cma
@@ -214,6 +216,16 @@ class CMAES(UnitBoxES):
     def sigma(self) -> float:
         """pycma's current overall step size, in units of the parameters' ranges."""
         return float(self._es.sigma)
+
+    def carry_over(self) -> dict[str, Any]:
+        """The search distribution's mean as the initial gait and its step size as sigma0, at least
+        CARRIED_SIGMA_MIN so that a converged search can still move on a changed field (the covariance is
+        not carried: a run's state is its told fitnesses replayed from its own seed)."""
+        mean = self._gait(np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0))
+        return {
+            "initial_gait": self.space.from_vector(mean),
+            "sigma0": min(1.0, max(self.sigma, CARRIED_SIGMA_MIN)),
+        }
 
     def _sample(self) -> list[np.ndarray]:
         with warnings.catch_warnings():  # pycma's notes (flat fitness, ...) must not reach the console

@@ -17,7 +17,8 @@ measurement: ``benchmarks/ga_choices.py`` runs 24 generations for 20 seeds on th
 
 - a *mutant* is a gait with each gene mutated by eq. 1 with probability ``mutant_gene_prob`` (default 1:
   every gene). Generation 0 is the initial gait (``initial_gait``, default the space's defaults) plus N-1
-  mutants of it, so the first population spreads around the hand-tuned gait;
+  mutants of it, so the first population spreads around the hand-tuned gait, or the N gaits of
+  ``initial_population`` (an earlier run's last population: ``carry_over``, ``basestation evolve --from``);
 - a child is a crossover of two parents with probability r_c, then each of its genes is mutated with
   probability r_mut; otherwise (probability 1 - r_c) it is a mutant of one survivor. With
   ``mutant_gene_prob=r_mut`` the non-crossover child is instead a lightly mutated copy, the other reading of
@@ -63,7 +64,7 @@ class Member:
     fitness: float | None
     evaluated: bool
     born: int  # generation in which it was created
-    origin: str  # "initial", "mutant" or "crossover"
+    origin: str  # "initial", "mutant", "crossover" or "carried" (the initial_population option)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -78,6 +79,21 @@ class Member:
 def _key(vector: np.ndarray) -> bytes:
     """A vector's identity for duplicate checks: equal vectors (np.array_equal, -0.0 == 0.0) share it."""
     return (np.asarray(vector, dtype=float) + 0.0).tobytes()
+
+
+def _carried(space: GaitSpace, gaits: object, population: int) -> list[Member]:
+    """Generation 0 of the initial_population option: ``population`` gaits of the space, none evaluated
+    (ValueError naming the option otherwise)."""
+    if not isinstance(gaits, Sequence) or isinstance(gaits, str) or len(gaits) != population:
+        raise ValueError(
+            f"initial_population must be null or a list of population ({population}) gaits, got {gaits!r:.80}"
+        )
+    members = []
+    for k, gait in enumerate(gaits):
+        if not isinstance(gait, Mapping):
+            raise ValueError(f"initial_population[{k}] must be a mapping of parameters, got {gait!r:.80}")
+        members.append(_member(space.to_vector(gait), 0, "carried"))
+    return members
 
 
 def _member(vector: np.ndarray, born: int, origin: str, fitness: float | None = None) -> Member:
@@ -162,6 +178,7 @@ class PaperGA(Strategy):
         mutant_gene_prob: float = 1.0,
         avoid_duplicates: bool = True,
         initial_gait: Mapping[str, float] | None = None,
+        initial_population: Sequence[Mapping[str, float]] | None = None,
         max_generations: int | None = None,
     ) -> None:
         super().__init__(space, seed)
@@ -194,11 +211,16 @@ class PaperGA(Strategy):
             "mutant_gene_prob": _fraction("mutant_gene_prob", mutant_gene_prob, False, False),
             "avoid_duplicates": avoid_duplicates,
             "initial_gait": None if initial_gait is None else space.from_vector(start),
+            "initial_population": None,
             "max_generations": None if max_generations is None else int(max_generations),
         }
         self._lows, self._highs = space.lows, space.highs
         self._generation = 0
         self._history: list[dict[str, float | int]] = []
+        if initial_population is not None:
+            self._members = _carried(space, initial_population, population)
+            self._options["initial_population"] = [space.from_vector(m.vector) for m in self._members]
+            return
         self._members = [_member(start, 0, "initial")]
         seen = {_key(start)}
         for _ in range(population - 1):
@@ -209,6 +231,11 @@ class PaperGA(Strategy):
     @property
     def generation(self) -> int:
         return self._generation
+
+    def carry_over(self) -> dict[str, Any]:
+        """The population as it stands (survivors best first, then the children) as the next run's
+        generation 0: all of it walked again there, on the changed field."""
+        return {"initial_population": [self.space.from_vector(m.vector) for m in self._members]}
 
     @property
     def population(self) -> tuple[Member, ...]:
