@@ -445,6 +445,7 @@ def evolve(
     carpet_softness: float | None = condition_option("carpet_softness"),
     slope_deg: float | None = condition_option("slope_deg"),
     payload_kg: float | None = condition_option("payload_kg"),
+    randomise: bool | None = condition_option("randomise"),
     hopeless_cut: bool = typer.Option(True, "--hopeless-cut/--no-hopeless-cut", help=HOPELESS_HELP),
     seed: int = typer.Option(
         0,
@@ -503,6 +504,7 @@ def evolve(
                 "carpet_softness": carpet_softness,
                 "slope_deg": slope_deg,
                 "payload_kg": payload_kg,
+                "randomise": randomise,
             }
         )
         check_choices(strategy, options, **choices, **budget)  # before agents are asked

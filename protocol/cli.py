@@ -67,6 +67,11 @@ CONDITION_HELP = {  # FieldConditions' fields, as options of both command lines 
         "Slope of the field along the walking direction, degrees in [-10, 10]; positive is uphill.",
     ),
     "payload_kg": ("KG", "Payload fastened at the torso's centre of mass, kg in [0, 1]."),
+    "randomise": (
+        "",
+        "Domain randomisation: each trial's friction (x0.7-1.3), softness (x1-2), body masses (x0.9-1.1) and "
+        "motor strengths (x0.85-1.15) drawn from its seed.",
+    ),
 }
 
 
@@ -74,6 +79,8 @@ def condition_option(name: str, shown: str = "the nominal field's"):
     """The command-line option of a FieldConditions field (``--carpet-friction`` for carpet_friction);
     None when not given."""
     metavar, help_text = CONDITION_HELP[name]
+    if name == "randomise":  # the one flag
+        return typer.Option(None, "--randomise/--no-randomise", help=help_text, show_default=shown)
     return typer.Option(
         None, f"--{name.replace('_', '-')}", metavar=metavar, help=help_text, show_default=shown
     )

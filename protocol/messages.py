@@ -430,13 +430,16 @@ class FieldConditions(_Record):
     nominal carpet; 0.5: half as grippy); carpet_softness multiplies their contact time constant (1:
     nominal, 10 ms on the ERS-7; 3: a spring nine times weaker, the feet sink deeper); slope_deg tilts
     the field along the robot's walking direction (positive: uphill, degrees); payload_kg is a mass
-    fastened at the torso's centre of mass (kg).
+    fastened at the torso's centre of mass (kg); randomise draws each trial's friction, softness, masses and
+    motor strength from the trial's seed around these (domain randomisation; the ranges are the agent's,
+    sim_field.conditions.RANDOMISE).
     """
 
     carpet_friction: float = field(default=1.0, metadata=_meta(FRICTION_FACTOR))
     carpet_softness: float = field(default=1.0, metadata=_meta(SOFTNESS_FACTOR))
     slope_deg: float = field(default=0.0, metadata=_meta(SLOPE_DEG))
     payload_kg: float = field(default=0.0, metadata=_meta(PAYLOAD_KG))
+    randomise: bool = field(default=False, metadata=_meta(BOOL))
 
     @property
     def nominal(self) -> bool:
@@ -454,6 +457,8 @@ class FieldConditions(_Record):
             parts.append(f"slope {self.slope_deg:+g} deg ({'uphill' if self.slope_deg > 0 else 'downhill'})")
         if self.payload_kg != 0.0:
             parts.append(f"payload {self.payload_kg:g} kg")
+        if self.randomise:
+            parts.append("physics randomised per trial")
         return ", ".join(parts) or "nominal field"
 
 

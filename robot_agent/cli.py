@@ -146,6 +146,7 @@ def trial(
     carpet_softness: float | None = condition_option("carpet_softness", FIELD_FROM_FILE),
     slope_deg: float | None = condition_option("slope_deg", FIELD_FROM_FILE),
     payload_kg: float | None = condition_option("payload_kg", FIELD_FROM_FILE),
+    randomise: bool | None = condition_option("randomise", FIELD_FROM_FILE),
     debug: bool = typer.Option(False, "--debug", help="Show the traceback of a trial that fails."),
 ) -> None:
     """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
@@ -171,6 +172,7 @@ def trial(
             "carpet_softness": carpet_softness,
             "slope_deg": slope_deg,
             "payload_kg": payload_kg,
+            "randomise": randomise,
         }
         settings = settings.replace(conditions=field_conditions(conditions, settings.conditions))
         if camera_video is not None:

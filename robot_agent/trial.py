@@ -264,7 +264,9 @@ class Trial:
         rng = np.random.default_rng(settings.seed)
         world.rng = np.random.default_rng(rng.integers(2**63))
         x0, y0, yaw0 = placement(layout, rng)
-        world.conditions.apply(**settings.conditions.to_map(), heading_rad=layout.start[2])
+        world.conditions.apply(
+            **settings.conditions.to_map(), heading_rad=layout.start[2], seed=settings.seed
+        )
         dt = self.control_period_s
         t_walk, amplitude = self.schedule(settings)
         walk_steps = t_walk.size

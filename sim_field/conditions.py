@@ -16,6 +16,10 @@ then on the nominal field is the nominal world again, bit for bit (tests/test_fi
   accelerometer reading the tilt as it would. Positive degrees are uphill.
 - A payload is a point mass at the torso's centre of mass (the root body's mass grows, its centre and
   inertia about it stay); MuJoCo's derived constants (subtree masses, inverse weights) are recomputed.
+- Domain randomisation (off by default) draws each trial's friction, softness, masses and motor
+  strength from the trial's seed within RANDOMISE, on top of the conditions: a trial stays the same for
+  its seed. Sensor latency is not randomised (it would be the agent's, robot_agent's sensing, not the
+  world's).
 """
 
 from __future__ import annotations
@@ -24,6 +28,12 @@ import math
 
 import mujoco
 import numpy as np
+
+# Domain randomisation (``randomise``): each trial's physics drawn uniformly within these factors of the
+# nominal, from the trial's seed: the friction and the contact time constant of every geom (one draw each),
+# the mass and inertia of every body, the strength (gain, bias and force limit) of every actuator.
+RANDOMISE = {"friction": (0.7, 1.3), "softness": (1.0, 2.0), "mass": (0.9, 1.1), "strength": (0.85, 1.15)}
+RANDOMISE_STREAM = 0x0D0  # the draws' own stream of the trial seed: the trial's other draws are untouched
 
 
 class FieldConditions:
@@ -34,8 +44,9 @@ class FieldConditions:
         self.friction = model.geom_friction[:, 0].copy()
         self.timeconst = model.geom_solref[:, 0].copy()
         self.gravity = model.opt.gravity.copy()
-        self.mass = model.body_mass[root_body]
-        self._payload_kg = 0.0  # the payload the model has now
+        self.mass, self.inertia = model.body_mass.copy(), model.body_inertia.copy()
+        self.gain, self.bias = model.actuator_gainprm[:, 0].copy(), model.actuator_biasprm[:, 1:3].copy()
+        self.forcerange = model.actuator_forcerange.copy()
 
     def apply(
         self,
@@ -43,14 +54,18 @@ class FieldConditions:
         carpet_softness: float = 1.0,
         slope_deg: float = 0.0,
         payload_kg: float = 0.0,
+        randomise: bool = False,
         heading_rad: float = 0.0,
+        seed: int = 0,
     ) -> None:
         """Set the model to the nominal field with these conditions: friction and contact time constant
         factors, a slope (degrees, positive uphill along ``heading_rad``), a payload (kg) at the torso's
-        centre of mass. The defaults give the nominal model exactly. Call before placing the robot."""
+        centre of mass, and with ``randomise`` the physics drawn from ``seed`` within RANDOMISE. The
+        defaults give the nominal model exactly. Call before placing the robot."""
         m = self.model
-        m.geom_friction[:, 0] = self.friction * carpet_friction
-        m.geom_solref[:, 0] = self.timeconst * carpet_softness
+        draw = _Draws(seed, randomise)
+        m.geom_friction[:, 0] = self.friction * (carpet_friction * draw.one("friction"))
+        m.geom_solref[:, 0] = self.timeconst * (carpet_softness * draw.one("softness"))
         if slope_deg == 0.0:
             m.opt.gravity[:] = self.gravity
         else:
@@ -61,7 +76,26 @@ class FieldConditions:
                 along * math.sin(heading_rad),
                 -g * math.cos(slope),
             )
-        if payload_kg != self._payload_kg:
-            m.body_mass[self.root_body] = self.mass + payload_kg
+        strength = draw.each("strength", m.nu)
+        m.actuator_gainprm[:, 0] = self.gain * strength
+        m.actuator_biasprm[:, 1:3] = self.bias * strength[:, None]
+        m.actuator_forcerange[:] = self.forcerange * strength[:, None]
+        scale = draw.each("mass", m.nbody)
+        mass, inertia = self.mass * scale, self.inertia * scale[:, None]
+        mass[self.root_body] += payload_kg
+        if not (np.array_equal(mass, m.body_mass) and np.array_equal(inertia, m.body_inertia)):
+            m.body_mass[:], m.body_inertia[:] = mass, inertia
             mujoco.mj_setConst(m, mujoco.MjData(m))  # its own data: setConst works in the data it is given
-            self._payload_kg = payload_kg
+
+
+class _Draws:
+    """A trial's randomisation factors, from its seed's own stream (all 1 when not randomising)."""
+
+    def __init__(self, seed: int, randomise: bool) -> None:
+        self.rng = np.random.default_rng([seed, RANDOMISE_STREAM]) if randomise else None
+
+    def one(self, name: str) -> float:
+        return 1.0 if self.rng is None else float(self.rng.uniform(*RANDOMISE[name]))
+
+    def each(self, name: str, n: int) -> np.ndarray:
+        return np.ones(n) if self.rng is None else self.rng.uniform(*RANDOMISE[name], n)

@@ -30,7 +30,9 @@ from robot_agent.robots import robot
 from robot_agent.trial import Trial
 
 TRUE = {"fitness": "true", "camera_hz": 0.0}
-CHANGED = FieldConditions(carpet_friction=0.5, carpet_softness=3.0, slope_deg=4.0, payload_kg=0.6)
+CHANGED = FieldConditions(
+    carpet_friction=0.5, carpet_softness=3.0, slope_deg=4.0, payload_kg=0.6, randomise=True
+)
 
 
 @pytest.fixture(scope="module")
@@ -104,13 +106,44 @@ def test_a_world_walked_on_changed_conditions_then_nominal_is_a_fresh_world(ers7
     assert changed != expected
     assert _walk(ers7_trial, kind=kind) == expected  # bit for bit: every number of the result
     again = ers7_trial.world.model
-    for name in ("geom_friction", "geom_solref", "body_mass", "body_subtreemass", "dof_invweight0"):
+    arrays = (
+        "geom_friction",
+        "geom_solref",
+        "body_mass",
+        "body_inertia",
+        "body_subtreemass",
+        "dof_invweight0",
+    )
+    for name in (*arrays, "actuator_gainprm", "actuator_biasprm", "actuator_forcerange"):
         assert np.array_equal(getattr(again, name), getattr(model, name)), name
     assert np.array_equal(again.opt.gravity, model.opt.gravity)
     import mujoco  # after sim_field: it chooses the renderer before mujoco is imported
 
     mujoco.mj_setConst(again, mujoco.MjData(again))  # nothing left for MuJoCo to recompute
     assert np.array_equal(again.dof_invweight0, model.dof_invweight0)
+
+
+def test_randomised_physics_are_drawn_from_the_trial_seed_within_the_ranges(ers7_trial):
+    from sim_field.conditions import RANDOMISE
+
+    world = ers7_trial.world
+    nominal = world.conditions
+    shaken = FieldConditions(randomise=True)
+    assert _walk(ers7_trial, shaken, seed=8) == _walk(
+        ers7_trial, shaken, seed=8
+    )  # the same seed, the same walk
+    assert _walk(ers7_trial, shaken, seed=8) != _walk(ers7_trial, shaken, seed=9)
+    nominal.apply(randomise=True, seed=8)
+    m = world.model
+    for factor, (low, high) in (
+        (m.geom_friction[:, 0] / nominal.friction, RANDOMISE["friction"]),
+        (m.geom_solref[:, 0] / nominal.timeconst, RANDOMISE["softness"]),
+        (m.body_mass[1:] / nominal.mass[1:], RANDOMISE["mass"]),
+        (m.actuator_forcerange[:, 1] / nominal.forcerange[:, 1], RANDOMISE["strength"]),
+    ):
+        assert low <= factor.min() and factor.max() <= high and factor.max() != 1.0
+    assert len(set(np.round(m.body_mass[1:] / nominal.mass[1:], 12))) > 1  # each body its own draw
+    nominal.apply()
 
 
 def test_conditions_out_of_their_bounds_are_refused_naming_the_bounds():
