@@ -1,14 +1,15 @@
 """In-field re-learning: the carpet changes under an evolved gait; learning again from it, or from scratch.
 
 Usage: python benchmarks/relearn.py [--seeds 1 2 3 4 5] [--strategy cmaes] [--nominal-budget 125]
-       [--budget 100] [--field --carpet-softness 4] [--replays 5] [--out benchmarks/results/relearn]
+       [--budget 100] [--field carpet_softness=4 ...] [--replays 5] [--out benchmarks/results/relearn]
 
 Per seed S, every run a real `basestation evolve --fitness true --agents 2` process (a fresh run directory,
 a free loopback port, its final replay of its 3 best gaits on 5 fresh seeds: basestation.replay):
 1. ``nominal``: evolve on the nominal field from the hand-tuned gait, --seed S, --nominal-budget
    evaluations; its best gait is the best by that replay;
 2. the old best gait walked by the real `robot-agent trial --json` on --replays fresh trial seeds
-   (1000, 1001, ...) on the nominal field and on the changed one (--field, `evolve`'s own options): the drop;
+   (1000, 1001, ...) on the nominal field and on the changed one (--field: FieldConditions' fields, given
+   to evolve and trial as their options): the drop;
 3. three runs on the changed field, --seed 100+S, --budget evaluations each:
    ``from state``: `--from` the nominal run (its CMA-ES mean and step size carry over: Strategy.carry_over);
    ``from best gait``: `--from` a directory holding only its best_gait.json (the best gait, the default
@@ -46,7 +47,16 @@ from basestation.run_dir import BEST_GAIT, RunDir
 BIN = Path(sys.executable).parent
 LEVEL = 0.9  # of the old best gait's nominal speed: the level re-learning must regain
 ARMS = ("from state", "from best gait", "fresh")
-DEFAULT_FIELD = ["--carpet-softness", "4"]
+DEFAULT_FIELD = ["carpet_softness=4"]
+
+
+def field_options(pairs: list[str]) -> list[str]:
+    """Field conditions given as NAME=VALUE (carpet_softness=4) as `evolve`'s and `trial`'s options."""
+    options = []
+    for pair in pairs:
+        name, _, value = pair.partition("=")
+        options += [f"--{name.replace('_', '-')}", value]
+    return options
 
 
 def free_port() -> int:
@@ -141,9 +151,12 @@ def main() -> None:
     parser.add_argument("--nominal-budget", type=int, default=125)
     parser.add_argument("--budget", type=int, default=100, help="evaluations of each re-learning run")
     parser.add_argument("--replays", type=int, default=5)
-    parser.add_argument("--field", nargs="+", default=DEFAULT_FIELD, help="the change, as evolve's options")
+    parser.add_argument(
+        "--field", nargs="+", default=DEFAULT_FIELD, metavar="NAME=VALUE", help="the change (FieldConditions)"
+    )
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/relearn"))
     args = parser.parse_args()
+    change = field_options(args.field)
     marks = [m for m in (25, 50, 100) if m <= args.budget]
     rows = []
     with tempfile.TemporaryDirectory(prefix="relearn-") as tmp:
@@ -158,7 +171,7 @@ def main() -> None:
             row = {
                 "seed": seed,
                 "old_nominal": replayed(old, args.replays, []),
-                "old_changed": replayed(old, args.replays, args.field),
+                "old_changed": replayed(old, args.replays, change),
                 "curves": {},
                 "kept_m_s": {},
             }
@@ -170,7 +183,7 @@ def main() -> None:
             }
             for arm in ARMS:
                 run_dir = root / arm.replace(" ", "-")
-                summary = evolve(run_dir, 100 + seed, args.budget, args.strategy, [*starts[arm], *args.field])
+                summary = evolve(run_dir, 100 + seed, args.budget, args.strategy, [*starts[arm], *change])
                 c = search_curve(run_dir, args.budget)
                 row["curves"][arm] = [None if np.isnan(v) else float(v) for v in c]
                 row["kept_m_s"][arm] = kept_speed(summary)
