@@ -28,9 +28,19 @@ from basestation.hooks import DisplayHooks, RunLog
 from basestation.local_agents import LocalAgents, typed_command
 from basestation.outcomes import Outcome, cut_reasons
 from basestation.robots import WAIT_S, NoRobotSpec, robot_name, wait_for_spec
-from basestation.run_config import MAX_AGENTS, MAX_POPULATION, check_choices, check_config, new_config
+from basestation.run_config import (
+    MAX_AGENTS,
+    MAX_POPULATION,
+    check_choices,
+    check_config,
+    new_config,
+    run_conditions,
+    run_space,
+)
 from basestation.run_dir import (
     BEST_GAIT,
+    CHECKPOINT,
+    CONFIG,
     FITNESS_PNG,
     GENERATIONS_CSV,
     RESULTS,
@@ -40,9 +50,16 @@ from basestation.run_dir import (
     RunLocked,
     generations_table,
 )
-from basestation.strategies import BUDGET_ADVICE, OPTION_DOCS, STRATEGIES, SUMMARIES, parse_options
+from basestation.strategies import (
+    BUDGET_ADVICE,
+    OPTION_DOCS,
+    STRATEGIES,
+    SUMMARIES,
+    parse_options,
+    strategy_from_state,
+)
 from protocol import DEFAULT_ROBOT, GAIT_SPACES, GaitFile, RobotSpec
-from protocol.cli import App, check_trial_options
+from protocol.cli import App, check_trial_options, condition_option, field_conditions
 from protocol.transport import (
     DEFAULT_ENDPOINT,
     ZenohSettings,
@@ -111,7 +128,9 @@ REPLAY_BEST_HELP = (
 REPLAY_TRIALS_HELP = "Fresh trial seeds each of the --replay-best gaits walks."
 FROM_HELP = (
     "Start from an earlier run's best gait (its best_gait.json) instead of the default gait: re-learning "
-    "after the field changed. Same robot and gait kind."
+    "after the field changed. Same robot and gait kind. With the earlier run's own strategy, its state "
+    "carries over where the strategy allows: cmaes and uh_cmaes start from its search distribution's mean "
+    "with its step size (at least 0.05; a --strategy-option sigma0 replaces it)."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -293,7 +312,8 @@ def _drive(
         with make_display(out, start) as display:
             display.message(
                 f"run {config['run_id']} in {run.path}: {config['strategy']} on the {config['gait_kind']} "
-                f"gait of {config['trial']['robot']}, fitness {config['trial']['fitness']}, budget "
+                f"gait of {config['trial']['robot']}, fitness {config['trial']['fitness']}, "
+                f"{run_conditions(config).describe()}, budget "
                 f"{' or '.join(budget)}, from generation {start.generation}, "
                 f"{_plural(network.agents, 'local agent')}, listening on {', '.join(_endpoints(network))}"
             )
@@ -421,6 +441,11 @@ def evolve(
     time_limit_s: float | None = typer.Option(
         None, metavar="S", help="Walking time allowed, s.", show_default="the robot's; ers7 12, biped 31"
     ),
+    carpet_friction: float | None = condition_option("carpet_friction"),
+    carpet_softness: float | None = condition_option("carpet_softness"),
+    slope_deg: float | None = condition_option("slope_deg"),
+    payload_kg: float | None = condition_option("payload_kg"),
+    randomise: bool | None = condition_option("randomise"),
     hopeless_cut: bool = typer.Option(True, "--hopeless-cut/--no-hopeless-cut", help=HOPELESS_HELP),
     seed: int = typer.Option(
         0,
@@ -467,12 +492,21 @@ def evolve(
     try:
         options = parse_options(strategy_option or [])
         if from_run is not None:
-            gait = _start_from(from_run, options, gait)
+            gait, carried = _start_from(from_run, strategy, options, gait)
         if population is not None:
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
             options["population"] = population
         check_trial_options({"--fitness": fitness, "--course-m": course_m, "--time-limit-s": time_limit_s})
+        conditions = field_conditions(
+            {
+                "carpet_friction": carpet_friction,
+                "carpet_softness": carpet_softness,
+                "slope_deg": slope_deg,
+                "payload_kg": payload_kg,
+                "randomise": randomise,
+            }
+        )
         check_choices(strategy, options, **choices, **budget)  # before agents are asked
         name = robot_name(robot)
         RunDir.check_new(path)
@@ -499,6 +533,7 @@ def evolve(
                     robots_dir=name.profile_dir,
                     gait_kind=gait,
                     hopeless_cut=hopeless_cut,
+                    conditions=conditions,
                     **choices,
                     **budget,
                     lease_s=lease_s,
@@ -508,6 +543,7 @@ def evolve(
                     zenoh_config=None if zenoh_config is None else str(zenoh_config),
                     insecure=insecure,
                     from_run=None if from_run is None else str(from_run),
+                    from_carried=carried if from_run is not None else None,
                 )
                 run = _create(path, make_config, unique=run_dir is None)
                 evolution = Evolution(run)
@@ -533,9 +569,11 @@ def evolve(
             run.unlock()
 
 
-def _start_from(run_dir: Path, options: dict, gait: str | None) -> str:
-    """Make the earlier run's best gait the strategy's initial_gait; the gait kind to evolve (its own).
-    ValueError if the run has no best gait, or the options already name an initial gait or another kind."""
+def _start_from(run_dir: Path, strategy: str, options: dict, gait: str | None) -> tuple[str, list[str]]:
+    """Make the earlier run's best gait the strategy's initial_gait, then add what its strategy state
+    carries over (Strategy.carry_over) when the run used this strategy; the gait kind to evolve (its own)
+    and the names of the options carried from the state. ValueError if the run has no best gait, its
+    state cannot be read, or the options already name an initial gait or another kind."""
     path = run_dir / BEST_GAIT
     if not path.is_file():
         raise ValueError(f"--from {run_dir}: no {BEST_GAIT} there (not a run directory, or nothing walked)")
@@ -545,7 +583,31 @@ def _start_from(run_dir: Path, options: dict, gait: str | None) -> str:
     if gait is not None and gait != best.gait_kind:
         raise ValueError(f"--from {run_dir} holds a {best.gait_kind} gait, not --gait {gait}")
     options["initial_gait"] = dict(best.params)
-    return str(best.gait_kind)
+    carried = {
+        k: v for k, v in _carried_state(run_dir, strategy).items() if k == "initial_gait" or k not in options
+    }
+    options.update(carried)
+    return str(best.gait_kind), sorted(carried)
+
+
+def _carried_state(run_dir: Path, strategy: str) -> dict:
+    """What the strategy state of an earlier run of this strategy carries over to a new run ({} for another
+    strategy, or a directory without a config and checkpoint: a best gait alone); ValueError naming the run
+    if its state cannot be read."""
+    if not (run_dir / CONFIG).is_file():
+        return {}
+    try:
+        config = json.loads((run_dir / CONFIG).read_text(encoding="utf-8"))
+        if config.get("strategy") != strategy or not (run_dir / CHECKPOINT).is_file():
+            return {}
+        checkpoint = json.loads((run_dir / CHECKPOINT).read_text(encoding="utf-8"))
+        check_checkpoint(checkpoint)
+        earlier = strategy_from_state(run_space(config), checkpoint["strategy"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:  # JSONDecodeError and ProtocolError included
+        raise ValueError(
+            f"--from {run_dir}: cannot read its {strategy} state to carry it over: {exc}"
+        ) from None
+    return earlier.carry_over()
 
 
 def _create(path: Path, make_config: Callable[[Path], dict], unique: bool) -> RunDir:
@@ -741,6 +803,7 @@ def report(
     replayed = len(every) - len(records)
     also = f" (and {_plural(replayed, 'replay trial')})" if replayed else ""
     out.print(f"{_plural(len(records), 'evaluation')}{also} recorded; {state}", highlight=False)
+    out.print(f"field: {run_conditions(config).describe()}", highlight=False)
     _print_endings(every)
     _print_replay(summary.get("replay"))
     if line := _trial_share_line(run):
