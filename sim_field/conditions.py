@@ -1,7 +1,7 @@
 """Field conditions on a built world: the carpet's friction and softness, a slope, a payload on the torso.
 
-A world is built once and reused between trials; ``FieldConditions(model)`` keeps the nominal values of
-what it changes, and ``apply`` sets the world's model to the nominal field changed by the given factors
+A world is built once and reused between trials; ``FieldPhysics(model, root_body)`` keeps the nominal
+values of what it changes, and ``apply`` sets the world's model to the nominal field changed by the given factors
 and amounts, starting each time from the nominal values kept: a world walked on other conditions and
 then on the nominal field is the nominal world again, bit for bit (tests/test_field_conditions.py).
 
@@ -36,7 +36,7 @@ RANDOMISE = {"friction": (0.7, 1.3), "softness": (1.0, 2.0), "mass": (0.9, 1.1),
 RANDOMISE_STREAM = 0x0D0  # the draws' own stream of the trial seed: the trial's other draws are untouched
 
 
-class FieldConditions:
+class FieldPhysics:
     """The nominal values of what conditions change in a model, and ``apply`` to change them."""
 
     def __init__(self, model: mujoco.MjModel, root_body: int) -> None:

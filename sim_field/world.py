@@ -23,7 +23,7 @@ import numpy as np
 
 from sim_field import biped, native
 from sim_field.compose import Composed, compose, compose_module, sensor
-from sim_field.conditions import FieldConditions
+from sim_field.conditions import FieldPhysics
 from sim_field.errors import ProfileError, WorldError
 from sim_field.profile import LEGS, RobotProfile, load_profile, robot_names
 
@@ -167,7 +167,7 @@ class World:
         self._reads = tuple(_index(p) for p in (self._leg_qpos, self._head_qpos, imu, self._touch))
         self.root_body = model.body(root_body).id
         self._root_qpos = model.jnt_qposadr[model.body_jntadr[self.root_body]]
-        self.conditions = FieldConditions(model, self.root_body)  # the field's: nominal until applied
+        self.conditions = FieldPhysics(model, self.root_body)  # the field's: nominal until applied
         self._bad_qacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]  # a view: reading it is cheap
         mujoco.mj_forward(model, self.data)  # positions are valid before the first step
 
