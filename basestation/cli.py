@@ -128,9 +128,13 @@ REPLAY_BEST_HELP = (
 REPLAY_TRIALS_HELP = "Fresh trial seeds each of the --replay-best gaits walks."
 FROM_HELP = (
     "Start from an earlier run's best gait (its best_gait.json) instead of the default gait: re-learning "
-    "after the field changed. Same robot and gait kind. With the earlier run's own strategy, its state "
-    "carries over where the strategy allows: cmaes and uh_cmaes start from its search distribution's mean "
-    "with its step size (at least 0.05; a --strategy-option sigma0 replaces it)."
+    "after the field changed. Same robot and gait kind."
+)
+CARRY_STATE_HELP = (
+    "With --from and the earlier run's own strategy, carry its state over where the strategy allows: "
+    "cmaes and uh_cmaes start from its search distribution's mean with its step size (at least 0.05; a "
+    "--strategy-option sigma0 replaces it), the ga from its last population. Off: the best gait alone "
+    "re-learnt faster (README, In-field re-learning)."
 )
 HOPELESS_HELP = (
     "Pass the fitness a candidate must beat to survive (the GA's worst survivor) to the agents, which stop "
@@ -412,6 +416,7 @@ def evolve(
     from_run: Path | None = typer.Option(
         None, "--from", metavar="RUN_DIR", help=FROM_HELP, show_default=False
     ),
+    carry_state: bool = typer.Option(False, "--carry-state", help=CARRY_STATE_HELP),
     replay_best: int = typer.Option(
         replay.DEFAULT_BEST, metavar="K", callback=_within(0, replay.MAX_BEST), help=REPLAY_BEST_HELP
     ),
@@ -491,8 +496,10 @@ def evolve(
     }
     try:
         options = parse_options(strategy_option or [])
+        if carry_state and from_run is None:
+            raise ValueError("--carry-state carries an earlier run's state: give that run as --from")
         if from_run is not None:
-            gait, carried = _start_from(from_run, strategy, options, gait)
+            gait, carried = _start_from(from_run, strategy, options, gait, carry_state)
         if population is not None:
             if "population" in options:
                 raise ValueError("give the population as --population or as a strategy option, not both")
@@ -569,11 +576,13 @@ def evolve(
             run.unlock()
 
 
-def _start_from(run_dir: Path, strategy: str, options: dict, gait: str | None) -> tuple[str, list[str]]:
-    """Make the earlier run's best gait the strategy's initial_gait, then add what its strategy state
-    carries over (Strategy.carry_over) when the run used this strategy; the gait kind to evolve (its own)
-    and the names of the options carried from the state. ValueError if the run has no best gait, its
-    state cannot be read, or the options already name an initial gait or another kind."""
+def _start_from(
+    run_dir: Path, strategy: str, options: dict, gait: str | None, carry_state: bool
+) -> tuple[str, list[str]]:
+    """Make the earlier run's best gait the strategy's initial_gait, then with ``carry_state`` add what
+    its strategy state carries over (Strategy.carry_over) when the run used this strategy; the gait kind
+    to evolve (its own) and the names of the options carried from the state. ValueError if the run has no
+    best gait, its state cannot be read, or the options already name an initial gait or another kind."""
     path = run_dir / BEST_GAIT
     if not path.is_file():
         raise ValueError(f"--from {run_dir}: no {BEST_GAIT} there (not a run directory, or nothing walked)")
@@ -583,9 +592,8 @@ def _start_from(run_dir: Path, strategy: str, options: dict, gait: str | None) -
     if gait is not None and gait != best.gait_kind:
         raise ValueError(f"--from {run_dir} holds a {best.gait_kind} gait, not --gait {gait}")
     options["initial_gait"] = dict(best.params)
-    carried = {
-        k: v for k, v in _carried_state(run_dir, strategy).items() if k == "initial_gait" or k not in options
-    }
+    state = _carried_state(run_dir, strategy) if carry_state else {}
+    carried = {k: v for k, v in state.items() if k == "initial_gait" or k not in options}
     options.update(carried)
     return str(best.gait_kind), sorted(carried)
 

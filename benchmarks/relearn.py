@@ -11,9 +11,9 @@ a free loopback port, its final replay of its 3 best gaits on 5 fresh seeds: bas
    (1000, 1001, ...) on the nominal field and on the changed one (--field: FieldConditions' fields, given
    to evolve and trial as their options): the drop;
 3. three runs on the changed field, --seed 100+S, --budget evaluations each:
-   ``from state``: `--from` the nominal run (its CMA-ES mean and step size carry over: Strategy.carry_over);
-   ``from best gait``: `--from` a directory holding only its best_gait.json (the best gait, the default
-   step size: what --from did before strategy state carried over);
+   ``from state``: `--from` the nominal run `--carry-state` (its CMA-ES mean and step size carry over:
+   Strategy.carry_over);
+   ``from best gait``: `--from` the nominal run (its best gait, the default step size);
    ``fresh``: from the hand-tuned gait, as if nothing had been learnt.
 The curve of a run is the best true speed of a completed walk among its first e evaluations, in the order
 they were recorded (benchmarks/learning_curves.py's curve). The level to regain is stated before the runs:
@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import socket
 import statistics
 import subprocess
@@ -165,9 +164,6 @@ def main() -> None:
             nominal = root / "nominal"
             evolve(nominal, seed, args.nominal_budget, args.strategy, [])
             old = nominal / BEST_GAIT
-            best_only = root / "best-only"
-            best_only.mkdir()
-            shutil.copy(old, best_only / BEST_GAIT)
             row = {
                 "seed": seed,
                 "old_nominal": replayed(old, args.replays, []),
@@ -177,8 +173,8 @@ def main() -> None:
             }
             level = LEVEL * row["old_nominal"]["mean_m_s"]
             starts = {
-                "from state": ["--from", str(nominal)],
-                "from best gait": ["--from", str(best_only)],
+                "from state": ["--from", str(nominal), "--carry-state"],
+                "from best gait": ["--from", str(nominal)],
                 "fresh": [],
             }
             for arm in ARMS:

@@ -1,8 +1,8 @@
 """Field conditions on a built world: the carpet's friction and softness, a slope, a payload on the torso.
 
 A world is built once and reused between trials; ``FieldPhysics(model, root_body)`` keeps the nominal
-values of what it changes, and ``apply`` sets the world's model to the nominal field changed by the given factors
-and amounts, starting each time from the nominal values kept: a world walked on other conditions and
+values of what it changes, and ``apply`` sets the world's model to the nominal field changed by the given
+factors and amounts, starting each time from the nominal values kept: a world walked on other conditions and
 then on the nominal field is the nominal world again, bit for bit (tests/test_field_conditions.py).
 
 - Carpet friction and softness are factors on every geom's sliding friction and contact time constant

@@ -42,6 +42,13 @@ def test_evolve_from_refuses_a_second_starting_gait(tmp_path):
     assert result.exit_code == 2 and "as --from or as the initial_gait option, not both" in result.output
     result = CliRunner().invoke(app, [*args, "--gait", "cpg"])
     assert result.exit_code == 2 and "holds a locus gait, not --gait cpg" in result.output
+    alone = ["evolve", "--carry-state", "--agents", "0", "--run-dir", str(tmp_path / "other")]
+    result = CliRunner().invoke(app, alone)
+    assert (
+        result.exit_code == 2
+        and "--carry-state carries an earlier run's state: give that run as --from"
+        in (" ".join(result.output.split()))
+    )
 
 
 def _told_cmaes(generations: int = 3):
@@ -89,13 +96,14 @@ def test_a_ga_state_carries_its_population_and_other_strategies_nothing():
 
 
 @pytest.mark.slow  # real agents over Zenoh
-def test_evolve_from_a_cmaes_run_goes_on_from_its_mean(tmp_path, procs):
+def test_evolve_from_a_cmaes_run_with_its_state_goes_on_from_its_mean(tmp_path, procs):
+    """--carry-state: the CMA-ES mean and step size; without it (or for another strategy) the best gait."""
     earlier, again, other = tmp_path / "earlier", tmp_path / "again", tmp_path / "other"
     common = ["--strategy", "cmaes", "--fitness", "true", "--listen", procs.endpoint]
     proc = procs.basestation("evolve", *common, "--generations", "2", "--run-dir", str(earlier))
     assert procs.wait(proc, 60) == 0, procs.log("basestation")
     args = ["--from", str(earlier), "--generations", "1", "--slope-deg", "3"]
-    proc = procs.basestation("evolve", *common, *args, "--run-dir", str(again))
+    proc = procs.basestation("evolve", *common, *args, "--carry-state", "--run-dir", str(again))
     assert procs.wait(proc, 60) == 0, procs.log("basestation")
     config = json.loads((again / "config.json").read_text())
     assert config["from_carried"] == ["initial_gait", "sigma0"]
@@ -103,9 +111,7 @@ def test_evolve_from_a_cmaes_run_goes_on_from_its_mean(tmp_path, procs):
     start = config["strategy_options"]["initial_gait"]
     assert start != best  # the mean, not the best walk
     assert next(r for r in read_records(again) if r["candidate_id"] == "g000-c00")["params"] == start
-    proc = procs.basestation(
-        "evolve", *common[2:], "--strategy", "random", *args, "--run-dir", str(other), name="other"
-    )
+    proc = procs.basestation("evolve", *common, *args, "--run-dir", str(other), name="other")
     assert procs.wait(proc, 60) == 0, procs.log("other")
     config = json.loads((other / "config.json").read_text())
     assert config["from_carried"] == [] and config["strategy_options"]["initial_gait"] == best
