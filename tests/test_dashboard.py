@@ -116,6 +116,28 @@ def test_a_finished_run_shows_its_summary_and_its_files(tmp_path):
     assert {"results.jsonl", "summary.json", "config.json", "walk.mp4"} <= set(snapshot["files"])
 
 
+def test_the_final_replay_is_a_table_of_its_own_not_evaluations_of_the_last_generation(tmp_path):
+    run = make_run(tmp_path)
+    run.append_results(walks())
+    fast = outcome(0.50, candidate_id="replay-r00-t00")  # faster than any walk of the search
+    fell = outcome(0.05, fell=True, cut="fall", candidate_id="replay-r00-t01")
+    run.append_results([fast, fell])
+    state = RunState("r1", run.path)
+    assert len(state.sync()[0]) == 6
+    snapshot = state.snapshot("r1")
+    points = json.loads(state.points_json())
+    assert points["count"] == 4 and "replay-r00-t00" not in points["candidate_id"]
+    (row,) = snapshot["generations"]  # generation 0's row is the search's four walks only
+    assert row["best_speed_m_s"] == 0.30 and row["mean_speed_m_s"] == pytest.approx(0.2)
+    assert snapshot["best"]["candidate_id"] == "g000-c00" and state.best_so_far[-1] == 0.30
+    assert snapshot["run"]["evaluations"] == 4 and snapshot["run"]["best_speed_m_s"] == 0.30
+    assert [(w["candidate_id"], w["kind"], w["speed_m_s"]) for w in snapshot["replay"]] == [
+        ("replay-r00-t00", "completed", 0.50),
+        ("replay-r00-t01", "failed", 0.05),
+    ]
+    assert state.add(fast) is False and len(state.replay) == 2  # the first outcome of a walk wins
+
+
 # ----- the hub: live messages from events
 
 
@@ -140,6 +162,24 @@ def test_a_result_event_is_a_point_at_once_and_tells_who_holds_what(tmp_path):
     (state,) = messages(page)
     assert state["agents"][0]["holds"] == [] and state["agents"][0]["evaluations"] == 1
     assert run.results().records == []
+
+
+def test_a_replay_walk_from_the_network_reaches_the_page_in_the_replay_table_not_on_the_curve(tmp_path):
+    make_run(tmp_path)
+    hub = Hub(tmp_path)
+    hub.agent_up("a")
+    page = hub.watch("r1")
+    hub.candidate(candidate("r1", "replay-r00-t00", generation=2), "a")
+    hub.tick()
+    messages(page)
+    hub.result(result("r1", "replay-r00-t00", "a", speed=0.45))
+    hub.tick()
+    sent = messages(page)
+    assert [m["type"] for m in sent] == ["state"]  # no point on the curve: a state with the replay table
+    (state,) = sent
+    assert [(w["candidate_id"], w["speed_m_s"]) for w in state["replay"]] == [("replay-r00-t00", 0.45)]
+    assert state["run"]["evaluations"] == 0 and state["best"] is None
+    assert state["agents"][0]["holds"] == []
 
 
 def test_an_outcome_read_from_disk_first_is_not_counted_twice_and_its_hold_ends(tmp_path):

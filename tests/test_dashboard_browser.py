@@ -34,6 +34,7 @@ import headless_chromium
 
 TREADMILL = Path(__file__).parents[1] / "examples" / "evaluators" / "treadmill.py"
 EVALUATIONS = 80
+REPLAY_TRIALS = 2  # the run's final replay: its best gait re-walked twice
 MARKUP = "<b id=injected>x</b>"  # an agent id no agent may have: the rejection's reason quotes it
 
 
@@ -105,6 +106,7 @@ def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path
         "dashboard", str(runs), "--port", str(web), "--connect", procs.endpoint, name="dashboard"
     )
     run = ["--robot", "treadmill", "--agents", "0", "--evaluations", str(EVALUATIONS), "--population", "6"]
+    run += ["--replay-best", "1", "--replay-trials", str(REPLAY_TRIALS)]  # walked after the search
     station = procs.basestation("evolve", *run, "--run-dir", str(runs / "live"), "--listen", procs.endpoint)
     walkers = {
         name: procs.agent(name, "--evaluator", f"{TREADMILL}:make", "--pace", "15") for name in ("w1", "w2")
@@ -154,6 +156,9 @@ def test_the_dashboard_follows_a_live_run_with_real_agents_in_a_browser(tmp_path
     assert {"results.jsonl", "generations.csv", "best_gait.json", "summary.json"} <= set(links)
     wait_until(lambda: points(browser) == EVALUATIONS, 5, "every evaluation on the curve")
     assert "finished" in text(browser, "run-facts")
+    walks_shown = rows(browser, "replay-walks", "walk")  # the replay: a table of its own, not points
+    assert len(walks_shown) == REPLAY_TRIALS and all(w.startswith("replay-r00-t") for w in walks_shown)
+    assert "(kept)" in text(browser, "replay-gaits") and points(browser) == EVALUATIONS
 
     browser.save_screenshot(str(tmp_path / "dashboard-finished.png"))
 

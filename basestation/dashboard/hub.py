@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from basestation import replay
 from basestation.dashboard.state import RunState, run_dirs
 from basestation.outcomes import Outcome
 from protocol import Announce, Candidate, ErrorReport, Result
@@ -246,7 +247,7 @@ class Hub:
             for run_id in self._dirty & watched:
                 state = self._runs[run_id]
                 snapshot = state.snapshot(run_id)
-                body = {key: snapshot[key] for key in ("run", "summary", "files", "log", "best")}
+                body = {key: snapshot[key] for key in ("run", "summary", "files", "log", "best", "replay")}
                 self._send(run_id, "state", {**body, **self._live(run_id)})
             self._dirty.clear()
 
@@ -257,8 +258,12 @@ class Hub:
         return self._pending.pop((run_id, candidate_id), None)
 
     def _took(self, run_id: str, state: RunState, outcome: Outcome) -> None:
-        """Tell the pages of a new outcome (added to state) and end its hold (lock held)."""
+        """Tell the pages of a new outcome (added to state) and end its hold (lock held); a replay walk is
+        no point of the curve: it reaches the pages with the next "state" message's replay table."""
         self._release(run_id, outcome.candidate_id)
+        if replay.is_replay(outcome):
+            self._dirty.add(run_id)
+            return
         body = {
             "point": state.point(outcome),
             "generation": state.generation(outcome.generation),

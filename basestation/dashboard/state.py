@@ -5,6 +5,10 @@ A ``RunState`` reads a run directory incrementally (``sync``: only the bytes of 
 events.log appended since the last read, summary.json when its modification time changed) and takes
 outcomes from the network (``add``); the first outcome of a candidate wins, as in flow control, so an
 outcome read from the file after it came over the network is not counted twice.
+
+The final replay's walks (``basestation.replay``: ids ``replay-…``, of the last generation's number) are not
+the search's: they are kept apart (``replay``), out of the points, the generations' rows, the best walk, the
+best-so-far curve and the evaluations count, and the page shows them in a table of their own.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from basestation import replay
 from basestation.outcomes import Outcome, generation_row
 from basestation.run_config import run_space
 from basestation.run_dir import (
@@ -69,7 +74,9 @@ class RunState:
         self.run_id, self.path = run_id, path
         self.config: dict[str, Any] = {}
         self.space: GaitSpace | None = None
-        self.outcomes: list[Outcome] = []
+        self.outcomes: list[Outcome] = []  # the search's
+        self.replay: list[dict[str, Any]] = []  # the final replay's walks, as the page's table rows
+        self._replayed: set[str] = set()  # their candidate ids
         self._index: dict[str, tuple[int, int]] = {}  # candidate id -> (position, position in generation)
         self._per_generation: dict[int, list[Outcome]] = {}
         self._rows: dict[int, dict[str, Any]] = {}  # generation -> its curve row, until it gains an outcome
@@ -89,9 +96,13 @@ class RunState:
     # ----- taking in
 
     def add(self, outcome: Outcome) -> bool:
-        """Take an outcome (False if its candidate has one already)."""
-        if outcome.candidate_id in self._index:
+        """Take an outcome (False if its candidate has one already); a replay walk goes to ``replay``."""
+        if outcome.candidate_id in self._index or outcome.candidate_id in self._replayed:
             return False
+        if replay.is_replay(outcome):
+            self._replayed.add(outcome.candidate_id)
+            self.replay.append(replay_row(outcome))
+            return True
         generation = self._per_generation.setdefault(outcome.generation, [])
         self._index[outcome.candidate_id] = (len(self.outcomes), len(generation))
         self._rows.pop(outcome.generation, None)
@@ -301,10 +312,23 @@ class RunState:
             "param_names": names,
             "generations": [self.generation(g) for g in sorted(self._per_generation)],
             "best": self.best(),
+            "replay": self.replay,
             "summary": self.summary if self.status == "finished" else None,
             "files": self.files(),
             "log": list(self.log),
         }
+
+
+def replay_row(outcome: Outcome) -> dict[str, Any]:
+    """A replay walk as the page's replay table shows it (speeds in m/s)."""
+    return {
+        "candidate_id": outcome.candidate_id,
+        "agent_id": outcome.agent_id,
+        "kind": kind_of(outcome),
+        "cut_reason": outcome.cut_reason,
+        "speed_m_s": outcome.speed_m_s,
+        "true_speed_m_s": outcome.true_speed_m_s,
+    }
 
 
 def is_run_dir(path: Path) -> bool:

@@ -136,7 +136,7 @@ function openRun(runId) {
       data.run = message.run;
       if (message.best) data.best = message.best;
     } else if (message.type === "state") {
-      for (const key of ["run", "summary", "files", "log", "best", "agents", "notes"]) data[key] = message[key];
+      for (const key of ["run", "summary", "files", "log", "best", "replay", "agents", "notes"]) data[key] = message[key];
     }
     if (!pending) {  // at most one redraw per RENDER_MS, however fast results come
       pending = true;
@@ -153,6 +153,7 @@ function openRun(runId) {
     renderBest();
     renderEvents();
     renderSummary();
+    renderReplay();
     document.body.dataset.ready = "1";
   }
 
@@ -324,6 +325,29 @@ function openRun(runId) {
         const a = el("a", name);
         a.href = `/runs/${encodeURIComponent(runId)}/${encodeURIComponent(name)}`;
         return a;
+      }),
+    );
+  }
+
+  // the final replay: its walks as they come, then (run finished) each re-walked gait's mean and sd
+  function renderReplay() {
+    const gaits = data.summary?.replay?.gaits ?? [];
+    $("replay").hidden = !data.replay.length && !gaits.length;
+    const sd = (mean, spread) => `${cm(mean)}${spread === null || spread === undefined ? "" : ` ± ${cm(spread)}`}`;
+    const kept = data.summary?.replay?.best_rank;
+    fill(
+      $("replay-gaits").tBodies[0],
+      gaits.map((g) => row([g.rank === kept ? `${g.rank} (kept)` : g.rank, g.trials, g.completed, g.fell,
+        sd(g.speed_mean_m_s, g.speed_sd_m_s), sd(g.true_speed_mean_m_s, g.true_speed_sd_m_s)], [1, 2, 3])),
+    );
+    $("replay-gaits").hidden = !gaits.length;
+    fill(
+      $("replay-walks").tBodies[0],
+      data.replay.map((w) => {
+        const tr = row([w.candidate_id, w.agent_id, `${w.kind}${w.cut_reason ? `: ${w.cut_reason}` : ""}`,
+          cm(w.speed_m_s), cm(w.true_speed_m_s)]);
+        tr.dataset.walk = w.candidate_id;
+        return tr;
       }),
     );
   }
