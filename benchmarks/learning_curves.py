@@ -1,4 +1,4 @@
-"""Which strategy learns fastest: best true speed against evaluations, per strategy, over several seeds.
+"""Which strategy learns fastest: the true speed of the gait a run keeps against evaluations, per strategy.
 
 Usage: python benchmarks/learning_curves.py [--strategies ga cmaes ...] [--seeds 1 2 3 4 5]
        [--budget 250] [--fitness true|vision] [--workers 2] [--option cmaes.sigma0=0.2 ...] [--reevaluate K]
@@ -12,11 +12,16 @@ measures the algorithms, not the distribution. With ``--fitness vision`` the str
 robot's own measurement (head camera, about 0.45 s of CPU a trial against ground truth's few ms); the
 curves are read from the true speed either way. Runs go to a process pool (--workers).
 
-The curve of a run is the best true speed of a completed walk (whole course, no fall) among its first e
-evaluations. Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every
-curve and the table), and prints per strategy: evaluations to reach the target (0.43 m/s) per seed and
-their median, the share of seeds that reach it within 125 evaluations, and the median best speed at 60,
-125 and 250 evaluations.
+The curve of a run is the true speed of the gait it would keep after its first e evaluations: the best walk
+by fitness so far (``outcomes.best_walk``, what summary.json reports as best_true_speed_m_s without a final
+replay), not the fastest of the gaits it walked. With ground truth the two are the same once a walk has
+completed; with vision the run keeps what its eyes measured fastest, which may be truly slower than
+another gait it walked, and that is what a user of the run gets.
+
+Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every curve and the
+table), and prints per strategy: evaluations until the kept gait's true speed reaches the target (0.43 m/s)
+per seed and their median, the share of seeds that reach it within 125 evaluations, and the median true
+speed of the kept gait at 60, 125 and 250 evaluations.
 """
 
 from __future__ import annotations
@@ -66,15 +71,14 @@ def evolve(
 
 
 def curve(records: list[oc.Outcome], budget: int) -> np.ndarray:
-    """Best true speed of a completed walk among the first e evaluations, e = 1..budget (m/s; NaN before
-    the first completed walk; the last value carried on if the strategy stopped early)."""
-    best, out = np.nan, np.full(budget, np.nan)
+    """True speed of the kept gait (the best walk by fitness, ``oc.best_walk``) after the first e
+    evaluations, e = 1..budget (m/s; NaN before the first walk; the last value carried on if the strategy
+    stopped early)."""
+    kept, out = None, np.full(budget, np.nan)
     for e in range(budget):
         if e < len(records):
-            r = records[e]
-            if r.completed:
-                best = r.true_speed_m_s if np.isnan(best) else max(best, r.true_speed_m_s)
-        out[e] = best
+            kept = oc.best_walk([records[e]] if kept is None else [kept, records[e]])
+        out[e] = np.nan if kept is None else kept.true_speed_m_s
     return out
 
 
@@ -120,7 +124,7 @@ def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int, fi
         ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2)
     ax.axhline(100 * TARGET_M_S, color="grey", linestyle=":", label=f"target {100 * TARGET_M_S:.0f} cm/s")
     ax.set_xlabel("evaluations")
-    ax.set_ylabel("best true speed so far (cm/s)")
+    ax.set_ylabel("true speed of the kept gait (cm/s)")
     ax.set_title(
         f"Learning curves, {fitness} fitness: locus gait of the ERS-7 from the default (band: quartiles)"
     )
