@@ -21,9 +21,9 @@ SUMMARIES = {
 
 BUDGET_STRATEGY = "cmaes"  # what `basestation strategies` and the README advise when trials are scarce
 BUDGET_ADVICE = (
-    f"when trials are scarce use {BUDGET_STRATEGY}: it reached 43 cm/s true within 125 evaluations in 10 of "
-    "seeds 1-10 with ground truth (median 70; benchmarks/learning_curves.py, README); ga stays the default "
-    "(the paper's)"
+    f"when trials are scarce use {BUDGET_STRATEGY}: within 125 evaluations its kept gait reached 43 cm/s "
+    "true in 12 of seeds 1-20 with vision (the paper's GA: 10 of 20) and in 19 of 20 with ground truth "
+    "(median 70; benchmarks/learning_curves.py, README); ga stays the default (the paper's)"
 )
 
 _COMMON = {
