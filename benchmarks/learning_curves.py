@@ -2,7 +2,7 @@
 
 Usage: python benchmarks/learning_curves.py [--strategies ga cmaes ...] [--seeds 1 2 3 4 5]
        [--budget 250] [--fitness true|vision] [--workers 2] [--option cmaes.sigma0=0.2 ...] [--reevaluate K]
-       [--no-hopeless-cut] [--out benchmarks/results/learning_curves]
+       [--no-hopeless-cut] [--out benchmarks/results/learning_curves_true]
 
 Each (strategy, seed) run evolves the locus gait of the quadruped from the default gait on a budget of
 evaluations: it is `basestation evolve --fitness FITNESS --evaluations N --replay-best 0` (the same loop,
@@ -143,7 +143,7 @@ def main() -> None:
     parser.add_argument("--option", action="append", default=[], help="STRATEGY.KEY=VALUE (repeatable)")
     parser.add_argument("--reevaluate", type=int, default=0, help="re-measured survivors (ga only)")
     parser.add_argument("--no-hopeless-cut", dest="cut", action="store_false")
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves"))
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves_true"))
     args = parser.parse_args()
     options: dict[str, dict] = {name: {} for name in args.strategies}
     for text in args.option:
