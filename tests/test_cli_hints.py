@@ -68,6 +68,12 @@ def test_the_replay_and_report_hints_run_as_printed(procs, tmp_path):
     assert report.returncode == 0 and "evaluations (and 15 replay trials) recorded; complete" in report.stdout
 
 
+def _ctrl_c_on() -> None:
+    """Ctrl-C as a terminal delivers it: a shell's background job (`make test &`) ignores SIGINT, and a
+    program started with SIGINT ignored keeps ignoring it, as Unix has it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_after_ctrl_c_in_a_terminal_the_resume_hint_is_last_and_runs_as_printed(procs, tmp_path):
     env = {**without_venv_path(), "TERM": "xterm", "COLUMNS": "100", "LINES": "40"}
     leader, follower = pty.openpty()
@@ -80,6 +86,7 @@ def test_after_ctrl_c_in_a_terminal_the_resume_hint_is_last_and_runs_as_printed(
         stdout=follower,
         stderr=follower,
         start_new_session=True,
+        preexec_fn=_ctrl_c_on,
     )
     procs.started.append(proc)
     os.close(follower)
