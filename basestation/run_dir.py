@@ -207,25 +207,26 @@ def _read_json(path: Path, what: type = dict) -> Any:
     return value
 
 
+def _line_object(line: bytes, where: str) -> dict:
+    """The JSON object of one line of a .jsonl file, or ValueError naming where (file and line)."""
+    try:
+        value = json.loads(line)
+    except (ValueError, RecursionError) as exc:
+        raise ValueError(f"{where} is corrupt: {exc}") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"{where} is not a JSON object: {line[:80]!r}")
+    return value
+
+
 def _record(line: bytes, path: Path, number: int) -> Outcome:
     """The outcome of one line of results.jsonl, or ValueError naming the file, the line and the field."""
-    try:
-        record = json.loads(line)
-    except (ValueError, RecursionError) as exc:
-        raise ValueError(f"{path} line {number} is corrupt: {exc}") from None
-    if not isinstance(record, dict):
-        raise ValueError(f"{path} line {number} is not a JSON object: {line[:80]!r}")
-    return outcome_from_line(record, f"{path} line {number}")
+    where = f"{path} line {number}"
+    return outcome_from_line(_line_object(line, where), where)
 
 
 def _lease(line: bytes, where: str) -> Lease:
     """The Lease of one line of leases.jsonl, or ValueError naming where and the field."""
-    try:
-        values = json.loads(line)
-    except (ValueError, RecursionError) as exc:
-        raise ValueError(f"{where} is corrupt: {exc}") from None
-    if not isinstance(values, dict):
-        raise ValueError(f"{where} is not a JSON object: {line[:80]!r}")
+    values = _line_object(line, where)
 
     def field(name: str, ok: bool, what: str) -> None:
         if not ok:
