@@ -128,27 +128,37 @@ class Perception:
         self.sightings: list[Sighting] = []
         self.observations = 0
         self._step = 0
-        self._head_targets = np.zeros(3)
+        self.head_targets = np.zeros(3)  # neck tilt, head pan, head tilt (rad): re-aimed every frame
         self._gravity = np.array([0.0, 0.0, 9.81])  # low-passed accelerometer: the vertical, body frame
 
     def step(self, forward_m: float, dt_s: float, time_s: float, sensors: Sensors) -> np.ndarray:
-        """One control step of dt_s: odometry ``forward_m`` (m along the body's x), the gyro's turn, maybe a
-        camera frame; returns the head joint targets to command."""
-        self.filter.predict(forward_m, sensors.gyro_rad_s[2] * dt_s, dt_s)
-        self._gravity += min(1.0, dt_s / UP_TIME_CONSTANT_S) * (sensors.accelerometer_m_s2 - self._gravity)
-        head_joints_rad = sensors.head_joints_rad
+        """One control step of dt_s: odometry ``forward_m`` (m along the body's x), the gyro's turn, and on
+        every camera_every-th step from the first a frame (``look``); returns the head joint targets to
+        command."""
+        self.move(forward_m, dt_s, sensors.gyro_rad_s[2], sensors.accelerometer_m_s2)
         if self._step % self.camera_every == 0:
-            frame = self.camera.frame()
-            up = self._gravity / np.linalg.norm(self._gravity)
-            seen = vision.observe(frame, head_joints_rad, self.camera_model, up)
-            for observation in seen:
-                self.filter.update(observation)
-            self.observations += len(seen)
-            if self.keep_frames:
-                self.sightings.append(Sighting(time_s, frame, seen, self.filter.pose))
-            self._head_targets = self.head.head_targets(self.filter.pose, time_s)  # re-aimed once a frame
+            self.look(time_s, sensors.head_joints_rad)
         self._step += 1
-        return self._head_targets
+        return self.head_targets
+
+    def move(self, forward_m: float, dt_s: float, yaw_rate_rad_s: float, accelerometer_m_s2) -> None:
+        """A control step's dead reckoning: odometry ``forward_m`` (m along the body's x) and the gyro's
+        yaw rate (rad/s) over dt_s predict the pose; the accelerometer (m/s^2) updates the vertical."""
+        self.filter.predict(forward_m, yaw_rate_rad_s * dt_s, dt_s)
+        self._gravity += min(1.0, dt_s / UP_TIME_CONSTANT_S) * (accelerometer_m_s2 - self._gravity)
+
+    def look(self, time_s: float, head_joints_rad: np.ndarray) -> None:
+        """A camera frame of the world as it is now, seen with the head at head_joints_rad (rad):
+        recognised landmarks correct the pose, and the head is re-aimed (``head_targets``)."""
+        frame = self.camera.frame()
+        up = self._gravity / np.linalg.norm(self._gravity)
+        seen = vision.observe(frame, head_joints_rad, self.camera_model, up)
+        for observation in seen:
+            self.filter.update(observation)
+        self.observations += len(seen)
+        if self.keep_frames:
+            self.sightings.append(Sighting(time_s, frame, seen, self.filter.pose))
+        self.head_targets = self.head.head_targets(self.filter.pose, time_s)
 
     def position(self) -> tuple[float, float]:
         """The estimated position (x, y), m."""

@@ -145,48 +145,74 @@ class Trial:
         return walk_schedule(settings, self.control_period_s)
 
     def _roll(
-        self, engine: WalkEngine, t_walk: np.ndarray, sensors, judge: _Judge
+        self,
+        engine: WalkEngine,
+        t_walk: np.ndarray,
+        sensors,
+        judge: _Judge,
+        perception: Perception | None = None,
+        odometry: list[float] | None = None,
     ) -> tuple[tuple[str | None, bool, str] | None, int]:
         """Walk an engine that rolls (its ``roll``: engine and physics in compiled code,
-        robot_agent.closed_loop) ROLL_STEPS control steps at a time from what the robot senses now
+        robot_agent.closed_loop) a chunk of control steps at a time from what the robot senses now
         (``sensors``), judging each step as the step-by-step loop does, with the same noise draws: the
-        same walk, bit for bit. (end, k of the end), or (None, the plan's length)."""
+        same walk, bit for bit. Without a camera a chunk is ROLL_STEPS long; with one (``perception``,
+        ``odometry`` m a step) every chunk ends at a step that takes a frame, so the frame sees the world as
+        it is at the chunk's end and its head targets hold through the next chunk. (end, k of the end), or
+        (None, the plan's length)."""
         world, n = self.world, t_walk.size
         physics = world.physics()
         last = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, sensors.foot_contact)
-        for k0 in range(0, n, ROLL_STEPS):
-            k1 = min(n, k0 + ROLL_STEPS)
+        # with a camera, frames at steps 0, every, 2 every, ...: chunks [0, 1), [1, every + 1), ...
+        starts = range(0, n, ROLL_STEPS) if perception is None else [0, *range(1, n, perception.camera_every)]
+        for k0, k1 in zip(starts, [*starts[1:], n], strict=True):
+            if perception is not None:
+                world.set_joint_targets(None, perception.head_targets)
             record = Record.empty(k1 - k0, physics)
             record.accelerometer[0], record.gyro[0], record.contact[0] = last
             noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
             engine.roll(k0, physics, self.drive.substeps, noise, record)
-            end = self._judge_chunk(
-                judge,
-                k0,
-                t_walk,
-                record.accelerometer[1:],
-                record.health[1:],
-                record.true_xy[1:].tolist(),
-                record.states[1:],
-                record.sensordata[1:],
-            )
+            end = self._judge_chunk(judge, k0, t_walk, record, perception, odometry)
             if end is not None:
                 return end
             last = (record.accelerometer[-1], record.gyro[-1], record.contact[-1])
         return None, n
 
     def _judge_chunk(
-        self, judge: _Judge, k0: int, t_walk: np.ndarray, accelerometers, health, true_xy, states, sensordata
+        self,
+        judge: _Judge,
+        k0: int,
+        t_walk: np.ndarray,
+        record: Record,
+        perception: Perception | None,
+        odometry: list[float] | None,
     ) -> tuple[tuple[str | None, bool, str], int] | None:
-        """Judge a rolled chunk's steps k0... in order (one row of accelerometer readings m/s^2, health,
-        true (x, y) m, physics state and sensor readings a step) and log what the joints did up to its
-        end; at the step that ends the walk, the world is put back in its state then and (end, k) given;
-        None to walk on."""
+        """Judge a rolled chunk's steps k0... in order (the Record's rows after its first: accelerometer
+        readings m/s^2, health, true (x, y) m, physics state and sensor readings a step), the robot's
+        perception moving with them and looking at the chunk's last step if it takes a frame, and log what
+        the joints did up to its end; at the step that ends the walk, the world is put back in its state
+        then and (end, k) given; None to walk on."""
         # the chunk's readings as plain floats at once: the judge runs at every step
-        accelerometers, health = accelerometers.tolist(), health.tolist()
+        accelerometer_rows, states, sensordata = (
+            record.accelerometer[1:],
+            record.states[1:],
+            record.sensordata[1:],
+        )
+        accelerometers, health = accelerometer_rows.tolist(), record.health[1:].tolist()
+        true_xy = record.true_xy[1:].tolist()
         times = t_walk[k0 : k0 + len(health)].tolist()
+        vision = judge.perception is not None  # measuring by vision: the judge holds the perception
+        if perception is not None:
+            yaw_rates, dt = record.gyro[1:, 2].tolist(), self.control_period_s
         for i, xy in enumerate(true_xy):
-            end = judge.step(k0 + i, times[i], accelerometers[i], HEALTH[health[i]], xy, xy)
+            believed = xy
+            if perception is not None:
+                perception.move(odometry[k0 + i], dt, yaw_rates[i], accelerometer_rows[i])
+                if (k0 + i) % perception.camera_every == 0:  # the chunk's last step: the world is there
+                    perception.look(times[i], self.world.head_joints_rad())
+                if vision:
+                    believed = perception.position()
+            end = judge.step(k0 + i, times[i], accelerometers[i], HEALTH[health[i]], believed, xy)
             if end is not None:
                 self.world.restore(states[i])
                 self._log_joints(states[: i + 1], sensordata[: i + 1])
@@ -254,11 +280,11 @@ class Trial:
         sensors = world.sensors()
         end, k = None, 0
         rolls = hasattr(engine, "roll") and native.AVAILABLE and not self.drive.motor
-        if rolls and perception is None and on_control_step is None:
-            end, k = self._roll(engine, t_walk, sensors, judge)
+        odometry = odometry_m.tolist() if perception is not None else None
+        if rolls and on_control_step is None:
+            end, k = self._roll(engine, t_walk, sensors, judge, perception, odometry)
         else:
             times = t_walk.tolist()  # floats: the judge and the course do arithmetic on them every step
-            odometry = odometry_m.tolist() if perception is not None else None
             for k in range(walk_steps):
                 self.drive.step(engine.targets(k, sensors), head)
                 t = times[k]

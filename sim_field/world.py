@@ -288,6 +288,10 @@ class World:
             foot_contact=sd[touch] > 0.0,
         )
 
+    def head_joints_rad(self) -> np.ndarray:
+        """The head's joint angles now (rad), as sensors() reads them: a copy of the live state."""
+        return self.data.qpos[self._reads[1]].copy()
+
     def true_xy(self) -> tuple[float, float]:
         """The torso's ground-truth position (x, y) in field coordinates, m (true_pose's, cheaply)."""
         r = self._root_qpos

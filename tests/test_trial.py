@@ -164,6 +164,32 @@ def test_a_planned_walk_rolled_in_compiled_code_is_the_step_by_step_walk_bit_for
     assert {None, "fall", "time", "hopeless"} <= ends  # the gaits end in every usual way
 
 
+def test_a_walk_that_sees_rolled_between_frames_is_the_step_by_step_walk_bit_for_bit(trial, monkeypatch):
+    """With the head camera the physics is rolled in compiled code from one frame to the next and the
+    robot's perception moves with each step between: measuring by vision (walks that finish, are lost or
+    fall) or by ground truth with the camera on, the locus and the CPG gaits, the walk is the one the
+    step-by-step loop (forced by a hook that does nothing) walks, frame for frame."""
+    chunks = _rolls(monkeypatch, LocusGait)
+    cases = [("locus", LOCUS.defaults, "vision"), ("locus", SKY_GAZER, "vision")]
+    falls = LOCUS.from_vector(
+        np.random.default_rng(3).uniform(LOCUS.lows, LOCUS.highs, (2, len(LOCUS.lows)))[1]
+    )
+    cases += [("locus", falls, "vision")]
+    cases += [("locus", LOCUS.defaults, "true"), ("cpg", gait_space("cpg").defaults, "vision")]
+    ends = set()
+    for k, (kind, params, fitness) in enumerate(cases):
+        settings = ERS7.settings(fitness, seed=k, time_limit_s=4.0).replace(camera_hz=30.0)
+        before = len(chunks)
+        rolled = trial.walk(kind, params, settings)
+        seen = trial.perception.observations
+        stepped = trial.walk(kind, params, settings, on_control_step=lambda world, t: None)
+        assert kind != "locus" or len(chunks) > before  # the locus gait's walks rolled
+        assert _same(rolled, stepped), (k, rolled, stepped)
+        assert trial.perception.observations == seen  # the same landmarks seen
+        ends.add(rolled.cut_reason)
+    assert {"lost", "fall"} <= ends, ends
+
+
 @pytest.mark.parametrize("name, kind", [("ers7", "cpg"), ("biped", "biped")])
 def test_a_closed_loop_walk_rolled_in_compiled_code_is_the_step_by_step_walk_bit_for_bit(
     monkeypatch, name, kind
