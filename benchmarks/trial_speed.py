@@ -4,7 +4,8 @@ Usage: python benchmarks/trial_speed.py [--repeats N] [--walk-s S] [--modes MODE
 
 The process pins itself to one CPU (Mesa's llvmpipe renders in the calling thread: sim_field's default
 LP_NUM_THREADS=0), so the figures are what one robot agent costs on one core. Modes: the ERS-7's default
-locus gait with no camera, with the head camera at 30 Hz (the noisy frames only: the cost of seeing), and
+locus gait with no camera, with the head camera at 30 Hz (its noisy frames rendered and none looked at:
+the trial's vision.observe sees nothing, the fitness is ground truth; the cost of seeing), and
 with vision at 30 Hz (vision and self-localisation on every frame, measuring the speed, as in an
 evolution); the default CPG gait without a camera, and with vision; the biped's walking gains.
 
@@ -25,12 +26,12 @@ import dataclasses
 import os
 import statistics
 import time
-from collections.abc import Callable
 
 import mujoco
 import numpy as np
 
 from protocol import LOCUS, TrialSettings, gait_space
+from robot_agent import vision
 from robot_agent.closed_loop import Record
 from robot_agent.robots import robot
 from robot_agent.trial import Trial
@@ -38,20 +39,6 @@ from sim_field import World
 from sim_field.camera import HeadCamera
 
 WALKING_BIPED = {**gait_space("biped").defaults, "roll_hip_y": 2.5}  # robot_agent.biped.figures' WALKING
-
-
-class _CameraOnly:
-    """Renders the (noisy) head camera at a rate and does nothing with the frames: rendering's own cost."""
-
-    def __init__(self, trial: Trial, hz: float) -> None:
-        self.camera = HeadCamera(trial.world)
-        self.every = max(1, round(1.0 / (hz * trial.control_period_s)))
-        self.step = 0
-
-    def __call__(self, world: World, walk_time_s: float) -> None:
-        if self.step % self.every == 0:
-            self.camera.frame()
-        self.step += 1
 
 
 class _Recorder:
@@ -72,7 +59,8 @@ class _Recorder:
         recorder = self
 
         def frame(camera: HeadCamera) -> np.ndarray:
-            recorder.frames.append((camera, len(recorder.steps)))
+            rolled = sum(len(record.controls) - 1 for record in recorder.records)  # chunks before it
+            recorder.frames.append((camera, len(recorder.steps) + rolled))
             return recorder.frame(camera)
 
         HeadCamera.frame = frame  # type: ignore[method-assign]
@@ -119,16 +107,22 @@ class Mode:
     kind: str
     params: dict[str, float]
     fitness: str
-    camera_only: bool = False  # a hook renders the head camera at 30 Hz; the trial does not use it
+    blind: bool = False  # the head camera at 30 Hz, its frames not looked at (the fitness is ground truth)
 
     def settings(self, walk_s: float) -> TrialSettings:
         """A 10 m course (nothing but the time limit ends the walk) of walk_s, s."""
-        return robot(self.robot).settings(self.fitness, course_m=10.0, time_limit_s=walk_s)
+        settings = robot(self.robot).settings(self.fitness, course_m=10.0, time_limit_s=walk_s)
+        return settings.replace(camera_hz=30.0) if self.blind else settings
+
+
+def _sees_nothing(*args, **kwargs) -> list:
+    """vision.observe for a blind mode: the frame is rendered, nothing in it is recognised."""
+    return []
 
 
 MODES = (
     Mode("locus", "no camera", "ers7", "locus", LOCUS.defaults, "true"),
-    Mode("camera", "camera 30 Hz", "ers7", "locus", LOCUS.defaults, "true", camera_only=True),
+    Mode("camera", "camera 30 Hz", "ers7", "locus", LOCUS.defaults, "true", blind=True),
     Mode("vision", "vision 30 Hz", "ers7", "locus", LOCUS.defaults, "vision"),
     Mode("cpg", "cpg, no camera", "ers7", "cpg", gait_space("cpg").defaults, "true"),
     Mode("cpg-vision", "cpg, vision", "ers7", "cpg", gait_space("cpg").defaults, "vision"),
@@ -143,14 +137,16 @@ def factors(mode: Mode, repeats: int, walk_s: float) -> dict[str, float]:
     chosen = robot(mode.robot)
     wide = dataclasses.replace(chosen.layout, half_width_m=10 * chosen.layout.half_width_m)  # never left
     trial = Trial(chosen, layout=wide)
-    hook: Callable[[World, float], None] | None = _CameraOnly(trial, 30.0) if mode.camera_only else None
     settings = mode.settings(walk_s)
-    trial.walk(mode.kind, mode.params, settings, on_control_step=hook)  # warm up (renderer, caches)
+    observe = vision.observe
+    if mode.blind:
+        vision.observe = _sees_nothing
+    trial.walk(mode.kind, mode.params, settings)  # warm up (renderer, caches)
     wall, cpu, physics, frames = [], [], [], []
     for seed in range(repeats):
         recorder = _Recorder(trial.world, trial.drive.substeps)
         cpu_s = time.process_time()
-        result = trial.walk(mode.kind, mode.params, settings.replace(seed=seed), on_control_step=hook)
+        result = trial.walk(mode.kind, mode.params, settings.replace(seed=seed))
         cpu_s = time.process_time() - cpu_s
         recorder.detach()
         simulated_s = result.duration_s + trial.layout.settle_s
@@ -159,6 +155,7 @@ def factors(mode: Mode, repeats: int, walk_s: float) -> dict[str, float]:
         physics.append(simulated_s / recorder.replay_cpu_s())
         if recorder.frames:
             frames.append(simulated_s / recorder.replay_cpu_s(frames=True))
+    vision.observe = observe
     kept = {"wall": wall, "cpu": cpu, "physics": physics, "frames": frames}
     return {key: statistics.median(v) for key, v in kept.items() if v}
 

@@ -20,10 +20,13 @@ view (frustum culling), which changes no pixel.
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 
 import mujoco
 import numpy as np
+from mujoco import gl_context
 
 from sim_field import ers7
 from sim_field.world import World
@@ -37,6 +40,9 @@ _FLAGS_OFF = (
 )
 
 
+_ALL = mujoco.mjtCatBit.mjCAT_ALL.value  # every category of scene element
+
+
 class RenderError(RuntimeError):
     """Offscreen rendering is not available (no EGL/OSMesa context)."""
 
@@ -46,52 +52,101 @@ HEAD_CAMERA_QUALITY = {"numslices": 16, "numstacks": 4, "numquads": 1}
 HEAD_CAMERA_PX = (ers7.CAMERA_WIDTH, ers7.CAMERA_HEIGHT)  # every robot's head camera: the ERS-7's 208 x 160
 
 
+@functools.cache
+def _owned_context_class() -> type:
+    """MUJOCO_GL's GL context class without its ``__del__``, which frees the context at garbage collection
+    (in any order with the render context that needs it) and raises for a context that failed to be made;
+    a renderer frees its own in ``close`` (mujoco.Renderer does the same)."""
+    backend = gl_context.GLContext
+    if backend is None:
+        raise RuntimeError(f"no OpenGL backend for MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}")
+    return type(f"_Owned{backend.__name__}", (backend,), {"__del__": lambda self: None})
+
+
 class _Renderer:
-    """A mujoco.Renderer with the CPU-friendly scene flags applied on every update; ``quality``, if given,
-    overrides the model's ``visual/quality`` settings its context is made with (HEAD_CAMERA_QUALITY's
-    tessellation, the follow camera's shadow map; the model's own are kept for others)."""
+    """An offscreen OpenGL context of its own (MUJOCO_GL's: EGL, OSMesa) with MuJoCo's render context and
+    framebuffer sized to its frames, drawing a world's scene with the CPU-friendly flags. ``quality``, if
+    given, overrides the model's ``visual/quality`` settings its context is made with (HEAD_CAMERA_QUALITY's
+    tessellation, the follow camera's shadow map; the model's own are kept for others).
+
+    It calls MuJoCo's scene and render functions itself rather than through mujoco.Renderer, which looks
+    the camera up by name, copies the scene's flags and flips a fresh copy of the pixels every frame; and
+    its framebuffer is the frame's size, not the model's ``offwidth`` x ``offheight`` (640 x 480 by
+    default), all of which is cleared every frame. The pixels are the same."""
 
     flags_on: tuple[mujoco.mjtRndFlag, ...] = ()  # of _FLAGS_OFF, those this renderer keeps on
+    MAX_GEOMS = 1000  # the scene's room: the field and a robot are about 50, a follow camera adds one
 
     def __init__(self, world: World, width: int, height: int, quality: dict[str, int] | None = None) -> None:
         self.world = world
-        settings = world.model.vis.quality
-        kept = {name: getattr(settings, name) for name in quality or {}}
-        for name, value in (quality or {}).items():
-            setattr(settings, name, value)  # read when the context is made
+        model = world.model
+        overrides = [(model.vis.quality, name, value) for name, value in (quality or {}).items()]
+        overrides += [(model.vis.global_, "offwidth", width), (model.vis.global_, "offheight", height)]
+        kept = [(settings, name, getattr(settings, name)) for settings, name, _ in overrides]
+        self._context = self._mjr = None
         try:
-            self._renderer = mujoco.Renderer(world.model, height=height, width=width)
+            for settings, name, value in overrides:
+                setattr(settings, name, value)  # read when the render context is made
+            self._context = _owned_context_class()(width, height)
+            self._context.make_current()
+            self._mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._mjr)
         except Exception as exc:  # mujoco raises bare Exception/RuntimeError types from the GL layer
+            self.close()
             raise RenderError(
                 f"offscreen rendering failed ({exc}); set MUJOCO_GL=egl (or osmesa) and install Mesa"
             ) from exc
         finally:
-            for name, value in kept.items():
+            for settings, name, value in kept:
                 setattr(settings, name, value)
+        self.scene = mujoco.MjvScene(model, maxgeom=self.MAX_GEOMS)
         self._option = mujoco.MjvOption()
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._pixels = np.empty((height, width, 3), np.uint8)  # bottom row first, as OpenGL reads them
 
-    def _render(self, camera: int | str | mujoco.MjvCamera, hidden: np.ndarray | None = None) -> np.ndarray:
-        """The view from a camera; ``hidden`` geoms (model ids) are left out of the scene."""
-        rgba = self.world.model.geom_rgba
+    def _draw(self, camera: mujoco.MjvCamera, hidden: np.ndarray | None = None) -> np.ndarray:
+        """The view from a camera, ``hidden`` geoms (model ids) left out of the scene: the renderer's own
+        pixel buffer, (height, width, 3) uint8 RGB, bottom row first, overwritten by the next draw."""
+        world, scene = self.world, self.scene
+        rgba = world.model.geom_rgba
         if hidden is not None and hidden.size:
             alpha = rgba[hidden, 3].copy()
             rgba[hidden, 3] = 0.0  # mjv_updateScene skips a geom that is fully transparent
         try:
-            self._renderer.update_scene(self.world.data, camera=camera, scene_option=self._option)
+            mujoco.mjv_updateScene(world.model, world.data, self._option, None, camera, _ALL, scene)
         finally:
             if hidden is not None and hidden.size:
                 rgba[hidden, 3] = alpha
-        scene = self._renderer.scene
         for flag in _FLAGS_OFF:
             scene.flags[flag] = flag in self.flags_on
         self._dress(scene)
-        return self._renderer.render()
+        if self._mjr is None:
+            raise RenderError("the renderer is closed")
+        self._context.make_current()
+        mujoco.mjr_render(self._rect, scene, self._mjr)
+        mujoco.mjr_readPixels(self._pixels, None, self._rect, self._mjr)
+        return self._pixels
 
     def _dress(self, scene: mujoco.MjvScene) -> None:
         """Change the scene MuJoCo built before it is drawn; nothing by default."""
 
     def close(self) -> None:
-        self._renderer.close()
+        """Free the render context and the OpenGL context (the render context's resources need it
+        current)."""
+        if self._mjr is not None:
+            self._context.make_current()
+            self._mjr.free()
+            self._mjr = None
+        if self._context is not None:
+            self._context.free()
+            self._context = None
+
+    def __del__(self) -> None:
+        # not contextlib.suppress: at interpreter exit module globals (the GL bindings too) may be gone
+        try:  # noqa: SIM105
+            self.close()
+        except Exception:
+            pass
 
     def __enter__(self):
         return self
@@ -160,6 +215,8 @@ class HeadCamera(_Renderer):
         self._gain_sd = gain_sd
         model = world.model
         self._camera_id = model.camera(world.camera).id
+        self._camera = mujoco.MjvCamera()
+        self._camera.type, self._camera.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, self._camera_id
         self._culled = _Frustum(model, self._camera_id, self.width_px / self.height_px)
 
     def frame(self) -> np.ndarray:
@@ -168,11 +225,11 @@ class HeadCamera(_Renderer):
         hidden = self._culled.outside(
             data.geom_xpos, data.cam_xpos[self._camera_id], data.cam_xmat[self._camera_id]
         )
-        image = self._render(self.world.camera, hidden)
+        upside_down = self._draw(self._camera, hidden)
         if self._noise is None and self._gain_sd == 0:
-            return image
+            return np.flipud(upside_down).copy()
         rng = self.world.rng
-        noisy = image.astype(np.int16)
+        noisy = np.flipud(upside_down).astype(np.int16)
         if self._gain_sd > 0:  # exposure in integer arithmetic (gain in 1/64 steps): float costs 5x more
             noisy *= np.int16(round(64 * (1.0 + rng.normal(0.0, self._gain_sd))))
             noisy >>= 6
@@ -214,7 +271,7 @@ class FollowCamera(_Renderer):
 
     def frame(self) -> np.ndarray:
         """The current view, (height, width, 3) uint8 RGB."""
-        return self._render(self.camera)
+        return np.flipud(self._draw(self.camera)).copy()
 
     def _dress(self, scene: mujoco.MjvScene) -> None:
         for i in range(scene.ngeom):

@@ -101,7 +101,8 @@ def test_geoms_out_of_view_are_left_out_of_the_scene_and_no_frame_changes():
         if round(walk_time_s / trial.control_period_s) % 8:
             return
         hidden = camera._culled.outside(data.geom_xpos, data.cam_xpos[cam], data.cam_xmat[cam])
-        assert np.array_equal(camera._render(world.camera, hidden), camera._render(world.camera, everything))
+        culled_frame = camera._draw(camera._camera, hidden).copy()  # the renderer's buffer: the next draw's
+        assert np.array_equal(culled_frame, camera._draw(camera._camera, everything))
         culled.append(set(hidden.tolist()))
         frames += 1
 
