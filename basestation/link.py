@@ -228,9 +228,9 @@ class StationLink:
         self._event_keys = {kind: event_key(run_id, kind) for kind in EVENT_KINDS}
         self._parked = ThreadPoolExecutor(PARK_THREADS, thread_name_prefix="park")
         try:
-            self._declared = [
-                self.session.declare_queryable(self._work_key, self._on_work),
+            self._declared = [  # results before work: an agent that can be given work can hand its result in
                 self.session.declare_queryable(self._result_key, self._on_result),
+                self.session.declare_queryable(self._work_key, self._on_work),
                 self.session.liveliness().declare_subscriber(ANY_AGENT_TOKEN, self._on_token, history=True),
             ]
             self._publishers = {
