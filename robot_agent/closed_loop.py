@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from robot_agent.jit import njit
+from sim_field.jit import njit
 from sim_field.native import BAD_QACC, STATE, Physics
 
 SOUND, NON_FINITE, UNSTABLE = 0, 1, 2  # Record.health: World.diverged()'s verdicts

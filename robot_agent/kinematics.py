@@ -1,5 +1,5 @@
 """Kinematics of any three-hinge leg, from the model: forward by a product of rotations, inverse by damped
-least squares on the analytic Jacobian, both compiled (robot_agent.jit) and run over many targets.
+least squares on the analytic Jacobian, both compiled (sim_field.jit) and run over many targets.
 
 A leg is described by its frames at the model's reference pose (sim_field.LegFrames): hinge axes w_i
 through anchors r_i and the foot point f, in the root body's frame. Turning joint i by d_i from its
@@ -29,8 +29,8 @@ from functools import cached_property
 
 import numpy as np
 
-from robot_agent.jit import njit
 from sim_field import LegFrames
+from sim_field.jit import njit
 
 TOLERANCE_M = 1e-10  # a target is reached when the foot is this close to it
 MAX_ITERATIONS = 60

@@ -17,8 +17,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from robot_agent.jit import njit
 from robot_agent.vision import Observation
+from sim_field.jit import njit
 
 GATE_CHI2 = 13.8  # 99.9% of a two-dimensional chi-square: beyond this an observation is an outlier
 LOST_AFTER_REJECTIONS = 6  # this many outliers in a row mean the estimate, not the camera, is wrong

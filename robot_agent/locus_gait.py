@@ -27,8 +27,8 @@ import numpy as np
 
 from protocol import LOCUS
 from robot_agent.closed_loop import Record, play
-from robot_agent.jit import Bound
 from sim_field import LEGS, Sensors
+from sim_field.jit import Bound
 from sim_field.native import Physics
 
 if TYPE_CHECKING:

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_agent.jit import njit
 from sim_field import ProfileWorld, field
 from sim_field.camera import HEAD_CAMERA_PX
+from sim_field.jit import njit
 
 # Colour classes of the table.
 UNKNOWN, CARPET, WHITE, YELLOW, SKYBLUE, PINK, ORANGE = range(7)

@@ -49,10 +49,11 @@ def outcome(
 
 @pytest.fixture(scope="session", autouse=True)
 def compiled_kernels() -> None:
-    """The compiled kernels (robot_agent.jit), compiled or loaded once before any test: on a fresh machine
+    """The compiled kernels (sim_field.jit), compiled or loaded once before any test: on a fresh machine
     several agent processes compiling them at once (seconds each) would eat into their tests' timeouts;
     once cached, an agent only loads them. A short trial of each kind compiles what a walk runs: the
-    engines stepped and rolled (robot_agent.closed_loop), the leg IK, vision and the pose filter."""
+    engines stepped and rolled (robot_agent.closed_loop), the leg IK, vision, the pose filter and the
+    head camera's culling."""
     from robot_agent.robots import robot
     from robot_agent.trial import Trial
 

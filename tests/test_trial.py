@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from protocol import LOCUS, ProtocolError, gait_space
-from robot_agent.jit import Bound
 from robot_agent.locus_gait import LocusGait
 from robot_agent.robots import robot
 from robot_agent.trial import ROLL_STEPS, Trial
 from sim_field import native
+from sim_field.jit import Bound
 
 ERS7 = robot("ers7")
 
@@ -267,7 +267,7 @@ def test_mujocos_shared_library_is_found_by_the_names_its_wheels_give_it(tmp_pat
 
 
 def test_a_bound_kernel_keeps_the_machine_code_of_its_first_call():
-    """robot_agent.jit.Bound: after the first call the engines' kernels go straight to its machine code,
+    """sim_field.jit.Bound: after the first call the engines' kernels go straight to its machine code,
     with no dispatch (which would compile the kernel again for an integer where the first call had a
     float: a Bound converts it instead)."""
 

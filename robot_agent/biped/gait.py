@@ -42,9 +42,9 @@ from robot_agent.cpg.attitude import Attitude, update
 from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, kernel_arguments
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
-from robot_agent.jit import Bound, njit
 from sim_field import Sensors
 from sim_field.biped import ANKLE_HEIGHT, HIP_WIDTH, LEG_JOINTS, LEGS, joint_limits_rad
+from sim_field.jit import Bound, njit
 from sim_field.native import Physics
 
 FREQUENCY_HZ = 1.2  # strides (two steps) per second

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from robot_agent.jit import njit
 from sim_field.biped import SHANK, THIGH
+from sim_field.jit import njit
 
 MAX_EXTENSION = 0.995  # never ask for a fully straight knee (the IK's singularity), fraction of reach
 MIN_EXTENSION = 0.35  # nor for a leg folded shorter than this fraction of reach

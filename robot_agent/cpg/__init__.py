@@ -8,5 +8,5 @@
 - ``contact_phase``: the trot's phase relation from the paw switches (the push test's measure).
 
 A control step's arithmetic (oscillators, coordination, attitude, the feet and their IK) runs in compiled
-kernels (robot_agent.jit), one call per step; the classes hold the kernels' state in numpy arrays.
+kernels (sim_field.jit), one call per step; the classes hold the kernels' state in numpy arrays.
 """

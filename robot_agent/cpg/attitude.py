@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from robot_agent.cpg.matsuoka import CpgError
-from robot_agent.jit import njit
+from sim_field.jit import njit
 
 
 @njit

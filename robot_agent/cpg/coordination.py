@@ -25,7 +25,7 @@ import numpy as np
 
 from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka, derivative, rising
 from robot_agent.cpg.rules import LimitCycle, limit_cycle
-from robot_agent.jit import njit
+from sim_field.jit import njit
 
 TWO_PI = 2.0 * math.pi
 C, AMPLITUDE, RATIO, DESIRED, K, BETA, A = range(

@@ -27,7 +27,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import expm
 
-from robot_agent.jit import njit
+from sim_field.jit import njit
 
 
 class CpgError(ValueError):

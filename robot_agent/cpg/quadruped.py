@@ -39,9 +39,9 @@ from robot_agent.cpg.attitude import Attitude, update
 from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, kernel_arguments
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
-from robot_agent.jit import Bound, njit
 from robot_agent.kinematics import REACHED_M, solve
 from sim_field import LEGS, Sensors
+from sim_field.jit import Bound, njit
 from sim_field.native import Physics
 
 if TYPE_CHECKING:

@@ -23,7 +23,7 @@ from functools import lru_cache
 import numpy as np
 
 from robot_agent.cpg.matsuoka import Bank, CpgError, Matsuoka, advance, output
-from robot_agent.jit import njit
+from sim_field.jit import njit
 
 SHAPE_A = 1.5  # inhibition a = adaptation beta
 SHAPE_B = 2.1  # tau2 / tau1: just past the onset of oscillation (b > 1 / (a - 1)), a near-sine

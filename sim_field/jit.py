@@ -2,7 +2,8 @@
 
 The closed-loop engines (robot_agent.cpg, robot_agent.biped) and the leg IK (robot_agent.kinematics) run
 their per-step arithmetic in numba kernels: one call per control step instead of dozens of numpy calls on
-arrays of a few elements. Kernels are compiled on first use and cached, so a process after the first loads
+arrays of a few elements; vision, the pose filter and the head camera's frustum culling (sim_field.camera)
+theirs per frame. Kernels are compiled on first use and cached, so a process after the first loads
 them (tens of ms) instead of compiling them (seconds).
 
 Numba keys a cached kernel by its own file only: a kernel that calls a kernel of another file, or reads a
@@ -31,6 +32,7 @@ KERNEL_SOURCES = (  # the files whose kernels (and constants compiled into them)
     "robot_agent/cpg/*.py",
     "robot_agent/biped/*.py",
     "sim_field/biped.py",
+    "sim_field/camera.py",
     "sim_field/native.py",
 )
 
