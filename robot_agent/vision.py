@@ -226,9 +226,9 @@ def _touches_edge(blob: Blob, shape: tuple[int, int]) -> bool:
 
 
 class CameraModel:
-    """Pixel rays of a robot's head camera and their direction in the body frame from the head joints, from
-    the robot's own model (ProfileWorld.camera_in_body): ``pixels`` (width, height; HeadCamera's) over the
-    camera's fovy."""
+    """A robot's head camera as its vision models it: the image centre and focal length (px) of ``pixels``
+    (width, height; HeadCamera's) over the camera's fovy, and the camera's pose in the body frame from the
+    head joints, from the robot's own model (ProfileWorld.camera_in_body); _ray gives a pixel's ray."""
 
     def __init__(self, world: ProfileWorld, pixels: tuple[int, int] = HEAD_CAMERA_PX) -> None:
         self.world = world
@@ -241,13 +241,6 @@ class CameraModel:
         """Camera position (3,), m, and rotation (3, 3) (columns: camera x right, y up, z backwards) in the
         body frame, by forward kinematics of the head joints."""
         return self.world.camera_in_body(head_joints_rad)
-
-    def ray(self, column: float, row: float, rotation: np.ndarray) -> np.ndarray:
-        """Unit direction (3,) in the body frame of pixel position (column, row) (0.5 = middle of the first
-        pixel), for the camera rotation that ``camera_in_body`` gives."""
-        f = self.focal_px
-        d = rotation @ np.array([(column - self.cx) / f, -(row - self.cy) / f, -1.0])
-        return d / np.linalg.norm(d)
 
 
 def observe(
@@ -315,19 +308,38 @@ def _locate(
     A vertical segment of height H at horizontal distance D from the camera spans elevations with
     tan(top) - tan(bottom) = H / D, whatever way the camera looks; elevations are taken against ``up``.
     """
-    column = (blob.left + blob.right + 1) / 2
     pos, rotation = where()
-    top = camera.ray(column, blob.top, rotation)
-    bottom = camera.ray(column, blob.bottom + 1, rotation)
-    centre = camera.ray(*blob.centre, rotation)
+    column, lens = (blob.left + blob.right + 1) / 2, (camera.cx, camera.cy, camera.focal_px)
+    rows = (float(blob.top), float(blob.bottom + 1), (blob.top + blob.bottom + 1) / 2)
+    return _locate_rays(column, rows, lens, pos, rotation, up, height_m, beyond_m)
 
-    def tan_elevation(d: np.ndarray) -> float:
-        vertical = float(d @ up)
-        return vertical / math.sqrt(max(1.0 - vertical * vertical, 1e-12))
 
-    distance = height_m / max(tan_elevation(top) - tan_elevation(bottom), 1e-6) + beyond_m
+@njit
+def _ray(column: float, row: float, lens, rotation: np.ndarray) -> np.ndarray:
+    """Unit direction (3,) in the body frame of pixel position (column, row) (0.5 = middle of the first
+    pixel) for a camera model's ``lens`` (cx, cy, focal_px) and the rotation camera_in_body gives."""
+    d = rotation @ np.array([(column - lens[0]) / lens[2], -(row - lens[1]) / lens[2], -1.0])
+    return d / np.sqrt(d @ d)
+
+
+@njit
+def _tan_elevation(d: np.ndarray, up: np.ndarray) -> float:
+    vertical = d @ up
+    return vertical / math.sqrt(max(1.0 - vertical * vertical, 1e-12))
+
+
+@njit
+def _locate_rays(column, rows, lens, pos, rotation, up, height_m, beyond_m) -> tuple[float, float]:
+    """_locate's arithmetic, compiled (numpy's calls on 3-vectors cost about 50 us a landmark): the
+    blob's centre column and its top, bottom and centre rows (pixel coordinates)."""
+    top, bottom, centre = (
+        _ray(column, rows[0], lens, rotation),
+        _ray(column, rows[1], lens, rotation),
+        _ray(column, rows[2], lens, rotation),
+    )
+    distance = height_m / max(_tan_elevation(top, up) - _tan_elevation(bottom, up), 1e-6) + beyond_m
     level = centre - (centre @ up) * up
-    point = pos + distance * level / np.linalg.norm(level)
+    point = pos + distance * level / np.sqrt(level @ level)
     return math.atan2(point[1], point[0]), math.hypot(point[0], point[1])
 
 
