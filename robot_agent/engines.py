@@ -23,7 +23,7 @@ class WalkEngine(Protocol):
 
     An engine may also offer ``roll(first, physics, substeps, noise, record)``: its control steps stepped
     with the physics in compiled code (robot_agent.closed_loop), which the trial then uses when nothing
-    needs Python at every step (no camera, no hook, servos)."""
+    needs Python at every step (no hook, servos)."""
 
     def standing_joints(self) -> np.ndarray:
         """Leg joint angles (legs, joints) of the stance the robot is placed in before walking."""

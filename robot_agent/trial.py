@@ -16,10 +16,11 @@ must_beat_m_s, course length). Shape of a trial:
    and odometry alone would carry the estimate across the finish at the gait's nominal speed whatever the
    feet do. A lost robot cannot tell how far it walked, so its measured speed is 0.
 
-How the physics is stepped does not change the walk: with no camera and no hook, an engine that has a
-``roll`` (every engine here: the locus gait plays its plan, the CPG and biped engines run their kernels)
-runs with the physics in compiled code ROLL_STEPS control steps at a time (robot_agent.closed_loop) and
-is judged step by step afterwards (``Trial._roll``), bit for bit the walk of the step-by-step loop at a
+How the physics is stepped does not change the walk: with no hook, an engine that has a ``roll`` (every
+engine here: the locus gait plays its plan, the CPG and biped engines run their kernels) runs with the
+physics in compiled code (robot_agent.closed_loop) ROLL_STEPS control steps at a time, or with the head
+camera on from one frame to the next, and is judged step by step afterwards, its perception moving with
+each step and looking at each frame (``Trial._roll``): bit for bit the walk of the step-by-step loop at a
 fraction of its cost (tests/test_trial.py checks that both ways agree).
 
 "Believes" is the point: with fitness "vision" the positions come from the robot's own head camera and
