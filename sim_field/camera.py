@@ -227,7 +227,8 @@ class HeadCamera(_Renderer):
         super().__init__(world, self.width_px, self.height_px, HEAD_CAMERA_QUALITY)
         shape = (self.NOISE_BANK, self.height_px, self.width_px, 3)
         bank = np.random.default_rng(noise_seed).normal(0.0, noise_sd, shape) if noise_sd > 0 else None
-        self._noise = None if bank is None else np.round(bank).astype(np.int16)
+        # int8, within +-127 grey levels: a bank of 8 frames is 0.8 MB (int16's 1.6), read from every frame
+        self._noise = None if bank is None else np.clip(np.round(bank), -127, 127).astype(np.int8)
         self._gain_sd = gain_sd
         model = world.model
         self._camera_id = model.camera(world.camera).id
