@@ -15,7 +15,11 @@ The head camera also draws cylinders and spheres with fewer facets and boxes wit
 a 16-sided beacon is round to the pixel: 1.4 -> 0.8 ms a frame (benchmarks/trial_speed.py); MuJoCo
 splits each box face into 4 x 4 quads for its lighting, which a flat-lit field line does not need (about
 one pixel a frame changes, at a box's edge; 15% of a frame). It leaves out the geoms wholly outside its
-view (frustum culling), which changes no pixel.
+view (frustum culling), which changes no pixel. Rendering with a GL context and framebuffer of its own,
+the frame's size, rather than through mujoco.Renderer (``_Renderer``): 0.8-1.2 -> 0.65-0.73 ms a frame at
+the start (load 2.5, alternated with the code before), the same pixels. Of a frame about 0.4 ms is Mesa
+rasterising (the carpet and the surround, which fill the view, are half of it), 0.1 ms MuJoCo handing it
+the scene and 0.05 ms reading the pixels back.
 """
 
 from __future__ import annotations
