@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import csv
 import fcntl
+import importlib
 import io
 import json
 import math
@@ -44,6 +45,7 @@ import os
 import re
 import socket
 import tempfile
+import threading
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -536,6 +538,14 @@ class RunDir:
         target = self.path / GENERATIONS_CSV
         _write_atomic(target, buffer.getvalue().encode())
         return target
+
+    @staticmethod
+    def load_plotting() -> None:
+        """Import what plot_fitness draws with in a thread of its own, while a run goes on: matplotlib's
+        import is about 0.9 s of CPU that would otherwise come at the run's end, after its last result
+        (plot_fitness's own import waits for the thread's, if it is still going). Not a daemon: a process
+        that ends sooner waits for it rather than end mid-import."""
+        threading.Thread(target=importlib.import_module, args=("matplotlib.figure",), name="plotting").start()
 
     def plot_fitness(self, rows: Iterable[Mapping[str, Any]]) -> Path:
         """fitness.png: best and mean speed per generation (from 0), in cm/s for the reader; a generation
