@@ -42,8 +42,11 @@ def same(a: list[list[np.ndarray]], b: list[list[np.ndarray]]) -> bool:
     )
 
 
+STEP_FACTORS = {"period_s": 2.0, "stride_m": 0.25}  # per-parameter steps of the CMA-ES family (stds)
+
+
 def variants():
-    return [(name, {}) for name in NAMES] + [("ga", {"reevaluate": 2})]
+    return [(name, {}) for name in NAMES] + [("ga", {"reevaluate": 2}), ("cmaes", {"stds": STEP_FACTORS})]
 
 
 @pytest.mark.parametrize(("name", "extra"), variants())
@@ -122,6 +125,14 @@ def test_every_option_is_documented_and_validated(name):
     [
         ("cmaes", {"sigma0": 0.0}, r"sigma0 must be a number in \(0.0, 1.0\], got 0.0"),
         ("cmaes", {"population": 2.5}, "population must be an integer"),
+        ("cmaes", {"stds": {"nope": 1.0}}, "stds names unknown locus parameter 'nope'; known: period_s"),
+        ("cmaes", {"stds": {"period_s": 0}}, r"stds\['period_s'\] must be a number in \(0.0, 10.0\], got 0"),
+        ("uh_cmaes", {"stds": [1.0] * 12}, "stds must be null, a mapping of parameters to step factors or a"),
+        (
+            "cmaes",
+            {"stds": "no/such/file.json"},
+            'no/such/file.json must be a readable JSON file with a "stds"',
+        ),
         ("kohl_stone", {"epsilon": -0.1}, "epsilon must be"),
         ("kohl_stone", {"eta": True}, "eta must be"),
         ("random", {"sampling": "gauss"}, "sampling must be one of 'uniform', 'local', got 'gauss'"),
@@ -131,6 +142,19 @@ def test_every_option_is_documented_and_validated(name):
 def test_bad_option_values_say_what_is_allowed(name, options, message):
     with pytest.raises(ValueError, match=message):
         make_strategy(name, LOCUS, 0, **options)
+
+
+@pytest.mark.parametrize("name", ["cmaes", "uh_cmaes"])
+def test_stds_scale_each_parameters_initial_step(name, tmp_path):
+    path = tmp_path / "sensitivity.json"
+    path.write_text(json.dumps({"stds": STEP_FACTORS}))  # benchmarks/sensitivity.py's entry
+    strategy = make_strategy(name, LOCUS, 0, population=400, sigma0=0.05, stds=str(path))
+    assert strategy.options["stds"] == {n: STEP_FACTORS.get(n, 1.0) for n in LOCUS.names}  # the numbers kept
+    unit = (np.array(strategy.ask()[1:400]) - LOCUS.lows) / (LOCUS.highs - LOCUS.lows)
+    spread = dict(zip(LOCUS.names, unit.std(axis=0), strict=True))
+    assert spread["front_lift_m"] == pytest.approx(0.05, rel=0.1)
+    assert spread["period_s"] == pytest.approx(0.10, rel=0.1)
+    assert spread["stride_m"] == pytest.approx(0.0125, rel=0.1)
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -31,6 +31,12 @@ _COMMON = {
     "max_generations": "stop after this many generations (null: the run's budget decides)",
 }
 
+_STDS = (
+    "per-parameter factors of sigma0 (pycma's CMA_stds): a JSON mapping of parameters to factors (1 for a "
+    "parameter not named), or the path of a JSON file with a stds mapping (benchmarks/sensitivity.py "
+    "writes one); null: one step for all"
+)
+
 OPTION_DOCS: dict[str, dict[str, str]] = {
     "ga": {
         "population": "N, members of the population (Table 1: 10)",
@@ -51,12 +57,14 @@ OPTION_DOCS: dict[str, dict[str, str]] = {
     "cmaes": {
         "population": "lambda, samples per generation",
         "sigma0": "initial step size, a fraction of each parameter's range",
+        "stds": _STDS,
         **_COMMON,
     },
     "uh_cmaes": {
         "population": "lambda, samples per generation",
         "sigma0": "initial step size, a fraction of each parameter's range",
         "reevaluations": "samples walked a second time each generation (the noise measurement's lambda_reev)",
+        "stds": _STDS,
         **_COMMON,
     },
     "lra_cmaes": {

@@ -6,9 +6,11 @@ print it as is (``--strategy-option popsize=0`` -> "population must be an intege
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 
@@ -56,6 +58,40 @@ def initial_gait(space: GaitSpace, gait: Mapping[str, float] | None) -> np.ndarr
     if gait is not None and not isinstance(gait, Mapping):
         raise ValueError(f"initial_gait must be null or a mapping of parameters, got {gait!r}")
     return space.to_vector(space.defaults if gait is None else gait)
+
+
+STEP_FACTOR_MAX = 10.0  # the largest per-parameter step factor (of sigma0) accepted
+
+
+def step_factors(space: GaitSpace, stds: Mapping[str, float] | str | None) -> dict[str, float] | None:
+    """Per-parameter factors of the initial step (pycma's ``CMA_stds``): None (one step for all), a mapping
+    of parameter names to factors in (0, STEP_FACTOR_MAX] (a parameter not named keeps 1), or the path of
+    a JSON file whose "stds" entry is such a mapping (benchmarks/sensitivity.py writes one). Returns every
+    parameter's factor in space order, so that a run's options hold the numbers, not the file."""
+    if stds is None:
+        return None
+    if isinstance(stds, str):
+        path = Path(stds)
+        try:
+            stds = json.loads(path.read_text())["stds"]
+        except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
+            raise ValueError(
+                f'stds: {path} must be a readable JSON file with a "stds" mapping of parameters to step '
+                f"factors (benchmarks/sensitivity.py writes one): {exc!r}"
+            ) from None
+    if not isinstance(stds, Mapping):
+        raise ValueError(
+            f"stds must be null, a mapping of parameters to step factors or a file path, got {stds!r}"
+        )
+    unknown = sorted(set(map(str, stds)) - set(space.names))
+    if unknown:
+        raise ValueError(
+            f"stds names unknown {space.kind} parameter {unknown[0]!r}; known: {', '.join(space.names)}"
+        )
+    return {
+        name: number(f"stds[{name!r}]", stds.get(name, 1.0), 0.0, STEP_FACTOR_MAX, low_open=True)
+        for name in space.names
+    }
 
 
 class UnitBox:

@@ -171,7 +171,8 @@ class UnitBoxES(Strategy):
 
 
 class CMAES(UnitBoxES):
-    """pycma's CMA-ES (active, weighted recombination) with ``population`` samples per generation."""
+    """pycma's CMA-ES (active, weighted recombination) with ``population`` samples per generation; with
+    ``stds``, parameter i's initial step is sigma0 times its factor (pycma's ``CMA_stds``)."""
 
     name = "cmaes"
     library = "pycma"
@@ -183,6 +184,7 @@ class CMAES(UnitBoxES):
         *,
         population: int = 6,
         sigma0: float = 0.15,
+        stds: Mapping[str, float] | str | None = None,
         initial_gait: Mapping[str, float] | None = None,
         max_generations: int | None = None,
     ) -> None:
@@ -196,6 +198,7 @@ class CMAES(UnitBoxES):
             initial_gait=initial_gait,
             max_generations=max_generations,
         )
+        self._options["stds"] = factors = checks.step_factors(space, stds)
         self._es = cma.CMAEvolutionStrategy(
             self._x0.tolist(),
             self._options["sigma0"],
@@ -203,6 +206,7 @@ class CMAES(UnitBoxES):
                 "bounds": [0.0, 1.0],
                 "BoundaryHandler": cma.BoundTransform,
                 "popsize": self._options["population"],
+                "CMA_stds": None if factors is None else list(factors.values()),
                 "randn": lambda lam, n: self._rng.standard_normal((lam, n)),
                 "seed": np.nan,
                 "verbose": -9,

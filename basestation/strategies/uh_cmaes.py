@@ -48,6 +48,7 @@ class UHCMAES(CMAES):
         population: int = 8,
         sigma0: float = 0.15,
         reevaluations: int = 2,
+        stds: Mapping[str, float] | str | None = None,
         initial_gait: Mapping[str, float] | None = None,
         max_generations: int | None = None,
     ) -> None:
@@ -58,6 +59,7 @@ class UHCMAES(CMAES):
             seed,
             population=population,
             sigma0=sigma0,
+            stds=stds,
             initial_gait=initial_gait,
             max_generations=max_generations,
         )
