@@ -13,7 +13,14 @@ from conftest import BIN, read_records, wait_until
 
 EVALUATIONS = 11  # each case's last generation is truncated by the budget
 CASES = {
-    "cmaes": ["--strategy", "cmaes", "--population", "4"],  # 4 + 4 + 3
+    "cmaes": [  # searching the sensitive parameters, as `basestation strategies` advises: 4 + 4 + 3
+        "--strategy",
+        "cmaes",
+        "--population",
+        "4",
+        "--strategy-option",
+        'search=["period_s", "stride_m", "front_x_m", "front_y_m", "front_height_m", "rear_height_m"]',
+    ],
     "uh_cmaes": [
         "--strategy",
         "uh_cmaes",

@@ -43,10 +43,15 @@ def same(a: list[list[np.ndarray]], b: list[list[np.ndarray]]) -> bool:
 
 
 STEP_FACTORS = {"period_s": 2.0, "stride_m": 0.25}  # per-parameter steps of the CMA-ES family (stds)
+SEARCHED = ["stride_m", "period_s", "front_height_m"]  # the parameters cmaes moves (search)
 
 
 def variants():
-    return [(name, {}) for name in NAMES] + [("ga", {"reevaluate": 2}), ("cmaes", {"stds": STEP_FACTORS})]
+    return [(name, {}) for name in NAMES] + [
+        ("ga", {"reevaluate": 2}),
+        ("cmaes", {"stds": STEP_FACTORS}),
+        ("cmaes", {"search": SEARCHED}),
+    ]
 
 
 @pytest.mark.parametrize(("name", "extra"), variants())
@@ -133,6 +138,14 @@ def test_every_option_is_documented_and_validated(name):
             {"stds": "no/such/file.json"},
             'no/such/file.json must be a readable JSON file with a "stds"',
         ),
+        ("cmaes", {"search": "period_s"}, "search must be null or a non-empty list of distinct parameter"),
+        ("cmaes", {"search": []}, "search must be null or a non-empty list"),
+        (
+            "cmaes",
+            {"search": ["period_s", "period_s"]},
+            "search must be null or a non-empty list of distinct",
+        ),
+        ("cmaes", {"search": ["period_s", "tail_m"]}, "search names unknown locus parameter 'tail_m'; known"),
         ("kohl_stone", {"epsilon": -0.1}, "epsilon must be"),
         ("kohl_stone", {"eta": True}, "eta must be"),
         ("random", {"sampling": "gauss"}, "sampling must be one of 'uniform', 'local', got 'gauss'"),
@@ -155,6 +168,22 @@ def test_stds_scale_each_parameters_initial_step(name, tmp_path):
     assert spread["front_lift_m"] == pytest.approx(0.05, rel=0.1)
     assert spread["period_s"] == pytest.approx(0.10, rel=0.1)
     assert spread["stride_m"] == pytest.approx(0.0125, rel=0.1)
+
+
+def test_search_moves_only_the_named_parameters():
+    start = {**LOCUS.defaults, "duty_factor": 0.6}
+    strategy = make_strategy("cmaes", LOCUS, 2, search=SEARCHED, initial_gait=start)
+    assert strategy.options["search"] == ["period_s", "stride_m", "front_height_m"]  # in the space's order
+    asked = [x for xs in run(strategy, 4) for x in xs]
+    moved = [n in SEARCHED for n in LOCUS.names]
+    for x in asked:
+        held = LOCUS.from_vector(x)
+        assert all(held[n] == pytest.approx(start[n], rel=1e-12) for n in LOCUS.names if n not in SEARCHED)
+    assert np.all(np.ptp(np.array(asked)[:, moved], axis=0) > 0)
+    carried = strategy.carry_over()["initial_gait"]
+    assert (
+        carried["duty_factor"] == pytest.approx(0.6, rel=1e-12) and carried["period_s"] != start["period_s"]
+    )
 
 
 @pytest.mark.parametrize("name", NAMES)

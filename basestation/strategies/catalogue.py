@@ -37,6 +37,11 @@ _STDS = (
     "writes one); null: one step for all"
 )
 
+_SEARCH = (
+    "the parameters CMA-ES moves, a JSON list (the others stay at the initial gait; null: all); "
+    "benchmarks/sensitivity.py lists the sensitive ones"
+)
+
 OPTION_DOCS: dict[str, dict[str, str]] = {
     "ga": {
         "population": "N, members of the population (Table 1: 10)",
@@ -58,6 +63,7 @@ OPTION_DOCS: dict[str, dict[str, str]] = {
         "population": "lambda, samples per generation",
         "sigma0": "initial step size, a fraction of each parameter's range",
         "stds": _STDS,
+        "search": _SEARCH,
         **_COMMON,
     },
     "uh_cmaes": {
@@ -65,6 +71,7 @@ OPTION_DOCS: dict[str, dict[str, str]] = {
         "sigma0": "initial step size, a fraction of each parameter's range",
         "reevaluations": "samples walked a second time each generation (the noise measurement's lambda_reev)",
         "stds": _STDS,
+        "search": _SEARCH,
         **_COMMON,
     },
     "lra_cmaes": {

@@ -60,6 +60,23 @@ def initial_gait(space: GaitSpace, gait: Mapping[str, float] | None) -> np.ndarr
     return space.to_vector(space.defaults if gait is None else gait)
 
 
+def parameter_names(name: str, space: GaitSpace, names: object) -> list[str] | None:
+    """None, or a non-empty list of distinct parameters of the space (returned in the space's order)."""
+    if names is None:
+        return None
+    ok = isinstance(names, list | tuple) and names and all(isinstance(n, str) for n in names)
+    if not ok or len(set(names)) != len(names):
+        raise ValueError(
+            f"{name} must be null or a non-empty list of distinct parameter names, got {names!r}"
+        )
+    unknown = sorted(set(names) - set(space.names))
+    if unknown:
+        raise ValueError(
+            f"{name} names unknown {space.kind} parameter {unknown[0]!r}; known: {', '.join(space.names)}"
+        )
+    return [n for n in space.names if n in names]
+
+
 STEP_FACTOR_MAX = 10.0  # the largest per-parameter step factor (of sigma0) accepted
 
 

@@ -172,7 +172,9 @@ class UnitBoxES(Strategy):
 
 class CMAES(UnitBoxES):
     """pycma's CMA-ES (active, weighted recombination) with ``population`` samples per generation; with
-    ``stds``, parameter i's initial step is sigma0 times its factor (pycma's ``CMA_stds``)."""
+    ``search``, pycma moves only the named parameters (its dimension is theirs, and so are its learning
+    rates) and the others stay at the initial gait's values (to the unit box's rounding); with ``stds``,
+    parameter i's initial step is sigma0 times its factor (pycma's ``CMA_stds``)."""
 
     name = "cmaes"
     library = "pycma"
@@ -185,6 +187,7 @@ class CMAES(UnitBoxES):
         population: int = 6,
         sigma0: float = 0.15,
         stds: Mapping[str, float] | str | None = None,
+        search: Sequence[str] | None = None,
         initial_gait: Mapping[str, float] | None = None,
         max_generations: int | None = None,
     ) -> None:
@@ -199,14 +202,18 @@ class CMAES(UnitBoxES):
             max_generations=max_generations,
         )
         self._options["stds"] = factors = checks.step_factors(space, stds)
+        self._options["search"] = searched = checks.parameter_names("search", space, search)
+        names = list(space.names)
+        self._moved = np.array([names.index(n) for n in (names if searched is None else searched)])
+        self._reduced: list[np.ndarray] = []  # pycma's points of the generation asked (the moved parameters)
         self._es = cma.CMAEvolutionStrategy(
-            self._x0.tolist(),
+            self._x0[self._moved].tolist(),
             self._options["sigma0"],
             {
                 "bounds": [0.0, 1.0],
                 "BoundaryHandler": cma.BoundTransform,
                 "popsize": self._options["population"],
-                "CMA_stds": None if factors is None else list(factors.values()),
+                "CMA_stds": None if factors is None else [list(factors.values())[i] for i in self._moved],
                 "randn": lambda lam, n: self._rng.standard_normal((lam, n)),
                 "seed": np.nan,
                 "verbose": -9,
@@ -214,7 +221,7 @@ class CMAES(UnitBoxES):
                 "verb_disp": 0,
             },
         )
-        self._es.inject([self._x0], force=True)
+        self._es.inject([self._x0[self._moved]], force=True)
 
     @property
     def sigma(self) -> float:
@@ -225,21 +232,28 @@ class CMAES(UnitBoxES):
         """The search distribution's mean as the initial gait and its step size as sigma0, at least
         CARRIED_SIGMA_MIN so that a converged search can still move on a changed field (the covariance is
         not carried: a run's state is its told fitnesses replayed from its own seed)."""
-        mean = self._gait(np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0))
+        mean = self._gait(self._full(np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0)))
         return {
             "initial_gait": self.space.from_vector(mean),
             "sigma0": min(1.0, max(self.sigma, CARRIED_SIGMA_MIN)),
         }
 
+    def _full(self, moved: np.ndarray) -> np.ndarray:
+        """The unit-box point of pycma's point: its moved parameters, the initial gait's others."""
+        point = self._x0.copy()
+        point[self._moved] = moved
+        return point
+
     def _sample(self) -> list[np.ndarray]:
         with warnings.catch_warnings():  # pycma's notes (flat fitness, ...) must not reach the console
             warnings.simplefilter("ignore")
-            return [np.asarray(x, dtype=float) for x in self._es.ask()]
+            self._reduced = [np.asarray(x, dtype=float) for x in self._es.ask()]
+        return [self._full(x) for x in self._reduced]
 
     def _learn(self, fitnesses: list[float]) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self._es.tell(self._asked, [-f for f in fitnesses])
+            self._es.tell(self._reduced, [-f for f in fitnesses])
         super()._learn(fitnesses)
 
     def _library_stop(self) -> bool:

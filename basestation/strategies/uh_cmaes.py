@@ -23,7 +23,7 @@ step and the choices of what to re-walk. A generation costs population + reevalu
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -49,6 +49,7 @@ class UHCMAES(CMAES):
         sigma0: float = 0.15,
         reevaluations: int = 2,
         stds: Mapping[str, float] | str | None = None,
+        search: Sequence[str] | None = None,
         initial_gait: Mapping[str, float] | None = None,
         max_generations: int | None = None,
     ) -> None:
@@ -60,12 +61,13 @@ class UHCMAES(CMAES):
             population=population,
             sigma0=sigma0,
             stds=stds,
+            search=search,
             initial_gait=initial_gait,
             max_generations=max_generations,
         )
         limit = self._options["population"]
         self._options["reevaluations"] = checks.integer("reevaluations", reevaluations, 1, limit)
-        self._noise = cma.NoiseHandler(len(space.names))  # its measurement and constants; no evaluation
+        self._noise = cma.NoiseHandler(len(self._moved))  # its measurement and constants; no evaluation
         self._again: list[int] = []  # indices of the samples asked again, in the order asked
 
     @property
