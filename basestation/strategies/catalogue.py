@@ -20,10 +20,20 @@ SUMMARIES = {
 }
 
 BUDGET_STRATEGY = "cmaes"  # what `basestation strategies` and the README advise when trials are scarce
+BUDGET_SEARCH = [
+    "period_s",
+    "stride_m",
+    "front_x_m",
+    "front_y_m",
+    "front_height_m",
+    "rear_height_m",
+]  # the ERS-7 locus gait's sensitive ones
 BUDGET_ADVICE = (
-    f"when trials are scarce use {BUDGET_STRATEGY}: within 125 evaluations its kept gait reached 43 cm/s "
-    "true in 12 of seeds 1-20 with vision (the paper's GA: 10 of 20) and in 19 of 20 with ground truth "
-    "(median 70; benchmarks/learning_curves.py, README); ga stays the default (the paper's)"
+    f"when trials are scarce use {BUDGET_STRATEGY} searching the sensitive parameters (ERS-7 locus gait: "
+    f"--strategy-option 'search={json.dumps(BUDGET_SEARCH)}'; benchmarks/sensitivity.py lists another's): "
+    "within 125 evaluations its kept gait reached 43 cm/s true in 18 of seeds 1-20 with vision (median 75; "
+    "all twelve searched: 12 of 20, the paper's GA: 10 of 20; benchmarks/learning_curves.py, README); ga "
+    "stays the default (the paper's)"
 )
 
 _COMMON = {
