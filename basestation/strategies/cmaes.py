@@ -23,6 +23,10 @@ robot every trial counts), and tell() gets exactly the fitness of what was walke
   0.1 and 82 with population 8 (20 seeds each), 80 with sigma0 0.125 (seeds 21-30) and 108 with 0.2
   (seeds 11-20); smaller steps than pycma's usual 0.2-0.3 of the range keep the trot from falling, and a small
   population updates more often on a budget of a few hundred trials;
+- ``search`` (cmaes, uh_cmaes): pycma searches only the named parameters, the others held at the initial
+  gait: on the ERS-7's locus gait the six that benchmarks/sensitivity.py finds sensitive reached 43 cm/s
+  true in a median 49 evaluations against 72 with all twelve (ground truth, held-out seeds 21-40; README);
+  ``stds`` (per-parameter step factors from the same file) did not help;
 - stop(): pycma's own termination criteria, or ``max_generations``;
 - pycma is imported when a CMAES is made: importing it pulls in scipy.stats and matplotlib (about a second),
   which every other strategy and every ``basestation`` command would otherwise pay at start-up.
