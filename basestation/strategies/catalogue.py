@@ -20,16 +20,37 @@ SUMMARIES = {
 }
 
 BUDGET_STRATEGY = "cmaes"  # what `basestation strategies` and the README advise when trials are scarce
+BUDGET_SEARCH = [
+    "period_s",
+    "stride_m",
+    "front_x_m",
+    "front_y_m",
+    "front_height_m",
+    "rear_height_m",
+]  # the ERS-7 locus gait's sensitive ones
 BUDGET_ADVICE = (
-    f"when trials are scarce use {BUDGET_STRATEGY}: within 125 evaluations its kept gait reached 43 cm/s "
-    "true in 12 of seeds 1-20 with vision (the paper's GA: 10 of 20) and in 19 of 20 with ground truth "
-    "(median 70; benchmarks/learning_curves.py, README); ga stays the default (the paper's)"
+    f"when trials are scarce use {BUDGET_STRATEGY} searching the sensitive parameters (ERS-7 locus gait: "
+    f"--strategy-option 'search={json.dumps(BUDGET_SEARCH)}'; benchmarks/sensitivity.py lists another's): "
+    "within 125 evaluations its kept gait reached 43 cm/s true in 18 of seeds 1-20 with vision (median 75; "
+    "all twelve searched: 12 of 20, the paper's GA: 10 of 20; benchmarks/learning_curves.py, README); ga "
+    "stays the default (the paper's)"
 )
 
 _COMMON = {
     "initial_gait": "starting gait as a JSON mapping of every parameter (null: the space's defaults)",
     "max_generations": "stop after this many generations (null: the run's budget decides)",
 }
+
+_STDS = (
+    "per-parameter factors of sigma0 (pycma's CMA_stds): a JSON mapping of parameters to factors (1 for a "
+    "parameter not named), or the path of a JSON file with a stds mapping (benchmarks/sensitivity.py "
+    "writes one); null: one step for all"
+)
+
+_SEARCH = (
+    "the parameters CMA-ES moves, a JSON list (the others stay at the initial gait; null: all); "
+    "benchmarks/sensitivity.py lists the sensitive ones"
+)
 
 OPTION_DOCS: dict[str, dict[str, str]] = {
     "ga": {
@@ -51,12 +72,16 @@ OPTION_DOCS: dict[str, dict[str, str]] = {
     "cmaes": {
         "population": "lambda, samples per generation",
         "sigma0": "initial step size, a fraction of each parameter's range",
+        "stds": _STDS,
+        "search": _SEARCH,
         **_COMMON,
     },
     "uh_cmaes": {
         "population": "lambda, samples per generation",
         "sigma0": "initial step size, a fraction of each parameter's range",
         "reevaluations": "samples walked a second time each generation (the noise measurement's lambda_reev)",
+        "stds": _STDS,
+        "search": _SEARCH,
         **_COMMON,
     },
     "lra_cmaes": {
