@@ -158,7 +158,6 @@ class Evolution:
         self._session_start = time.monotonic()
         self._core_s, self._cores, self._cores_since = 0.0, 0, self._session_start
         self._evaluator, self._hooks = evaluator, tuple(hooks)
-        self.run_dir.load_plotting()  # fitness.png's library, while the agents walk
         try:
             run_id, keep_leases = self.config["run_id"], self.run_dir.append_leases
             self._emit("log", evaluator.start(run_id, self.run_dir.append_results, self._emit, keep_leases))
@@ -188,6 +187,7 @@ class Evolution:
                 for hook in self._hooks:
                     hook.after_generation(done)
             self._replay(evaluator)
+            self.run_dir.load_plotting()  # fitness.png's library, while the agents are let go
             evaluator.finish()
         finally:
             try:

@@ -541,10 +541,11 @@ class RunDir:
 
     @staticmethod
     def load_plotting() -> None:
-        """Import what plot_fitness draws with in a thread of its own, while a run goes on: matplotlib's
-        import is about 0.9 s of CPU that would otherwise come at the run's end, after its last result
-        (plot_fitness's own import waits for the thread's, if it is still going). Not a daemon: a process
-        that ends sooner waits for it rather than end mid-import."""
+        """Import what plot_fitness draws with in a thread of its own: matplotlib's import is about 0.9 s of
+        CPU, which a run's end would otherwise add after letting its agents go (plot_fitness's own import
+        waits for the thread's, if it is still going). Not earlier: on a machine that the base station
+        shares with its agents, it would take that CPU from their trials. Not a daemon: a process that ends
+        sooner waits for it rather than end mid-import."""
         threading.Thread(target=importlib.import_module, args=("matplotlib.figure",), name="plotting").start()
 
     def plot_fitness(self, rows: Iterable[Mapping[str, Any]]) -> Path:
