@@ -80,7 +80,7 @@ class _Renderer:
     default), all of which is cleared every frame. The pixels are the same."""
 
     flags_on: tuple[mujoco.mjtRndFlag, ...] = ()  # of _FLAGS_OFF, those this renderer keeps on
-    MAX_GEOMS = 1000  # the scene's room: the field and a robot are about 50, a follow camera adds one
+    MAX_GEOMS = 10_000  # the scene's room, as mujoco.Renderer's: the field and the ERS-7 are 50 geoms
 
     def __init__(self, world: World, width: int, height: int, quality: dict[str, int] | None = None) -> None:
         self.world = world
