@@ -50,6 +50,10 @@ from robot_agent.evaluation import Evaluator, Refused, evaluate
 
 GET_TIMEOUT_S = 5.0
 BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
+# The same for a local agent, started by its base station on this machine (--parent-pid): the base station
+# serves its run within seconds (once it has the robot's spec and the run directory), and every pause that
+# outlasts that wait is both cores' time lost at the run's start; an unanswered get on loopback costs ~1 ms.
+LOCAL_BACKOFF_S = (0.02, 0.05)
 SUBMIT_GRACE_S = 60.0  # keep trying to submit this long after the lease ends
 MAX_IDLE_S = 2.0  # never sleep longer than this on an Idle's advice (a base station's is at most 1 s)
 OUTBOX = 1  # outcomes waiting for the submitter beside the one it sends: then walking waits
@@ -87,7 +91,8 @@ def zenoh_config(settings: ZenohSettings) -> zenoh.Config:
 
 class Agent:
     """Serves an Evaluator's trials on an open session until ``stop`` is set; ``pace`` > 0 stretches each
-    trial to at least duration_s / pace seconds of wall time."""
+    trial to at least duration_s / pace seconds of wall time; ``backoff_s``: the first and longest pause
+    after a get that no base station answered (BACKOFF_S, or LOCAL_BACKOFF_S for a local agent)."""
 
     def __init__(
         self,
@@ -97,6 +102,7 @@ class Agent:
         evaluator: Evaluator,
         *,
         pace: float = 0.0,
+        backoff_s: tuple[float, float] = BACKOFF_S,
     ) -> None:
         self.session, self.agent_id = session, check_id("agent id", agent_id)
         self.stop, self.pace, self.evaluator = stop, pace, evaluator
@@ -108,7 +114,8 @@ class Agent:
             pid=os.getpid(),
             software_version=_software_version(),
         )
-        self._backoff = BACKOFF_S[0]
+        self._backoff_s = backoff_s
+        self._backoff = backoff_s[0]
         self._outbox: queue.Queue[tuple[str, Result | ErrorReport, float] | None] = queue.Queue(OUTBOX)
         self._holding: dict[str, None] = {}  # candidates whose outcomes are being submitted, in order
         self._holding_lock = threading.Lock()
@@ -146,7 +153,7 @@ class Agent:
                 self._send(run_id, self._error(run_id, None, "bad_message", str(message)), GET_TIMEOUT_S)
                 self._pause()
                 continue
-            self._backoff = BACKOFF_S[0]
+            self._backoff = self._backoff_s[0]
             if isinstance(message, Idle):  # done or not: ask every run again after a while
                 self.stop.wait(min(message.retry_after_s, MAX_IDLE_S))
                 continue
@@ -302,9 +309,9 @@ class Agent:
         return None
 
     def _pause(self) -> None:
-        """Sleep after a failed get, longer each time in a row (BACKOFF_S)."""
+        """Sleep after a failed get, longer each time in a row (up to the longest of backoff_s)."""
         self.stop.wait(self._backoff)
-        self._backoff = min(2 * self._backoff, BACKOFF_S[1])
+        self._backoff = min(2 * self._backoff, self._backoff_s[1])
 
 
 def _text(payload: bytes) -> str:
@@ -338,10 +345,11 @@ def run_agent(
     make_evaluator: Callable[[], Evaluator],
     *,
     pace: float = 0.0,
+    backoff_s: tuple[float, float] = BACKOFF_S,
 ) -> None:
     """Open the session (in a thread: with connect retry, open blocks until the base station is up, and
-    only a thread keeps SIGTERM answerable), make the evaluator meanwhile, serve until stop, close
-    everything."""
+    only a thread keeps SIGTERM answerable), make the evaluator meanwhile, serve until stop (pace and
+    backoff_s: the Agent's), close everything."""
     config = zenoh_config(settings)
     box: list[zenoh.Session | zenoh.ZError] = []
 
@@ -364,7 +372,7 @@ def run_agent(
             raise AgentError(f"cannot open the Zenoh session: {box[0]}")
         session = box[0]
         try:
-            agent = Agent(session, agent_id, stop, evaluator, pace=pace)
+            agent = Agent(session, agent_id, stop, evaluator, pace=pace, backoff_s=backoff_s)
             describer = session.declare_queryable(ANY_ROBOT, agent.describe)
             try:
                 with session.liveliness().declare_token(agent_token_key(agent_id)):

@@ -277,7 +277,9 @@ def run(
         help="Serve trials with your own evaluator instead of the simulator: CALLABLE() returns a "
         "robot_agent.evaluation.Evaluator (e.g. a driver for a physical robot; see examples/evaluators/).",
     ),
-    parent_pid: int | None = typer.Option(None, hidden=True, help="Exit when this parent process dies."),
+    parent_pid: int | None = typer.Option(
+        None, hidden=True, help="Started by this base station process: exit when it dies; poll it often."
+    ),
 ) -> None:
     """Serve a base station's trials over Zenoh until stopped (SIGTERM or Ctrl-C exits cleanly)."""
     import logging
@@ -286,7 +288,14 @@ def run(
 
     from protocol import check_id
     from protocol.transport import agent_settings
-    from robot_agent.agent import AgentError, default_agent_id, run_agent, watch_parent
+    from robot_agent.agent import (
+        BACKOFF_S,
+        LOCAL_BACKOFF_S,
+        AgentError,
+        default_agent_id,
+        run_agent,
+        watch_parent,
+    )
     from robot_agent.evaluation import load_evaluator
 
     try:
@@ -313,13 +322,31 @@ def run(
     stop = threading.Event()
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, lambda *_: stop.set())
-    if parent_pid is not None:
+    if parent_pid is not None:  # started by its base station, on this machine
         watch_parent(parent_pid, stop)
+    backoff_s = BACKOFF_S if parent_pid is None else LOCAL_BACKOFF_S
     try:
-        run_agent(settings, agent_id, stop, make_evaluator, pace=pace)
+        run_agent(settings, agent_id, stop, make_evaluator, pace=pace, backoff_s=backoff_s)
     except AgentError as exc:
         err.print(f"[red]error:[/red] {escape(str(exc))}", soft_wrap=True, highlight=False)
         raise typer.Exit(1) from None
+    if evaluator is None:
+        _exit_without_teardown()
+
+
+def _exit_without_teardown() -> None:
+    """End a simulated agent once it has closed its session and its evaluator, without Python's
+    teardown of the simulator's modules (MuJoCo, numba, the GL libraries): that took 0.6-0.8 s after a
+    paper's run, which a base station stopping its local agents waits for at the end of every run. A
+    user's evaluator (--evaluator) gets the interpreter's normal exit (its atexit handlers run)."""
+    import logging
+    import os
+    import sys
+
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 @app.command()

@@ -76,6 +76,7 @@ def test_an_agent_refuses_bad_candidates_with_error_reports_and_walks_good_ones(
         wait_until(lambda: len(outcomes) == len(WORK), 20, "an outcome for every candidate")
         agent.terminate()
         assert agent.wait(10) == 0
+        assert procs.log("picky").rstrip().endswith("agent picky stopped")  # flushed before its fast exit
         work.undeclare()
         results.undeclare()
 
