@@ -59,6 +59,7 @@ from protocol.transport import ZenohSettings
 
 PARK_THREADS = 64  # work requests waiting for work at once (more queue for a thread)
 PARK_S = 1.0  # how long a work request waits for work, s (robot agents' get() timeout: 5 s)
+ZENOH_TIMEOUT = "Timeout"  # the error reply Zenoh gives a get() for a queryable that did not answer in time
 
 
 class LinkError(RuntimeError):
@@ -198,7 +199,8 @@ class StationSession:
             who = f"the agent of session {replier.zid}" if replier is not None else "an agent"
             if reply.ok is None:
                 reason = reply.err.payload.to_bytes()[:200].decode(errors="replace")
-                answers.append((who, f"error reply: {reason}"))
+                if reason != ZENOH_TIMEOUT:  # an agent still building its robot: it answers next round
+                    answers.append((who, f"error reply: {reason}"))
                 continue
             try:
                 spec = decode(reply.ok.payload.to_bytes(), RobotSpec)

@@ -18,7 +18,8 @@ from pathlib import Path
 
 from protocol import RobotSpec, check_id
 
-ASK_EVERY_S = 1.0  # one get() per second while waiting (its timeout too)
+ASK_EVERY_S = 0.2  # a get() at most this often while waiting: a run starts within that of its first agent
+ANSWER_S = 1.0  # how long a get() waits for the agents' answers (an agent's first one builds the robot)
 WAIT_S = 60.0  # how long `basestation evolve` waits for an agent that walks the robot, by default
 
 Answers = Callable[[float], list[tuple[str, RobotSpec | str]]]  # timeout s -> (who, spec or reason)
@@ -56,9 +57,10 @@ def wait_for_spec(
     *,
     gone: Callable[[], str | None] = lambda: None,
 ) -> RobotSpec:
-    """The first valid RobotSpec named ``name`` among the agents' answers, asking every ASK_EVERY_S for
-    up to timeout_s; the other answers of that round that disagree are logged. NoRobotSpec after the
-    timeout, or as soon as ``gone()`` gives a reason to stop waiting (e.g. every local agent exited)."""
+    """The first valid RobotSpec named ``name`` among the agents' answers, asking at most every
+    ASK_EVERY_S (each round waiting up to ANSWER_S for answers) for up to timeout_s; the other answers of
+    that round that disagree are logged. NoRobotSpec after the timeout, or as soon as ``gone()`` gives a
+    reason to stop waiting (e.g. every local agent exited)."""
     deadline = time.monotonic() + timeout_s
     said: set[str] = set()
 
@@ -70,7 +72,7 @@ def wait_for_spec(
     while True:
         started = time.monotonic()
         chosen: tuple[str, RobotSpec] | None = None
-        for who, answer in answers(max(0.1, min(ASK_EVERY_S, deadline - started))):
+        for who, answer in answers(max(0.1, min(ANSWER_S, deadline - started))):
             if isinstance(answer, str):
                 once(f"{who} sent a bad description of robot {name!r} (ignored): {answer}")
             elif answer.name != name:

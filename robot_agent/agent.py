@@ -49,7 +49,10 @@ from protocol.transport import ZenohSettings
 from robot_agent.evaluation import Evaluator, Refused, evaluate
 
 GET_TIMEOUT_S = 5.0
-BACKOFF_S = (0.2, 2.0)  # first and longest pause when no base station answers
+# First and longest pause when no base station answers: a robot asks again within half a second of its base
+# station coming (back) up; an unanswered get is one small message, so even fifty agents asking twice a
+# second while it is down cost a router nothing.
+BACKOFF_S = (0.2, 0.5)
 # The same for a local agent, started by its base station on this machine (--parent-pid): the base station
 # serves its run within seconds (once it has the robot's spec and the run directory), and every pause that
 # outlasts that wait is both cores' time lost at the run's start; an unanswered get on loopback costs ~1 ms.

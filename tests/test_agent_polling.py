@@ -68,9 +68,9 @@ def test_an_unanswered_remote_agent_backs_off(silent_station):
         stop.set()
         serving.join(10)
         session.close()
-    assert BACKOFF_S == (0.2, 2.0)
-    assert 1 <= len(pauses) <= 3, pauses  # pauses of 0.2, 0.4, 0.8 s
-    assert pauses[-1] >= 0.35, pauses
+    assert BACKOFF_S == (0.2, 0.5)
+    assert 1 <= len(pauses) <= 4, pauses  # pauses of 0.2, 0.4, 0.5, 0.5 s
+    assert max(pauses) >= 0.35, pauses
 
 
 def test_an_unanswered_local_agent_keeps_asking(silent_station):
@@ -89,4 +89,4 @@ def test_an_unanswered_local_agent_keeps_asking(silent_station):
         agent.wait(10)
     assert LOCAL_BACKOFF_S[1] <= 0.05
     assert len(pauses) >= 8, pauses  # about twenty at 0.05 s; at least 8 on a loaded machine
-    assert max(pauses) < 0.3, pauses  # never a remote agent's second pause (0.4 s)
+    assert max(pauses) < 0.3, pauses  # never a remote agent's later pauses (0.4-0.5 s)

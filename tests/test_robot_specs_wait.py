@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from basestation.robots import NoRobotSpec, robot_name, wait_for_spec
+from basestation.robots import ANSWER_S, NoRobotSpec, robot_name, wait_for_spec
 from protocol import CPG, LOCUS, RobotSpec
 
 ERS7 = RobotSpec("ers7", (LOCUS, CPG), ("vision", "true"), "distance", 1.0, 2.0, 12.0, 1.0, "the ERS-7")
@@ -37,6 +37,7 @@ def test_it_asks_again_until_an_agent_answers_then_gives_up_or_stops_when_told()
         return [("agent a", ERS7)] if len(rounds) == 3 else []
 
     assert wait_for_spec(later, "ers7", 10.0, print) is ERS7 and len(rounds) == 3
+    assert rounds == [ANSWER_S] * 3  # each round waits that long for slow answers
     started = time.monotonic()
     with pytest.raises(NoRobotSpec, match=r"no agent that walks robot 'nope' answered within 1.5 s"):
         wait_for_spec(lambda timeout_s: [], "nope", 1.5, print)
@@ -88,4 +89,39 @@ def test_every_agents_description_arrives_over_zenoh_so_disagreements_are_seen(p
         for session in agents:
             session.close()
     finally:
+        station.close()
+
+
+def test_an_agent_too_slow_for_one_round_is_no_bad_description_and_answers_the_next(port):
+    """Zenoh ends a get() whose queryable has not answered in time with a "Timeout" error reply: that is an
+    agent still building its robot, not a bad description, so nothing is logged and the next round has it."""
+    import zenoh
+
+    from basestation.link import StationSession, zenoh_config
+    from protocol import encode, robot_key
+    from protocol.transport import agent_settings, basestation_settings
+
+    endpoint = f"tcp/127.0.0.1:{port}"
+    station = StationSession(basestation_settings([endpoint]))
+    agent = zenoh.open(zenoh_config(agent_settings([endpoint])))
+    asked = []
+
+    def answer(query):
+        with query:
+            asked.append(time.monotonic())
+            if len(asked) == 1:
+                time.sleep(0.8)  # the first description takes longer than the round waits
+            query.reply(robot_key("ers7"), encode(ERS7))
+
+    queryable = agent.declare_queryable(robot_key("ers7"), answer)
+    try:
+        time.sleep(0.5)  # the agent's queryable reaches the station's routing
+        assert station.robot_answers("ers7", 0.3) == []
+        lines = []
+        ask = lambda timeout_s: station.robot_answers("ers7", timeout_s)  # noqa: E731
+        assert wait_for_spec(ask, "ers7", 5.0, lines.append) == ERS7
+        assert lines == [] and len(asked) >= 2
+    finally:
+        queryable.undeclare()
+        agent.close()
         station.close()
