@@ -71,7 +71,8 @@ def trials(draw: st.DrawFn) -> TrialSettings:
 
 @st.composite
 def parameters(draw: st.DrawFn) -> dict:
-    low, high = sorted(draw(st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=2)))
+    # + 0.0 turns -0.0 into 0.0: sorted() keeps [0.0, -0.0] as drawn (equal), and floats(0.0, -0.0) is invalid
+    low, high = sorted(x + 0.0 for x in draw(st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=2)))
     return {
         "name": draw(ids),
         "unit": draw(st.text(max_size=32)),
