@@ -1,10 +1,11 @@
 """Domain randomisation: what evolving on randomised physics costs on the nominal field, buys on changed ones.
 
 Usage: python benchmarks/randomise.py [--seeds 1 2 3] [--strategy cmaes] [--budget 125] [--replays 5]
-       [--out benchmarks/results/randomise]
+       [--gait KIND] [--out benchmarks/results/randomise]
 
 Per seed S, two real `basestation evolve --fitness true --seed S --evaluations BUDGET` runs (relearn.py's
-evolve: two local agents, the final replay picks the best gait): on the nominal field, and with
+evolve: two local agents, the final replay picks the best gait; --gait KIND evolves that gait kind instead
+of the robot's default, the locus gait): on the nominal field, and with
 `--randomise` (each trial's friction, softness, masses and motor strengths drawn from its seed:
 sim_field.conditions.RANDOMISE). Each run's best gait is then walked by the real `robot-agent trial
 --json` on --replays fresh trial seeds on the nominal field and on each changed field of CHANGES, without
@@ -40,6 +41,7 @@ def main() -> None:
     parser.add_argument("--strategy", default="cmaes")
     parser.add_argument("--budget", type=int, default=125)
     parser.add_argument("--replays", type=int, default=5)
+    parser.add_argument("--gait", default=None, help="the gait kind evolved (default: the robot's)")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/randomise"))
     args = parser.parse_args()
     rows = []
@@ -47,7 +49,8 @@ def main() -> None:
         for seed in args.seeds:
             for arm, options in ARMS.items():
                 run_dir = Path(tmp) / f"seed{seed}-{arm}"
-                evolve(run_dir, seed, args.budget, args.strategy, options)
+                gait_kind = ["--gait", args.gait] if args.gait else []
+                evolve(run_dir, seed, args.budget, args.strategy, [*gait_kind, *options])
                 gait = run_dir / BEST_GAIT  # walked without randomisation, whatever it was evolved on
                 walks = {n: replayed(gait, args.replays, [*f, "--no-randomise"]) for n, f in FIELDS.items()}
                 rows.append({"seed": seed, "evolved": arm, "walks": walks})
@@ -74,6 +77,7 @@ def main() -> None:
         "command": " ".join(["python", "benchmarks/randomise.py", *sys.argv[1:]]),
         "fitness": "true",
         "strategy": args.strategy,
+        "gait": args.gait or "the robot's default",
         "budget": args.budget,
         "replays": args.replays,
         "fields": FIELDS,

@@ -21,9 +21,10 @@ from sim_field import Sensors
 class WalkEngine(Protocol):
     """What the trial needs of a walk engine. Angles in rad, lengths in m, times in s.
 
-    An engine may also offer ``roll(first, physics, substeps, noise, record)``: its control steps stepped
-    with the physics in compiled code (robot_agent.closed_loop), which the trial then uses when nothing
-    needs Python at every step (no hook, servos)."""
+    An engine may also offer ``roll(first, physics, substeps, noise, record, imu)``: its control steps
+    stepped with the physics in compiled code (robot_agent.closed_loop), which the trial then uses when
+    nothing needs Python at every step (no hook, servos); a closed-loop engine reads its IMU through the
+    trial's history ``imu`` (robot_agent.latency.delayed), as late as the trial's sensor latency."""
 
     def standing_joints(self) -> np.ndarray:
         """Leg joint angles (legs, joints) of the stance the robot is placed in before walking."""
@@ -39,7 +40,8 @@ class WalkEngine(Protocol):
         with the same schedule, it starts the same walk over."""
 
     def targets(self, step: int, sensors: Sensors) -> np.ndarray:
-        """Leg joint targets (legs, joints) for control step ``step``, given what the robot senses now."""
+        """Leg joint targets (legs, joints) for control step ``step``, given what the robot senses now
+        (its IMU as late as the trial's sensor latency: robot_agent.latency)."""
 
 
 class LegRobot(Protocol):

@@ -176,7 +176,9 @@ class LocusGait:
         sensors are not used)."""
         return self._plan[step]
 
-    def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
+    def roll(
+        self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record, imu: np.ndarray
+    ) -> None:
         """Walk planned control steps first... (one per row of ``noise``) in compiled code
-        (robot_agent.closed_loop.play)."""
+        (robot_agent.closed_loop.play; open loop: the IMU history ``imu`` is not read)."""
         self._play(self._plan[first : first + len(noise)], physics, substeps, noise, record)

@@ -42,6 +42,7 @@ from robot_agent.closed_loop import SOUND, Record
 from robot_agent.courses import COURSES, Course
 from robot_agent.engines import WalkEngine
 from robot_agent.evaluation import TrialResult
+from robot_agent.latency import ImuDelay, latency_steps
 from robot_agent.perception import FallDetector, Perception
 from robot_agent.robots import Layout, Robot
 from sim_field import World, native
@@ -133,6 +134,7 @@ class Trial:
         self.drive = robot.drive(self.world)
         self.control_period_s = self.drive.substeps * self.world.model.opt.timestep
         self.perception: Perception | None = None  # the last trial's, for videos and diagnostics
+        self.latency_steps = 0  # the last trial's sensor latency, control steps
         self._camera: HeadCamera | None = None  # made on first use, kept for the world's lifetime
 
     def close(self) -> None:
@@ -151,16 +153,17 @@ class Trial:
         t_walk: np.ndarray,
         sensors,
         judge: _Judge,
+        delay: ImuDelay,
         perception: Perception | None = None,
         odometry: list[float] | None = None,
     ) -> tuple[tuple[str | None, bool, str] | None, int]:
         """Walk an engine that rolls (its ``roll``: engine and physics in compiled code,
         robot_agent.closed_loop) a chunk of control steps at a time from what the robot senses now
-        (``sensors``), judging each step as the step-by-step loop does, with the same noise draws: the
-        same walk, bit for bit. Without a camera a chunk is ROLL_STEPS long; with one (``perception``,
-        ``odometry`` m a step) every chunk ends at a step that takes a frame, so the frame sees the world as
-        it is at the chunk's end and its head targets hold through the next chunk. (end, k of the end), or
-        (None, the plan's length)."""
+        (``sensors``), its IMU as late as ``delay``, judging each step as the step-by-step loop does, with
+        the same noise draws: the same walk, bit for bit. Without a camera a chunk is ROLL_STEPS long;
+        with one (``perception``, ``odometry`` m a step) every chunk ends at a step that takes a frame, so
+        the frame sees the world as it is at the chunk's end and its head targets hold through the next
+        chunk. (end, k of the end), or (None, the plan's length)."""
         world, n = self.world, t_walk.size
         physics = world.physics()
         last = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, sensors.foot_contact)
@@ -172,8 +175,8 @@ class Trial:
             record = Record.empty(k1 - k0, physics)
             record.accelerometer[0], record.gyro[0], record.contact[0] = last
             noise = world.rng.standard_normal((k1 - k0, 6)) * IMU_NOISE_SD  # World.sensors' draws
-            engine.roll(k0, physics, self.drive.substeps, noise, record)
-            end = self._judge_chunk(judge, k0, t_walk, record, perception, odometry)
+            engine.roll(k0, physics, self.drive.substeps, noise, record, delay.history)
+            end = self._judge_chunk(judge, k0, t_walk, record, delay, perception, odometry)
             if end is not None:
                 return end
             last = (record.accelerometer[-1], record.gyro[-1], record.contact[-1])
@@ -185,12 +188,14 @@ class Trial:
         k0: int,
         t_walk: np.ndarray,
         record: Record,
+        delay: ImuDelay,
         perception: Perception | None,
         odometry: list[float] | None,
     ) -> tuple[tuple[str | None, bool, str], int] | None:
         """Judge a rolled chunk's steps k0... in order (the Record's rows after its first: accelerometer
         readings m/s^2, health, true (x, y) m, physics state and sensor readings a step), the robot's
-        perception moving with them and looking at the chunk's last step if it takes a frame, and log what
+        perception moving with them (its IMU as late as ``delay``) and looking at the chunk's last step if
+        it takes a frame, and log what
         the joints did up to its end; at the step that ends the walk, the world is put back in its state
         then and (end, k) given; None to walk on."""
         # the chunk's readings as plain floats at once: the judge runs at every step
@@ -204,11 +209,12 @@ class Trial:
         times = t_walk[k0 : k0 + len(health)].tolist()
         vision = judge.perception is not None  # measuring by vision: the judge holds the perception
         if perception is not None:
-            yaw_rates, dt = record.gyro[1:, 2].tolist(), self.control_period_s
+            felt, gyro = delay.perceived(accelerometer_rows, record.gyro[1:])
+            yaw_rates, dt = gyro[:, 2].tolist(), self.control_period_s
         for i, xy in enumerate(true_xy):
             believed = xy
             if perception is not None:
-                perception.move(odometry[k0 + i], dt, yaw_rates[i], accelerometer_rows[i])
+                perception.move(odometry[k0 + i], dt, yaw_rates[i], felt[i])
                 if (k0 + i) % perception.camera_every == 0:  # the chunk's last step: the world is there
                     perception.look(times[i], self.world.head_joints_rad())
                 if vision:
@@ -237,11 +243,15 @@ class Trial:
         settings: TrialSettings,
         on_control_step: Callable[[World, float], None] | None = None,
         keep_frames: bool = False,
+        sensor_latency_steps: int | None = None,
     ) -> TrialResult:
-        """Walk an engine of this robot's and measure it (ValueError for a camera the robot lacks).
+        """Walk an engine of this robot's and measure it (ValueError for a camera the robot lacks, or a
+        latency that is not a whole number of steps >= 0).
 
         ``on_control_step(world, walk_time_s)`` is called after every control step (for videos, pushes);
-        ``keep_frames`` keeps the head camera's frames and sightings on ``self.perception``.
+        ``keep_frames`` keeps the head camera's frames and sightings on ``self.perception``;
+        ``sensor_latency_steps`` sets the IMU's latency in control steps (robot_agent.latency), else it is
+        the trial's draw (0 unless the settings randomise); ``self.latency_steps`` keeps the last trial's.
         """
         started = time.perf_counter()
         robot, world, layout = self.robot, self.world, self.layout
@@ -257,6 +267,10 @@ class Trial:
             **settings.conditions.to_map(), heading_rad=layout.start[2], seed=settings.seed
         )
         dt = self.control_period_s
+        if sensor_latency_steps is None:
+            sensor_latency_steps = latency_steps(settings.seed, settings.conditions.randomise, dt)
+        delay = ImuDelay(sensor_latency_steps)
+        self.latency_steps = delay.steps
         t_walk, amplitude = self.schedule(settings)
         walk_steps = t_walk.size
         engine.start(t_walk, amplitude)  # first: an engine may solve its standing pose with the plan
@@ -279,24 +293,26 @@ class Trial:
         judge = _Judge(settings, dt, course, perception if vision else None, layout.lost_sd_m)
 
         sensors = world.sensors()
+        delay.start(sensors)
         end, k = None, 0
         rolls = hasattr(engine, "roll") and native.AVAILABLE and not self.drive.motor
         odometry = odometry_m.tolist() if perception is not None else None
         if rolls and on_control_step is None:
-            end, k = self._roll(engine, t_walk, sensors, judge, perception, odometry)
+            end, k = self._roll(engine, t_walk, sensors, judge, delay, perception, odometry)
         else:
             times = t_walk.tolist()  # floats: the judge and the course do arithmetic on them every step
             for k in range(walk_steps):
                 self.drive.step(engine.targets(k, sensors), head)
                 t = times[k]
-                sensors = world.sensors()
+                felt = world.sensors()
+                sensors = delay.sensors(felt)  # what the engine and the perception act on
                 if perception is not None:
                     head = perception.step(odometry[k], dt, t, sensors)
                 if on_control_step is not None:
                     on_control_step(world, t)
                 true_xy = world.true_xy()
                 believed = perception.position() if vision else true_xy
-                accelerometer = sensors.accelerometer_m_s2.tolist()  # floats: cheaper for the judge
+                accelerometer = felt.accelerometer_m_s2.tolist()  # floats: cheaper for the judge
                 end = judge.step(k, t, accelerometer, world.diverged, believed, true_xy)
                 if end is not None:
                     break

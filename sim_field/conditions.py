@@ -18,8 +18,8 @@ then on the nominal field is the nominal world again, bit for bit (tests/test_fi
   inertia about it stay); MuJoCo's derived constants (subtree masses, inverse weights) are recomputed.
 - Domain randomisation (off by default) draws each trial's friction, softness, masses and motor
   strength from the trial's seed within RANDOMISE, on top of the conditions: a trial stays the same for
-  its seed. Sensor latency is not randomised (it would be the agent's, robot_agent's sensing, not the
-  world's).
+  its seed. It also randomises the sensor latency, within SENSOR_LATENCY_S below; that draw is the
+  agent's (robot_agent.latency: the robot's sensing, not the world's), from the same seed.
 """
 
 from __future__ import annotations
@@ -34,6 +34,13 @@ import numpy as np
 # the mass and inertia of every body, the strength (gain, bias and force limit) of every actuator.
 RANDOMISE = {"friction": (0.7, 1.3), "softness": (1.0, 2.0), "mass": (0.9, 1.1), "strength": (0.85, 1.15)}
 RANDOMISE_STREAM = 0x0D0  # the draws' own stream of the trial seed: the trial's other draws are untouched
+# ... and the delay of the IMU readings the robot's controllers and perception act on, s: a whole number of
+# control steps drawn uniformly within this (0-3 steps at the ERS-7's 8 ms) by robot_agent.latency. An
+# assumption sized from published figures, not a measurement of an ERS-7: a MEMS IMU's own digital low-pass
+# filter delays its readings by 0-19 ms over its settings (InvenSense MPU-6000/6050 register map, register 26
+# DLPF_CFG: 0.98-18.6 ms for the gyro, 0-19.0 ms for the accelerometer), and a reading waits up to one
+# control step (8 ms) for the controller's next frame.
+SENSOR_LATENCY_S = (0.0, 0.024)
 
 
 class FieldPhysics:

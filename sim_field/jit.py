@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KERNEL_SOURCES = (  # the files whose kernels (and constants compiled into them) the cache depends on
     "robot_agent/closed_loop.py",
     "robot_agent/kinematics.py",
+    "robot_agent/latency.py",
     "robot_agent/localisation.py",
     "robot_agent/vision.py",
     "robot_agent/cpg/*.py",

@@ -42,6 +42,7 @@ from robot_agent.cpg.attitude import Attitude, update
 from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, kernel_arguments
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
+from robot_agent.latency import delayed
 from sim_field import Sensors
 from sim_field.biped import ANKLE_HEIGHT, HIP_WIDTH, LEG_JOINTS, LEGS, joint_limits_rad
 from sim_field.jit import Bound, njit
@@ -133,15 +134,18 @@ def _roll(
     substeps,
     noise,
     record,
+    imu,
 ):
     """Control steps with these ramp-in amplitudes, engine and physics together (robot_agent.closed_loop):
-    _targets from the Record's last reading, then closed_loop.control_step; ``trajectories``: the pelvis
-    and swing-ankle arrays to overwrite."""
+    _targets from the Record's last reading, its IMU as late as the history ``imu`` delays it
+    (robot_agent.latency.delayed), then closed_loop.control_step; ``trajectories``: the pelvis and
+    swing-ankle arrays to overwrite."""
     pelvis, swing = trajectories
     for i in range(amplitudes.size):
+        accelerometer, gyro = delayed(imu, record.accelerometer[i], record.gyro[i])
         sensed = (
-            record.accelerometer[i],
-            record.gyro[i],
+            accelerometer,
+            gyro,
             record.contact[i],
             dt_s,
             amplitudes[i],
@@ -237,12 +241,14 @@ class BipedGait:
         )
         return self._targets(self._bank, coordination, self.attitude.state, self.state, self._gains, sensed)
 
-    def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
+    def roll(
+        self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record, imu: np.ndarray
+    ) -> None:
         """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
         loop would, in compiled code (robot_agent.closed_loop); the Record's row 0 holds the reading
-        before step ``first``."""
+        before step ``first``, ``imu`` the trial's IMU history (robot_agent.latency.ImuDelay.history)."""
         coordination = kernel_arguments(self.cpg, "roll")
         amplitudes = self._amplitude[first : first + len(noise)]
         args = (self._bank, coordination, self.attitude.state, self.state, self._gains)
         shape = (self.pelvis_m, self.swing_m)
-        self._roll(*args, shape, self._dt, amplitudes, physics, substeps, noise, record)
+        self._roll(*args, shape, self._dt, amplitudes, physics, substeps, noise, record, imu)

@@ -40,6 +40,7 @@ from robot_agent.cpg.coordination import CoordinatedCpg, Target, coordinate, ker
 from robot_agent.cpg.matsuoka import CpgError, advance
 from robot_agent.cpg.rules import design
 from robot_agent.kinematics import REACHED_M, solve
+from robot_agent.latency import delayed
 from sim_field import LEGS, Sensors
 from sim_field.jit import Bound, njit
 from sim_field.native import Physics
@@ -102,11 +103,13 @@ def _targets(
 
 
 @njit
-def _roll(bank, coordination, attitude, feet, legs, dt_s, amplitudes, physics, substeps, noise, record):
+def _roll(bank, coordination, attitude, feet, legs, dt_s, amplitudes, physics, substeps, noise, record, imu):
     """Control steps with these ramp-in amplitudes, engine and physics together (robot_agent.closed_loop):
-    _targets from the Record's last reading, then closed_loop.control_step."""
+    _targets from the Record's last reading as late as the IMU history ``imu`` delays it
+    (robot_agent.latency.delayed), then closed_loop.control_step."""
     for i in range(amplitudes.size):
-        sensed = (record.accelerometer[i], record.gyro[i], dt_s, amplitudes[i])
+        accelerometer, gyro = delayed(imu, record.accelerometer[i], record.gyro[i])
+        sensed = (accelerometer, gyro, dt_s, amplitudes[i])
         targets = _targets(bank, coordination, attitude, feet, legs, sensed)
         control_step(physics, substeps, targets, noise, i, record)
 
@@ -199,11 +202,13 @@ class CpgGait:
         args = (self._bank, coordination, self.attitude.state, self._feet, self._legs_now)
         return self._targets(*args, sensed)
 
-    def roll(self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record) -> None:
+    def roll(
+        self, first: int, physics: Physics, substeps: int, noise: np.ndarray, record: Record, imu: np.ndarray
+    ) -> None:
         """Walk control steps first... (one per row of ``noise``) as targets() and the trial's step-by-step
         loop would, in compiled code (robot_agent.closed_loop); the Record's row 0 holds the reading
-        before step ``first``."""
+        before step ``first``, ``imu`` the trial's IMU history (robot_agent.latency.ImuDelay.history)."""
         coordination = kernel_arguments(self.cpg, "roll")
         amplitudes = self._amplitude[first : first + len(noise)]
         args = (self._bank, coordination, self.attitude.state, self._feet, self._legs_now, self._dt)
-        self._roll(*args, amplitudes, physics, substeps, noise, record)
+        self._roll(*args, amplitudes, physics, substeps, noise, record, imu)
