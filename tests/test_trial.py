@@ -216,6 +216,38 @@ def test_a_closed_loop_walk_rolled_in_compiled_code_is_the_step_by_step_walk_bit
     assert len(ends) >= 2, ends
 
 
+@pytest.mark.parametrize(
+    "name, kind, fitness", [("ers7", "cpg", "true"), ("biped", "biped", "true"), ("ers7", "cpg", "vision")]
+)
+def test_a_walk_with_sensor_latency_rolled_in_compiled_code_is_the_step_by_step_walk_bit_for_bit(
+    monkeypatch, name, kind, fitness
+):
+    """A sensor latency of 1-3 control steps (robot_agent.latency): the engines' kernels read the IMU from
+    the trial's history, a rolled walk's perception its late rows chunk after chunk; the step-by-step loop
+    (forced by a hook that does nothing) delays each reading itself. Both walk the same walk."""
+    chosen = robot(name)
+    trial, space = Trial(chosen), chosen.gait_space(kind)
+    chunks = _rolls(monkeypatch, type(chosen.engine(kind, space.defaults)))
+    rng = np.random.default_rng(8)  # the CPG's walks: time, finished, fall
+    gaits = [space.defaults] + [space.from_vector(rng.uniform(space.lows, space.highs)) for _ in range(2)]
+    ends = set()
+    for k, params in enumerate(gaits):
+        settings = chosen.settings(fitness, seed=k, time_limit_s=4.0)
+        if fitness == "vision":
+            settings = settings.replace(camera_hz=30.0)
+        latency = 1 + k % 3
+        before = len(chunks)
+        rolled = trial.walk(kind, params, settings, sensor_latency_steps=latency)
+        after = len(chunks)
+        stepped = trial.walk(
+            kind, params, settings, on_control_step=lambda world, t: None, sensor_latency_steps=latency
+        )
+        assert after > before and len(chunks) == after  # the first walk rolled, the second stepped
+        assert _same(rolled, stepped), (k, rolled, stepped)
+        ends.add(rolled.cut_reason)
+    assert len(ends) >= 2, ends
+
+
 @pytest.mark.parametrize("kind", ["locus", "cpg"])
 def test_mujocos_warning_during_a_roll_ends_the_walk_where_stepping_would(monkeypatch, kind):
     """A bad-acceleration warning before the third chunk: the walk is cut "diverged" at the first
