@@ -69,8 +69,9 @@ CONDITION_HELP = {  # FieldConditions' fields, as options of both command lines 
     "payload_kg": ("KG", "Payload fastened at the torso's centre of mass, kg in [0, 1]."),
     "randomise": (
         "",
-        "Domain randomisation: each trial's friction (x0.7-1.3), softness (x1-2), body masses (x0.9-1.1) and "
-        "motor strengths (x0.85-1.15) drawn from its seed.",
+        "Domain randomisation: each trial's friction (x0.7-1.3), softness (x1-2), body masses (x0.9-1.1), "
+        "motor strengths (x0.85-1.15) and IMU latency (0-24 ms: 0-3 control steps of 8 ms) drawn from its "
+        "seed.",
     ),
 }
 

@@ -430,9 +430,9 @@ class FieldConditions(_Record):
     nominal carpet; 0.5: half as grippy); carpet_softness multiplies their contact time constant (1:
     nominal, 10 ms on the ERS-7; 3: a spring nine times weaker, the feet sink deeper); slope_deg tilts
     the field along the robot's walking direction (positive: uphill, degrees); payload_kg is a mass
-    fastened at the torso's centre of mass (kg); randomise draws each trial's friction, softness, masses and
-    motor strength from the trial's seed around these (domain randomisation; the ranges are the agent's,
-    sim_field.conditions.RANDOMISE).
+    fastened at the torso's centre of mass (kg); randomise draws each trial's friction, softness, masses,
+    motor strength and sensor latency from the trial's seed around these (domain randomisation; the ranges
+    are the agent's, sim_field.conditions.RANDOMISE and SENSOR_LATENCY_S).
     """
 
     carpet_friction: float = field(default=1.0, metadata=_meta(FRICTION_FACTOR))

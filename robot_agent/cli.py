@@ -147,6 +147,14 @@ def trial(
     slope_deg: float | None = condition_option("slope_deg", FIELD_FROM_FILE),
     payload_kg: float | None = condition_option("payload_kg", FIELD_FROM_FILE),
     randomise: bool | None = condition_option("randomise", FIELD_FROM_FILE),
+    sensor_latency_steps: int | None = typer.Option(
+        None,
+        metavar="STEPS",
+        min=0,
+        help="Delay the IMU readings the gait's controller and the perception act on by this many control "
+        "steps (8 ms each on the ERS-7); --randomise draws 0-3.",
+        show_default="drawn with --randomise, else 0",
+    ),
     debug: bool = typer.Option(False, "--debug", help="Show the traceback of a trial that fails."),
 ) -> None:
     """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
@@ -185,7 +193,7 @@ def trial(
     except (ProtocolError, ValueError) as exc:  # WorldError included
         raise _fail(exc) from None
     try:
-        result = _walk(walker, kind, params, settings, video, camera_video)
+        result = _walk(walker, kind, params, settings, video, camera_video, sensor_latency_steps)
     except (ProtocolError, ValueError) as exc:  # WorldError included
         raise _fail(exc) from None
     except Exception as exc:  # a renderer or simulator failure: its one useful line, unless --debug
@@ -218,8 +226,17 @@ def trial(
             console.print(f"video written to {path}")
 
 
-def _walk(walker, kind: str, params, settings, video: Path | None, camera_video: Path | None):
-    """One trial of the gait with the videos asked for, written; its TrialResult."""
+def _walk(
+    walker,
+    kind: str,
+    params,
+    settings,
+    video: Path | None,
+    camera_video: Path | None,
+    sensor_latency_steps: int | None,
+):
+    """One trial of the gait with the videos asked for, written, at a sensor latency (control steps;
+    None: the trial's draw); its TrialResult."""
     from robot_agent.trial import Trial
     from robot_agent.video import CameraVideo, VideoRecorder
 
@@ -238,7 +255,11 @@ def _walk(walker, kind: str, params, settings, video: Path | None, camera_video:
 
     try:
         result = runner.run(
-            engine, settings, on_control_step=every_hook, keep_frames=camera_video is not None
+            engine,
+            settings,
+            on_control_step=every_hook,
+            keep_frames=camera_video is not None,
+            sensor_latency_steps=sensor_latency_steps,
         )
     finally:
         runner.close()
