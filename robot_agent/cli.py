@@ -150,7 +150,6 @@ def trial(
     sensor_latency_steps: int | None = typer.Option(
         None,
         metavar="STEPS",
-        min=0,
         help="Delay the IMU readings the gait's controller and the perception act on by this many control "
         "steps (8 ms each on the ERS-7); --randomise draws 0-3.",
         show_default="drawn with --randomise, else 0",
@@ -165,6 +164,11 @@ def trial(
         check_trial_options(
             {"--fitness": fitness, "--course-m": course_m, "--time-limit-s": time_limit_s, "--seed": seed}
         )
+        if sensor_latency_steps is not None and sensor_latency_steps < 0:
+            raise ValueError(
+                "--sensor-latency-steps must be a whole number of control steps >= 0, "
+                f"got {sensor_latency_steps}"
+            )
         walker, kind, params, settings = trial_plan(
             gait,
             kind,

@@ -110,12 +110,35 @@ def test_the_summary_line_says_how_a_walk_that_was_not_cut_ended(args, says):
         (["--time-limit-s", "0"], "--time-limit-s must be finite and in (0, 600] s, got 0.0"),
         (["--seed", "-1"], "--seed must be an integer in [0, 9223372036854775807], got -1"),
         (["--fitness", "sight"], "--fitness must be one of 'vision', 'true', got 'sight'"),
+        (
+            ["--sensor-latency-steps", "-1"],
+            "--sensor-latency-steps must be a whole number of control steps >= 0",
+        ),
     ],
 )
 def test_a_bad_trial_option_exits_2_naming_the_option_and_its_value(args, says):
     proc = _run(*args)
     assert proc.returncode == 2
     assert says in " ".join(proc.stderr.split())
+
+
+def test_a_cpg_walk_with_the_imu_read_late_is_another_walk():
+    """--sensor-latency-steps delays what the CPG feeds back; 0 is the walk without the option."""
+    speeds = {}
+    for latency in (None, "0", "3"):
+        proc = _run(
+            "--kind",
+            "cpg",
+            "--fitness",
+            "true",
+            "--time-limit-s",
+            "2",
+            "--json",
+            *(["--sensor-latency-steps", latency] if latency else []),
+        )
+        assert proc.returncode == 0, proc.stderr
+        speeds[latency] = json.loads(proc.stdout)["true_speed_m_s"]
+    assert speeds[None] == speeds["0"] != speeds["3"]
 
 
 NO_RENDERER = {"MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}  # Mesa's OSMesa is not installed here
