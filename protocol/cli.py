@@ -70,8 +70,8 @@ CONDITION_HELP = {  # FieldConditions' fields, as options of both command lines 
     "randomise": (
         "",
         "Domain randomisation: each trial's friction (x0.7-1.3), softness (x1-2), body masses (x0.9-1.1), "
-        "motor strengths (x0.85-1.15) and IMU latency (0-24 ms: 0-3 control steps of 8 ms) drawn from its "
-        "seed.",
+        "motor strengths (x0.85-1.15) and sensor latency (the IMU and camera 0-24 ms late: 0-3 control steps "
+        "of 8 ms) drawn from its seed.",
     ),
 }
 

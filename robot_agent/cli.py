@@ -150,8 +150,8 @@ def trial(
     sensor_latency_steps: int | None = typer.Option(
         None,
         metavar="STEPS",
-        help="Delay the IMU readings the gait's controller and the perception act on by this many control "
-        "steps (8 ms each on the ERS-7); --randomise draws 0-3.",
+        help="Delay the IMU readings and camera frames the gait's controller and the perception act on by "
+        "this many control steps (8 ms each on the ERS-7); --randomise draws 0-3.",
         show_default="drawn with --randomise, else 0",
     ),
     debug: bool = typer.Option(False, "--debug", help="Show the traceback of a trial that fails."),

@@ -1,19 +1,25 @@
-"""Sensor latency: the robot's controllers and its perception read the IMU as it was some control steps ago.
+"""Sensor latency: the robot's controllers and its perception act on what it sensed some control steps ago.
 
 A real robot's IMU reading reaches its walk controller late: the sensor's own low-pass filter, the bus and
-the frame it waits in for the next control step. With domain randomisation (``randomise``, off by
-default) each trial draws its latency, a whole number of control steps, uniformly within
-sim_field.conditions.SENSOR_LATENCY_S (where the range and its sources are stated), from the trial's seed
-on a stream of its own (LATENCY_STREAM: no other draw of the trial moves); without it the latency is 0.
+the frame it waits in for the next control step; a camera frame is recognised after it was exposed. With
+domain randomisation (``randomise``, off by default) each trial draws its latency, a whole number of
+control steps, uniformly within sim_field.conditions.SENSOR_LATENCY_S (where the range and its sources are
+stated), from the trial's seed on a stream of its own (LATENCY_STREAM: no other draw of the trial moves);
+without it the latency is 0.
 
 What is delayed, and what is not:
 - the accelerometer and gyro that the closed-loop engines (robot_agent.cpg, robot_agent.biped) feed back,
   in the step-by-step loop (``ImuDelay.sensors``) and in their compiled rolls (``delayed``, the same copies
   of the same readings: a rolled walk stays bit for bit the stepped one), and those the perception's dead
   reckoning reads (the gyro's yaw rate, the accelerometer's vertical: ``ImuDelay.perceived``);
+- the head camera's frames, by the same number of steps (robot_agent.perception.Perception): a frame's
+  landmarks, recognised as the frame and the head were when it was taken, correct the pose filter and
+  re-aim the head that many steps later, the filter having predicted on meanwhile (a stale correction, as
+  a robot that does not time-stamp its frames makes). One latency for both is an assumption;
 - not the foot switches (a biped's support switching) nor the joint encoders; not the fall detector, the
-  trial's referee (robot_agent.trial); not the head camera's frames (their own latency is not modelled).
-A latency of 0 is today's walk exactly: the readings pass through unchanged.
+  trial's referee (robot_agent.trial).
+A latency of 0 is today's walk exactly: the readings pass through unchanged, each frame is looked at when
+it is taken.
 
 Before the walk the delayed readings are the first one, the standing robot's after it settled.
 """

@@ -106,8 +106,11 @@ class Perception:
     """Vision-based self-localisation while walking: odometry predicts, landmarks correct, the head looks.
 
     ``start_pose`` is where the robot believes it was placed (x m, y m, heading rad) and ``start_sd`` how
-    sure it is. ``camera_every`` is the number of control steps between camera frames. The camera belongs
-    to the caller (a renderer costs milliseconds to make, so a trial runner keeps one for its world).
+    sure it is. ``camera_every`` is the number of control steps between camera frames; a frame is looked at
+    ``latency_steps`` control steps after it was taken (robot_agent.latency): its landmarks, recognised as
+    the frame and the head were then, correct the pose filter that many steps later, and the head is
+    re-aimed then. The camera belongs to the caller (a renderer costs milliseconds to make, so a trial
+    runner keeps one for its world).
     """
 
     def __init__(
@@ -117,6 +120,7 @@ class Perception:
         start_sd: tuple[float, float, float],
         camera_every: int,
         keep_frames: bool = False,
+        latency_steps: int = 0,
     ) -> None:
         self.landmarks = vision.landmark_positions()
         self.filter = PoseFilter(self.landmarks, start_pose, start_sd)
@@ -124,7 +128,9 @@ class Perception:
         self.camera = camera
         self.camera_model = vision.CameraModel(camera.world, (camera.width_px, camera.height_px))
         self.camera_every = camera_every
+        self.latency_steps = latency_steps
         self.keep_frames = keep_frames
+        self._taken: list[tuple[int, float, np.ndarray, list[vision.Observation]]] = []  # not yet looked at
         self.sightings: list[Sighting] = []
         self.observations = 0
         self._step = 0
@@ -132,12 +138,11 @@ class Perception:
         self._gravity = np.array([0.0, 0.0, 9.81])  # low-passed accelerometer: the vertical, body frame
 
     def step(self, forward_m: float, dt_s: float, time_s: float, sensors: Sensors) -> np.ndarray:
-        """One control step of dt_s: odometry ``forward_m`` (m along the body's x), the gyro's turn, and on
-        every camera_every-th step from the first a frame (``look``); returns the head joint targets to
-        command."""
+        """One control step of dt_s: odometry ``forward_m`` (m along the body's x), the gyro's turn, on
+        every camera_every-th step from the first a frame taken, and the frames due looked at (``look``);
+        returns the head joint targets to command."""
         self.move(forward_m, dt_s, sensors.gyro_rad_s[2], sensors.accelerometer_m_s2)
-        if self._step % self.camera_every == 0:
-            self.look(time_s, sensors.head_joints_rad)
+        self.look(self._step, time_s, sensors.head_joints_rad)
         self._step += 1
         return self.head_targets
 
@@ -147,17 +152,32 @@ class Perception:
         self.filter.predict(forward_m, yaw_rate_rad_s * dt_s, dt_s)
         self._gravity += min(1.0, dt_s / UP_TIME_CONSTANT_S) * (accelerometer_m_s2 - self._gravity)
 
-    def look(self, time_s: float, head_joints_rad: np.ndarray) -> None:
-        """A camera frame of the world as it is now, seen with the head at head_joints_rad (rad):
-        recognised landmarks correct the pose, and the head is re-aimed (``head_targets``)."""
-        frame = self.camera.frame()
-        up = self._gravity / np.linalg.norm(self._gravity)
-        seen = vision.observe(frame, head_joints_rad, self.camera_model, up)
+    def takes_frame(self, step: int) -> bool:
+        """Whether control step ``step`` (from 0) takes a camera frame."""
+        return step % self.camera_every == 0
+
+    def looks(self, step: int) -> bool:
+        """Whether a frame is looked at, and the head re-aimed, at control step ``step``."""
+        return step >= self.latency_steps and self.takes_frame(step - self.latency_steps)
+
+    def look(self, step: int, time_s: float, head_joints_rad: np.ndarray) -> None:
+        """Control step ``step`` (at time_s, s) of the camera: on a step that takes a frame, a frame of the
+        world as it is now, its landmarks recognised with the head at head_joints_rad (rad); on a step that
+        looks, the frame taken latency_steps ago: its landmarks correct the pose, and the head is re-aimed
+        (``head_targets``)."""
+        if self.takes_frame(step):
+            frame = self.camera.frame()
+            up = self._gravity / np.linalg.norm(self._gravity)
+            seen = vision.observe(frame, head_joints_rad, self.camera_model, up)
+            self._taken.append((step, time_s, frame, seen))
+        if not self.looks(step):
+            return
+        _, taken_s, frame, seen = self._taken.pop(0)
         for observation in seen:
             self.filter.update(observation)
         self.observations += len(seen)
         if self.keep_frames:
-            self.sightings.append(Sighting(time_s, frame, seen, self.filter.pose))
+            self.sightings.append(Sighting(taken_s, frame, seen, self.filter.pose))
         self.head_targets = self.head.head_targets(self.filter.pose, time_s)
 
     def position(self) -> tuple[float, float]:

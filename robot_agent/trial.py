@@ -162,13 +162,18 @@ class Trial:
         (``sensors``), its IMU as late as ``delay``, judging each step as the step-by-step loop does, with
         the same noise draws: the same walk, bit for bit. Without a camera a chunk is ROLL_STEPS long;
         with one (``perception``, ``odometry`` m a step) every chunk ends at a step that takes a frame, so
-        the frame sees the world as it is at the chunk's end and its head targets hold through the next
-        chunk. (end, k of the end), or (None, the plan's length)."""
+        the frame sees the world as it is at the chunk's end, or looks at one, so that the head targets it
+        gives hold through the next chunk. (end, k of the end), or (None, the plan's length)."""
         world, n = self.world, t_walk.size
         physics = world.physics()
         last = (sensors.accelerometer_m_s2, sensors.gyro_rad_s, sensors.foot_contact)
-        # with a camera, frames at steps 0, every, 2 every, ...: chunks [0, 1), [1, every + 1), ...
-        starts = range(0, n, ROLL_STEPS) if perception is None else [0, *range(1, n, perception.camera_every)]
+        # with a camera, frames at steps 0, every, 2 every, ...: chunks [0, 1), [1, every + 1), ..., each
+        # also ending where a frame is looked at (latency steps after it was taken) and the head re-aimed
+        if perception is None:
+            starts = range(0, n, ROLL_STEPS)
+        else:
+            ends = [k for k in range(n) if perception.takes_frame(k) or perception.looks(k)]
+            starts = [0, *(k + 1 for k in ends if k + 1 < n)]
         for k0, k1 in zip(starts, [*starts[1:], n], strict=True):
             if perception is not None:
                 world.set_joint_targets(None, perception.head_targets)
@@ -194,8 +199,8 @@ class Trial:
     ) -> tuple[tuple[str | None, bool, str], int] | None:
         """Judge a rolled chunk's steps k0... in order (the Record's rows after its first: accelerometer
         readings m/s^2, health, true (x, y) m, physics state and sensor readings a step), the robot's
-        perception moving with them (its IMU as late as ``delay``) and looking at the chunk's last step if
-        it takes a frame, and log what
+        perception moving with them (its IMU as late as ``delay``) and its camera taking or looking at a
+        frame at the chunk's last step, and log what
         the joints did up to its end; at the step that ends the walk, the world is put back in its state
         then and (end, k) given; None to walk on."""
         # the chunk's readings as plain floats at once: the judge runs at every step
@@ -215,8 +220,8 @@ class Trial:
             believed = xy
             if perception is not None:
                 perception.move(odometry[k0 + i], dt, yaw_rates[i], felt[i])
-                if (k0 + i) % perception.camera_every == 0:  # the chunk's last step: the world is there
-                    perception.look(times[i], self.world.head_joints_rad())
+                if perception.takes_frame(k0 + i) or perception.looks(k0 + i):  # the chunk's last step
+                    perception.look(k0 + i, times[i], self.world.head_joints_rad())  # the world is there
                 if vision:
                     believed = perception.position()
             end = judge.step(k0 + i, times[i], accelerometers[i], HEALTH[health[i]], believed, xy)
@@ -284,7 +289,9 @@ class Trial:
         if settings.camera_hz > 0:
             camera_every = max(1, round(1.0 / (settings.camera_hz * dt)))
             self._camera = self._camera or HeadCamera(world)
-            perception = Perception(self._camera, layout.start, START_SD, camera_every, keep_frames)
+            perception = Perception(
+                self._camera, layout.start, START_SD, camera_every, keep_frames, delay.steps
+            )
             odometry_m = amplitude * engine.nominal_speed_m_s() * dt  # what the engine believes it walks
         self.perception = perception
         vision = perception is not None and settings.fitness == "vision"

@@ -34,12 +34,13 @@ import numpy as np
 # the mass and inertia of every body, the strength (gain, bias and force limit) of every actuator.
 RANDOMISE = {"friction": (0.7, 1.3), "softness": (1.0, 2.0), "mass": (0.9, 1.1), "strength": (0.85, 1.15)}
 RANDOMISE_STREAM = 0x0D0  # the draws' own stream of the trial seed: the trial's other draws are untouched
-# ... and the delay of the IMU readings the robot's controllers and perception act on, s: a whole number of
-# control steps drawn uniformly within this (0-3 steps at the ERS-7's 8 ms) by robot_agent.latency. An
-# assumption sized from published figures, not a measurement of an ERS-7: a MEMS IMU's own digital low-pass
-# filter delays its readings by 0-19 ms over its settings (InvenSense MPU-6000/6050 register map, register 26
-# DLPF_CFG: 0.98-18.6 ms for the gyro, 0-19.0 ms for the accelerometer), and a reading waits up to one
-# control step (8 ms) for the controller's next frame.
+# ... and the delay of the IMU readings and camera frames the robot's controllers and perception act on, s: a
+# whole number of control steps drawn uniformly within this (0-3 steps at the ERS-7's 8 ms) by
+# robot_agent.latency. An assumption sized from published figures for the IMU, not a measurement of an
+# ERS-7: a MEMS IMU's own digital low-pass filter delays its readings by 0-19 ms over its settings
+# (InvenSense MPU-6000/6050 register map, register 26 DLPF_CFG: 0.98-18.6 ms for the gyro, 0-19.0 ms for the
+# accelerometer), and a reading waits up to one control step (8 ms) for the controller's next frame. The
+# camera's frames are delayed as much (an assumption: no figure for the ERS-7's image pipeline at hand).
 SENSOR_LATENCY_S = (0.0, 0.024)
 
 

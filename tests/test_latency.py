@@ -10,9 +10,11 @@ import pytest
 
 from protocol import FieldConditions, TrialSettings
 from robot_agent.latency import ImuDelay, latency_steps
+from robot_agent.perception import Perception
 from robot_agent.robots import robot
 from robot_agent.trial import Trial
-from sim_field import Sensors
+from sim_field import Sensors, build_world
+from sim_field.camera import HeadCamera
 from sim_field.conditions import SENSOR_LATENCY_S
 
 ERS7 = robot("ers7")
@@ -113,3 +115,27 @@ def test_a_closed_loop_walk_feeds_back_the_late_imu(name, kind, gains):
     assert walks[0].true_speed_m_s != walks[1].true_speed_m_s
     assert _same(walks[1], walks[2])
     assert _same(walks[0], trial.walk(kind, params, settings))  # no randomisation: latency 0
+
+
+@pytest.mark.parametrize("latency", [0, 2, 5])
+def test_a_camera_frame_is_looked_at_latency_steps_after_it_was_taken(latency):
+    """Frames every 4 steps; each corrects the pose filter and re-aims the head ``latency`` steps after it
+    was taken (a latency beyond the frame interval keeps frames waiting in turn)."""
+    world = build_world(seed=1)
+    world.place(np.zeros((4, 3)), np.zeros(3), -0.8, 0.4, 0.115, 0.0)
+    with HeadCamera(world) as camera:
+        perception = Perception(camera, (-0.8, 0.4, 0.0), (0.1, 0.1, 0.1), 4, True, latency)
+        looked = []
+        for step in range(20):
+            perception.step(0.0, 0.008, step * 0.008, world.sensors())
+            looked += [step] * (len(perception.sightings) - len(looked))
+    assert looked == [step for step in range(20) if step >= latency and (step - latency) % 4 == 0]
+    assert [s.time_s for s in perception.sightings] == [0.008 * (step - latency) for step in looked]
+
+
+def test_a_walk_measured_by_vision_sees_with_the_late_camera(trial):
+    """The locus gait is open loop, but what it measures by vision comes through the late frames."""
+    settings = ERS7.settings("vision", seed=4, time_limit_s=4.0)
+    params = ERS7.gait_space("locus").defaults
+    on_time, late = (trial.walk("locus", params, settings, sensor_latency_steps=k) for k in (0, 3))
+    assert on_time.speed_m_s != late.speed_m_s

@@ -217,19 +217,28 @@ def test_a_closed_loop_walk_rolled_in_compiled_code_is_the_step_by_step_walk_bit
 
 
 @pytest.mark.parametrize(
-    "name, kind, fitness", [("ers7", "cpg", "true"), ("biped", "biped", "true"), ("ers7", "cpg", "vision")]
+    "name, kind, fitness",
+    [
+        ("ers7", "cpg", "true"),
+        ("biped", "biped", "true"),
+        ("ers7", "cpg", "vision"),
+        ("ers7", "locus", "vision"),
+    ],
 )
 def test_a_walk_with_sensor_latency_rolled_in_compiled_code_is_the_step_by_step_walk_bit_for_bit(
     monkeypatch, name, kind, fitness
 ):
     """A sensor latency of 1-3 control steps (robot_agent.latency): the engines' kernels read the IMU from
-    the trial's history, a rolled walk's perception its late rows chunk after chunk; the step-by-step loop
-    (forced by a hook that does nothing) delays each reading itself. Both walk the same walk."""
+    the trial's history, a rolled walk's perception its late rows chunk after chunk and its camera's frames
+    that many steps after they were taken (its chunks end there too); the step-by-step loop (forced by a
+    hook that does nothing) delays each reading and frame itself. Both walk the same walk."""
     chosen = robot(name)
     trial, space = Trial(chosen), chosen.gait_space(kind)
     chunks = _rolls(monkeypatch, type(chosen.engine(kind, space.defaults)))
     rng = np.random.default_rng(8)  # the CPG's walks: time, finished, fall
     gaits = [space.defaults] + [space.from_vector(rng.uniform(space.lows, space.highs)) for _ in range(2)]
+    if kind == "locus":  # walks that finish, are lost and fall
+        gaits = [LOCUS.defaults, SKY_GAZER, LOCUS.from_vector(rng.uniform(LOCUS.lows, LOCUS.highs))]
     ends = set()
     for k, params in enumerate(gaits):
         settings = chosen.settings(fitness, seed=k, time_limit_s=4.0)
