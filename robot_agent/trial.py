@@ -23,6 +23,10 @@ camera on from one frame to the next, and is judged step by step afterwards, its
 each step and looking at each frame (``Trial._roll``): bit for bit the walk of the step-by-step loop at a
 fraction of its cost (tests/test_trial.py checks that both ways agree).
 
+With domain randomisation the robot senses late (robot_agent.latency): its engine and perception act on
+IMU readings and camera frames some control steps old, in both ways of stepping alike; the judge reads the
+accelerometer as it is.
+
 "Believes" is the point: with fitness "vision" the positions come from the robot's own head camera and
 self-localisation (robot_agent.perception), as in the paper; with "true" from the ground truth. The
 ground-truth speed over the same interval is always recorded beside it, as ``true_speed_m_s``.
@@ -172,7 +176,8 @@ class Trial:
         if perception is None:
             starts = range(0, n, ROLL_STEPS)
         else:
-            ends = [k for k in range(n) if perception.takes_frame(k) or perception.looks(k)]
+            every, late = perception.camera_every, perception.latency_steps
+            ends = sorted({*range(0, n, every), *range(late, n, every)})  # takes_frame or looks
             starts = [0, *(k + 1 for k in ends if k + 1 < n)]
         for k0, k1 in zip(starts, [*starts[1:], n], strict=True):
             if perception is not None:
