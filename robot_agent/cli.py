@@ -147,6 +147,13 @@ def trial(
     slope_deg: float | None = condition_option("slope_deg", FIELD_FROM_FILE),
     payload_kg: float | None = condition_option("payload_kg", FIELD_FROM_FILE),
     randomise: bool | None = condition_option("randomise", FIELD_FROM_FILE),
+    sensor_latency_steps: int | None = typer.Option(
+        None,
+        metavar="STEPS",
+        help="Delay the IMU readings and camera frames the gait's controller and the perception act on by "
+        "this many control steps (8 ms each on the ERS-7); --randomise draws 0-3.",
+        show_default="drawn with --randomise, else 0",
+    ),
     debug: bool = typer.Option(False, "--debug", help="Show the traceback of a trial that fails."),
 ) -> None:
     """Run one speed trial of a gait (the robot's default of a kind without --gait) and print the result;
@@ -157,6 +164,11 @@ def trial(
         check_trial_options(
             {"--fitness": fitness, "--course-m": course_m, "--time-limit-s": time_limit_s, "--seed": seed}
         )
+        if sensor_latency_steps is not None and sensor_latency_steps < 0:
+            raise ValueError(
+                "--sensor-latency-steps must be a whole number of control steps >= 0, "
+                f"got {sensor_latency_steps}"
+            )
         walker, kind, params, settings = trial_plan(
             gait,
             kind,
@@ -185,7 +197,7 @@ def trial(
     except (ProtocolError, ValueError) as exc:  # WorldError included
         raise _fail(exc) from None
     try:
-        result = _walk(walker, kind, params, settings, video, camera_video)
+        result = _walk(walker, kind, params, settings, video, camera_video, sensor_latency_steps)
     except (ProtocolError, ValueError) as exc:  # WorldError included
         raise _fail(exc) from None
     except Exception as exc:  # a renderer or simulator failure: its one useful line, unless --debug
@@ -218,8 +230,17 @@ def trial(
             console.print(f"video written to {path}")
 
 
-def _walk(walker, kind: str, params, settings, video: Path | None, camera_video: Path | None):
-    """One trial of the gait with the videos asked for, written; its TrialResult."""
+def _walk(
+    walker,
+    kind: str,
+    params,
+    settings,
+    video: Path | None,
+    camera_video: Path | None,
+    sensor_latency_steps: int | None,
+):
+    """One trial of the gait with the videos asked for, written, at a sensor latency (control steps;
+    None: the trial's draw); its TrialResult."""
     from robot_agent.trial import Trial
     from robot_agent.video import CameraVideo, VideoRecorder
 
@@ -238,7 +259,11 @@ def _walk(walker, kind: str, params, settings, video: Path | None, camera_video:
 
     try:
         result = runner.run(
-            engine, settings, on_control_step=every_hook, keep_frames=camera_video is not None
+            engine,
+            settings,
+            on_control_step=every_hook,
+            keep_frames=camera_video is not None,
+            sensor_latency_steps=sensor_latency_steps,
         )
     finally:
         runner.close()
