@@ -2,7 +2,7 @@
 
 Usage: python benchmarks/learning_curves.py [--strategies ga cmaes ...] [--seeds 1 2 3 4 5]
        [--budget 250] [--fitness true|vision] [--workers 2] [--option cmaes.sigma0=0.2 ...] [--reevaluate K]
-       [--no-hopeless-cut] [--out benchmarks/results/learning_curves_true]
+       [--no-hopeless-cut] [--course-m M] [--out benchmarks/results/learning_curves_true]
 
 Each (strategy, seed) run evolves the locus gait of the quadruped from the default gait on a budget of
 evaluations: it is `basestation evolve --fitness FITNESS --evaluations N --replay-best 0` (the same loop,
@@ -21,7 +21,10 @@ another gait it walked, and that is what a user of the run gets.
 Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every curve and the
 table), and prints per strategy: evaluations until the kept gait's true speed reaches the target (0.43 m/s)
 per seed and their median, the share of seeds that reach it within 125 evaluations, and the median true
-speed of the kept gait at 60, 125 and 250 evaluations.
+speed of the kept gait at 60, 125 and 250 evaluations; and per seed when a gait truly that fast was first
+walked (a completed walk), whether kept or not: where a slower kept gait's lucky measurement costs
+evaluations, the two differ. OUT.json's ``walks`` keep every evaluation's fitness, true speed and whether
+it completed. ``--course-m`` walks another course (ground truth over the vision trial's 2 m, say).
 """
 
 from __future__ import annotations
@@ -82,6 +85,17 @@ def curve(records: list[oc.Outcome], budget: int) -> np.ndarray:
     return out
 
 
+def walked(records: list[oc.Outcome], budget: int) -> np.ndarray:
+    """True speed of the truly fastest completed walk after the first e evaluations, e = 1..budget (m/s;
+    NaN before the first): what the run has walked, whether or not its fitness ranks it the best. Its gap
+    to ``curve`` is what the measurement's noise costs in what is kept (none with ground truth)."""
+    speeds = np.full(budget, np.nan)
+    for e, record in enumerate(records[:budget]):
+        if record.completed:
+            speeds[e] = record.true_speed_m_s
+    return np.fmax.accumulate(speeds)
+
+
 def reach(values: np.ndarray, target: float) -> int | None:
     """Evaluations needed to reach the target speed, or None within the budget."""
     hits = np.nonzero(np.nan_to_num(values, nan=-np.inf) >= target)[0]
@@ -91,6 +105,7 @@ def reach(values: np.ndarray, target: float) -> int | None:
 def summarise(curves: np.ndarray, records: list[list[oc.Outcome]]) -> dict:
     """The table row of one strategy: evaluations to the target, best at the marks, walking time."""
     reached = [reach(c, TARGET_M_S) for c in curves]
+    walked_first = [reach(walked(r, curves.shape[1]), TARGET_M_S) for r in records]
     as_inf = np.array([np.inf if r is None else r for r in reached])
     median = float(np.median(as_inf))
     marks = {m: curves[:, m - 1] for m in MARKS if m <= curves.shape[1]}
@@ -98,6 +113,7 @@ def summarise(curves: np.ndarray, records: list[list[oc.Outcome]]) -> dict:
         "evaluations_to_target": reached,
         "median_evaluations_to_target": None if not np.isfinite(median) else median,
         f"rate_at_{RATE_AT}": float(np.mean(as_inf <= RATE_AT)),
+        "evaluations_to_walk_target": walked_first,
         "best_at": {
             str(m): {
                 "median": float(np.nanmedian(v)),
@@ -109,6 +125,12 @@ def summarise(curves: np.ndarray, records: list[list[oc.Outcome]]) -> dict:
         "walking_time_s_per_run": float(np.mean([oc.walking_time_s(r) for r in records])),
         "cut_reasons": oc.cut_reasons([r for rs in records for r in rs]),
     }
+
+
+def walk_row(record: oc.Outcome) -> list:
+    """One evaluation as the json keeps it: [fitness, true speed m/s (None for an error), completed]."""
+    true = None if record.true_speed_m_s is None else round(float(record.true_speed_m_s), 5)
+    return [round(record.fitness, 5), true, record.completed]
 
 
 def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int, fitness: str) -> None:
@@ -140,6 +162,7 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=250)
     parser.add_argument("--fitness", choices=("true", "vision"), default="true")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--course-m", type=float, default=None, help="course, m (default: the robot's)")
     parser.add_argument("--option", action="append", default=[], help="STRATEGY.KEY=VALUE (repeatable)")
     parser.add_argument("--reevaluate", type=int, default=0, help="re-measured survivors (ga only)")
     parser.add_argument("--no-hopeless-cut", dest="cut", action="store_false")
@@ -153,7 +176,16 @@ def main() -> None:
         options[name].update(parse_options([pair]))
 
     jobs = [
-        (n, options[n], s, args.budget, args.reevaluate if n == "ga" else 0, args.cut, None, args.fitness)
+        (
+            n,
+            options[n],
+            s,
+            args.budget,
+            args.reevaluate if n == "ga" else 0,
+            args.cut,
+            args.course_m,
+            args.fitness,
+        )
         for n in args.strategies
         for s in args.seeds
     ]
@@ -174,11 +206,13 @@ def main() -> None:
         "target_m_s": TARGET_M_S,
         "hopeless_cut": args.cut,
         "reevaluate": args.reevaluate,
+        "course_m": args.course_m,
         "table": table,
         "curves_m_s": {
             n: [[None if np.isnan(v) else round(float(v), 5) for v in c] for c in cs]
             for n, cs in curves.items()
         },
+        "walks": {n: [[walk_row(r) for r in rs] for rs in runs] for n, runs in by_name.items()},
     }
     args.out.with_suffix(".json").write_text(json.dumps(report, indent=1))
 
@@ -194,6 +228,8 @@ def main() -> None:
         shown = ">" + str(args.budget) if median is None else f"{median:.0f}"
         line = f"{name:<11} {per_seed:<30} {shown:>7} {row[f'rate_at_{RATE_AT}']:>9.0%}"
         print(line + "".join(f" {100 * v['median']:>6.1f}cm" for v in row["best_at"].values()))
+        walked_first = " ".join("-" if r is None else str(r) for r in row["evaluations_to_walk_target"])
+        print(f"{'':<11} first walked a {100 * TARGET_M_S:.0f} cm/s gait: {walked_first}")
     print(f"wrote {args.out.with_suffix('.png')} and {args.out.with_suffix('.json')}")
 
 
