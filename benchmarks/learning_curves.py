@@ -2,7 +2,7 @@
 
 Usage: python benchmarks/learning_curves.py [--strategies ga cmaes ...] [--seeds 1 2 3 4 5]
        [--budget 250] [--fitness true|vision] [--workers 2] [--option cmaes.sigma0=0.2 ...] [--reevaluate K]
-       [--no-hopeless-cut] [--course-m M] [--out benchmarks/results/learning_curves_true]
+       [--no-hopeless-cut] [--course-m M] [--tell-true] [--out benchmarks/results/learning_curves_true]
 
 Each (strategy, seed) run evolves the locus gait of the quadruped from the default gait on a budget of
 evaluations: it is `basestation evolve --fitness FITNESS --evaluations N --replay-best 0` (the same loop,
@@ -24,7 +24,8 @@ per seed and their median, the share of seeds that reach it within 125 evaluatio
 speed of the kept gait at 60, 125 and 250 evaluations; and per seed when a gait truly that fast was first
 walked (a completed walk), whether kept or not: where a slower kept gait's lucky measurement costs
 evaluations, the two differ. OUT.json's ``walks`` keep every evaluation's fitness, true speed and whether
-it completed. ``--course-m`` walks another course (ground truth over the vision trial's 2 m, say).
+it completed. ``--course-m`` walks another course (ground truth over the vision trial's 2 m, say), and
+``--tell-true`` tells the strategy each trial's ground truth (benchmarks/in_process.py).
 """
 
 from __future__ import annotations
@@ -55,6 +56,7 @@ def evolve(
     cut: bool,
     course_m: float | None = None,
     fitness: str = "true",
+    tell_true: bool = False,
 ) -> list[oc.Outcome]:
     """The records of one run (`basestation evolve --strategy NAME --seed SEED --evaluations BUDGET
     --fitness FITNESS --replay-best 0`; course_m None: the robot's), in evaluation order."""
@@ -69,6 +71,7 @@ def evolve(
         fitness=fitness,
         course_m=course_m,
         replay_best=0,
+        tell_true=tell_true,
     )
     return records
 
@@ -165,6 +168,11 @@ def main() -> None:
     parser.add_argument("--course-m", type=float, default=None, help="course, m (default: the robot's)")
     parser.add_argument("--option", action="append", default=[], help="STRATEGY.KEY=VALUE (repeatable)")
     parser.add_argument("--reevaluate", type=int, default=0, help="re-measured survivors (ga only)")
+    parser.add_argument(
+        "--tell-true",
+        action="store_true",
+        help="diagnostic: walk FITNESS's trial but tell the strategy its ground truth (in_process.py)",
+    )
     parser.add_argument("--no-hopeless-cut", dest="cut", action="store_false")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves_true"))
     args = parser.parse_args()
@@ -185,6 +193,7 @@ def main() -> None:
             args.cut,
             args.course_m,
             args.fitness,
+            args.tell_true,
         )
         for n in args.strategies
         for s in args.seeds
@@ -207,6 +216,7 @@ def main() -> None:
         "hopeless_cut": args.cut,
         "reevaluate": args.reevaluate,
         "course_m": args.course_m,
+        "tell_true": args.tell_true,
         "table": table,
         "curves_m_s": {
             n: [[None if np.isnan(v) else round(float(v), 5) for v in c] for c in cs]
