@@ -28,12 +28,14 @@ BUDGET_SEARCH = [
     "front_height_m",
     "rear_height_m",
 ]  # the ERS-7 locus gait's sensitive ones
+BUDGET_POPULATION = 8  # with BUDGET_SEARCH: the population that met issue 18's target with vision
 BUDGET_ADVICE = (
-    f"when trials are scarce use {BUDGET_STRATEGY} searching the sensitive parameters (ERS-7 locus gait: "
+    f"when trials are scarce use {BUDGET_STRATEGY} searching the sensitive parameters with population "
+    f"{BUDGET_POPULATION} (ERS-7 locus gait: --strategy-option population={BUDGET_POPULATION} "
     f"--strategy-option 'search={json.dumps(BUDGET_SEARCH)}'; benchmarks/sensitivity.py lists another's): "
-    "within 125 evaluations its kept gait reached 43 cm/s true in 18 of seeds 1-20 with vision (median 75; "
-    "all twelve searched: 12 of 20, the paper's GA: 10 of 20; benchmarks/learning_curves.py, README); ga "
-    "stays the default (the paper's)"
+    "within 125 evaluations its kept gait reached 43 cm/s true in 20 of seeds 1-20 with vision (median 54; "
+    "population 6: 18 of 20, all twelve searched: 12 of 20, the paper's GA: 10 of 20; "
+    "benchmarks/learning_curves.py, README); ga stays the default (the paper's)"
 )
 
 _COMMON = {
