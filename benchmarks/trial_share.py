@@ -10,7 +10,8 @@ even if nothing but trials ran, each generation lasts at least the best split of
 agents (the exact best split of the recorded trial times: the GA's five children a generation on two
 agents leave one agent idle for one trial). The bound is the trials' CPU time over the agents' cores times
 the sum of those best splits. Also printed: every process's CPU time (base station and agents, from
-getrusage of the children) against the wall time, and the machine's load.
+getrusage of the children) against the wall time, the machine's load, and where the agents' core-seconds
+went (``where_time_went``: from the agents' logs, each walk's start and end, and the run's events.log).
 """
 
 from __future__ import annotations
@@ -19,12 +20,14 @@ import argparse
 import itertools
 import json
 import os
+import re
 import resource
 import subprocess
 import sys
 import tempfile
 import time
 from collections import defaultdict
+from datetime import datetime
 from pathlib import Path
 
 BIN = Path(sys.executable).parent
@@ -56,6 +59,61 @@ def in_order_s(trials_s: list[float], agents: int) -> float:
     for t in trials_s:
         free[free.index(min(free))] += t
     return max(free)
+
+
+WALK_STARTS = re.compile(r"^(\S+ \S+) robot_agent INFO walking (\S+) attempt \d+$")
+WALK_ENDS = re.compile(r"^(\S+ \S+) robot_agent INFO (\S+) attempt \d+: -?[\d.]+ cm/s")
+PARTS = (
+    "trials",
+    "walking, no CPU",
+    "before the first walk",
+    "within a generation",
+    "at barriers",
+    "after the last walk",
+)
+
+
+def _walks(log: Path) -> list[tuple[float, float, str]]:
+    """(start, end, candidate id) of every walk an agent's log records, Unix time."""
+    stamp = lambda text: datetime.strptime(text, "%Y-%m-%d %H:%M:%S,%f").timestamp()  # noqa: E731
+    walks, started = [], None
+    for line in log.read_text().splitlines():
+        if m := WALK_STARTS.match(line):
+            started = (stamp(m[1]), m[2])
+        elif (m := WALK_ENDS.match(line)) and started and m[2] == started[1]:
+            walks.append((started[0], stamp(m[1]), m[2]))
+            started = None
+    return walks
+
+
+def where_time_went(run_dir: Path, summary: dict) -> dict[str, float]:
+    """The agents' core-seconds of the run (summary's agent_core_s) split into PARTS, as fractions: the
+    trials' CPU, the rest of the walks' wall time, and the gaps of each agent between the session's start,
+    its walks and the session's end (between walks of one generation, or across a generation's barrier:
+    the final replay counts as one generation); what is left is in "other"."""
+    events = (run_dir / "events.log").read_text().splitlines()
+    at = lambda what: next(  # noqa: E731
+        datetime.fromisoformat(line.split(" ")[0]).timestamp() for line in events if what in line
+    )
+    start, end = at("session started"), at("session ended")
+    generation = lambda cid: cid.split("-")[0]  # noqa: E731  g007 of g007-c02; replay of replay-r00-t01
+    parts = dict.fromkeys(PARTS, 0.0)
+    parts["trials"] = summary["trial_cpu_s"]
+    for log in (run_dir / "agents").glob("*.log"):
+        walks = _walks(log)
+        if not walks:
+            continue
+        parts["walking, no CPU"] += sum(e - s for s, e, _ in walks)
+        parts["before the first walk"] += walks[0][0] - start
+        parts["after the last walk"] += end - walks[-1][1]
+        for (_, ended, before), (began, _, after) in itertools.pairwise(walks):
+            gap = "within a generation" if generation(before) == generation(after) else "at barriers"
+            parts[gap] += began - ended
+    parts["walking, no CPU"] -= summary["trial_cpu_s"]
+    total = summary["agent_core_s"]
+    fractions = {k: v / total for k, v in parts.items()}
+    fractions["other"] = 1.0 - sum(fractions.values())
+    return fractions
 
 
 def run(seed: int, generations: int, agents: int, runs_dir: Path) -> dict:
@@ -95,6 +153,7 @@ def run(seed: int, generations: int, agents: int, runs_dir: Path) -> dict:
     all_cpu_s = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     return {
         "seed": seed,
+        "parts": where_time_went(run_dir, summary),
         "share": summary["trial_share"],
         "in_order": summary["trial_cpu_s"] / (agents_n * in_order),
         "best": summary["trial_cpu_s"] / (agents_n * best),
@@ -117,14 +176,19 @@ def main() -> None:
         f"{'seed':>4} {'share':>6} {'in order':>8} {'best':>5} {'trial CPU s':>11} {'wall s':>7} "
         f"{'cores':>5} {'all CPU s':>9}"
     )
+    results = []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in args.seeds:
             r = run(seed, args.generations, args.agents, Path(tmp))
+            results.append(r)
             print(
                 f"{r['seed']:>4} {r['share']:6.2f} {r['in_order']:8.2f} {r['best']:5.2f} "
                 f"{r['trial_cpu_s']:11.1f} {r['wall_s']:7.1f} {r['cores']:5.2f} {r['all_cpu_s']:9.1f}"
             )
     print(f"load average {os.getloadavg()[0]:.1f} after")
+    print("where the agents' core-seconds went, per seed:")
+    for r in results:
+        print(f"{r['seed']:>4} " + ", ".join(f"{k} {v:.1%}" for k, v in r["parts"].items()))
 
 
 if __name__ == "__main__":
