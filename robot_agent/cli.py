@@ -164,11 +164,10 @@ def trial(
         check_trial_options(
             {"--fitness": fitness, "--course-m": course_m, "--time-limit-s": time_limit_s, "--seed": seed}
         )
-        if sensor_latency_steps is not None and sensor_latency_steps < 0:
-            raise ValueError(
-                "--sensor-latency-steps must be a whole number of control steps >= 0, "
-                f"got {sensor_latency_steps}"
-            )
+        if sensor_latency_steps is not None:
+            from robot_agent.latency import check_steps
+
+            check_steps(sensor_latency_steps, "--sensor-latency-steps")
         walker, kind, params, settings = trial_plan(
             gait,
             kind,

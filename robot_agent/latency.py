@@ -57,13 +57,18 @@ def delayed(history: np.ndarray, accelerometer: np.ndarray, gyro: np.ndarray) ->
     return oldest[:3], oldest[3:]
 
 
+def check_steps(steps: int, what: str = "sensor latency") -> int:
+    """A latency in control steps as an int; ValueError naming ``what`` unless a whole number >= 0."""
+    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
+        raise ValueError(f"{what} must be a whole number of control steps >= 0, got {steps!r}")
+    return int(steps)
+
+
 class ImuDelay:
     """A trial's IMU latency of ``steps`` control steps (a whole number >= 0; ValueError otherwise)."""
 
     def __init__(self, steps: int) -> None:
-        if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
-            raise ValueError(f"sensor latency must be a whole number of control steps >= 0, got {steps!r}")
-        self.steps = int(steps)
+        self.steps = check_steps(steps)
         self.history = np.zeros((self.steps + 1, 6))  # ``delayed``'s: the engine's (and a stepped walk's)
         self._tail = np.zeros((self.steps, 6))  # a rolled walk's perception's last readings, oldest first
 
