@@ -69,12 +69,17 @@ def parameter_names(name: str, space: GaitSpace, names: object) -> list[str] | N
         raise ValueError(
             f"{name} must be null or a non-empty list of distinct parameter names, got {names!r}"
         )
-    unknown = sorted(set(names) - set(space.names))
+    _known(name, space, names)
+    return [n for n in space.names if n in names]
+
+
+def _known(option: str, space: GaitSpace, names) -> None:
+    """ValueError naming the first of these names that is no parameter of the space."""
+    unknown = sorted(set(map(str, names)) - set(space.names))
     if unknown:
         raise ValueError(
-            f"{name} names unknown {space.kind} parameter {unknown[0]!r}; known: {', '.join(space.names)}"
+            f"{option} names unknown {space.kind} parameter {unknown[0]!r}; known: {', '.join(space.names)}"
         )
-    return [n for n in space.names if n in names]
 
 
 STEP_FACTOR_MAX = 10.0  # the largest per-parameter step factor (of sigma0) accepted
@@ -100,11 +105,7 @@ def step_factors(space: GaitSpace, stds: Mapping[str, float] | str | None) -> di
         raise ValueError(
             f"stds must be null, a mapping of parameters to step factors or a file path, got {stds!r}"
         )
-    unknown = sorted(set(map(str, stds)) - set(space.names))
-    if unknown:
-        raise ValueError(
-            f"stds names unknown {space.kind} parameter {unknown[0]!r}; known: {', '.join(space.names)}"
-        )
+    _known("stds", space, stds)
     return {
         name: number(f"stds[{name!r}]", stds.get(name, 1.0), 0.0, STEP_FACTOR_MAX, low_open=True)
         for name in space.names
