@@ -10,9 +10,7 @@ apparent size.
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,7 +40,7 @@ MIN_BLOB_PIXELS = 6
 BEACON_COLOURED_HEIGHT_M = 2 * field.BEACON_BAND_HEIGHT  # the two bands: what the colour table sees
 GOAL_HEIGHT_M = field.GOAL_HEIGHT + field.GOAL_WALL  # walls plus crossbar
 
-CameraPose = Callable[[], tuple[np.ndarray, np.ndarray]]  # the camera's position (3,), m, and rotation (3, 3)
+CameraPose = tuple[np.ndarray, np.ndarray]  # the camera's position (3,), m, and rotation (3, 3)
 UP = np.array([0.0, 0.0, 1.0])  # the body's z axis: the vertical when the body is level
 
 
@@ -127,55 +125,92 @@ def _root(parent: np.ndarray, p: int) -> int:
 
 
 @njit
+def _join(parent: np.ndarray, label: int, neighbour: int) -> int:
+    """Union of a pixel's provisional label (-1: none yet) with a labelled neighbour's: the smaller root
+    wins, so a region's root is always the label of its first pixel in raster order."""
+    if neighbour < 0:
+        return label
+    other = _root(parent, neighbour)
+    if label < 0 or other == label:
+        return other
+    if other < label:
+        parent[label] = other
+        return other
+    parent[other] = label
+    return label
+
+
+@njit
 def _label(classes: np.ndarray, low: int, high: int) -> np.ndarray:
     """8-connected regions of the pixels whose class lies in [low, high], in the raster order of their
     first pixels (scipy.ndimage.label's order): one row per region, its pixel count, then for each class
     low..high its pixel count and bounding box (count, top, bottom, left, right; an empty class has count
-    0). One pass joins each pixel to its labelled neighbours above and to the left (union-find, the root
-    of a region always its first pixel), one more over the labelled pixels gathers the statistics."""
+    0).
+
+    One pass gives each pixel of those classes a provisional label, joined (union-find) with its
+    labelled neighbours to the left and in the row above, and adds it to its label's statistics; the
+    rows above are forgotten, two rows of labels are all it keeps. Then each label's statistics are
+    merged into its root's. The frame's other pixels (nearly all of it) cost a class test and a store:
+    labelling with a label per pixel of the frame cost three times as much (0.12 against 0.04 ms a
+    frame, benchmarks/trial_speed.py's vision frames)."""
     height, width = classes.shape
-    parent = np.empty(height * width, np.int32)
-    pixels = np.empty(height * width, np.int32)
+    columns = 1 + 5 * (high - low + 1)
+    above = np.full(width, -1, np.int64)  # the labels of the row above (-1: not of those classes)
+    here = np.empty(width, np.int64)
+    parent = np.empty(64, np.int64)  # grown by doubling: a frame holds a few dozen labels
+    stats = np.zeros((64, columns), np.int64)
     n = 0
     for i in range(height):
+        left = -1
         for j in range(width):
             c = classes[i, j]
             if c < low or c > high:
-                parent[i * width + j] = -1
+                here[j] = left = -1
                 continue
-            p = i * width + j
-            parent[p] = p
-            pixels[n] = p
-            n += 1
-            for di, dj in ((-1, -1), (-1, 0), (-1, 1), (0, -1)):
-                ii, jj = i + di, j + dj
-                if ii < 0 or jj < 0 or jj >= width or parent[ii * width + jj] < 0:
-                    continue
-                a, b = _root(parent, p), _root(parent, ii * width + jj)
-                if a < b:
-                    parent[b] = a
-                elif b < a:
-                    parent[a] = b
-    colours = high - low + 1
-    stats = np.zeros((n, 1 + 5 * colours), np.int64)
-    region = np.empty(height * width, np.int32)
+            label = _join(parent, -1, left)
+            if j > 0:
+                label = _join(parent, label, above[j - 1])
+            label = _join(parent, label, above[j])
+            if j + 1 < width:
+                label = _join(parent, label, above[j + 1])
+            if label < 0:
+                if n == parent.size:
+                    parent = np.concatenate((parent, np.empty(n, np.int64)))
+                    stats = np.concatenate((stats, np.zeros((n, columns), np.int64)))
+                label = parent[n] = n
+                n += 1
+            here[j] = left = label
+            row, box = stats[label], 1 + 5 * (c - low)
+            row[0] += 1
+            if row[box] == 0:
+                row[box + 1], row[box + 2], row[box + 3], row[box + 4] = i, i, j, j
+            else:
+                row[box + 1], row[box + 2] = min(row[box + 1], i), max(row[box + 2], i)
+                row[box + 3], row[box + 4] = min(row[box + 3], j), max(row[box + 4], j)
+            row[box] += 1
+        above, here = here, above
+    # roots in order become regions 0, 1, ... (moved down over labels already merged); the others merge
+    region = np.empty(n, np.int64)
     regions = 0
     for k in range(n):
-        p = pixels[k]
-        root = _root(parent, p)
-        if root == p:  # a region's first pixel
-            region[p] = regions
+        root = _root(parent, k)
+        if root == k:
+            region[k] = regions
+            stats[regions] = stats[k]
             regions += 1
-        row, i, j = stats[region[root]], p // width, p % width
-        row[0] += 1
-        box = 1 + 5 * (classes[i, j] - low)
-        if row[box] == 0:
-            row[box + 1], row[box + 2], row[box + 3], row[box + 4] = i, i, j, j
-        else:
-            row[box + 1], row[box + 2] = min(row[box + 1], i), max(row[box + 2], i)
-            row[box + 3], row[box + 4] = min(row[box + 3], j), max(row[box + 4], j)
-        row[box] += 1
-    return stats[:regions]
+            continue
+        into, row = stats[region[root]], stats[k]
+        into[0] += row[0]
+        for box in range(1, columns, 5):
+            if row[box] == 0:
+                continue
+            if into[box] == 0:
+                into[box : box + 5] = row[box : box + 5]
+                continue
+            into[box] += row[box]
+            into[box + 1], into[box + 2] = min(into[box + 1], row[box + 1]), max(into[box + 2], row[box + 2])
+            into[box + 3], into[box + 4] = min(into[box + 3], row[box + 3]), max(into[box + 4], row[box + 4])
+    return stats[:regions].copy()
 
 
 def landmark_regions(classes: np.ndarray) -> list[dict[int, Blob]]:
@@ -260,11 +295,12 @@ def observe(
     goal. Landmarks cut by the image border are skipped: their size and centre would lie.
     """
     classes = segment(frame)
-    # the camera's pose in the body frame: forward kinematics once a frame, if a landmark needs it
-    where = functools.cache(lambda: camera.camera_in_body(head_joints_rad))
+    regions = landmark_regions(classes)
+    # the camera's pose in the body frame (forward kinematics), once a frame that may hold a landmark
+    pose = camera.camera_in_body(head_joints_rad) if regions else None
     observations: list[Observation] = []
     goals: dict[int, Blob] = {}
-    for region in landmark_regions(classes):
+    for region in regions:
         goal_colours = [c for c in (YELLOW, SKYBLUE) if c in region]
         if PINK in region and goal_colours:
             pink = region[PINK]
@@ -286,7 +322,7 @@ def observe(
             ):
                 continue
             bands = (CLASS_NAMES[top.colour], CLASS_NAMES[bottom.colour])
-            observations.append(_beacon_observation(_BEACON_BY_BANDS[bands], box, where, camera, up))
+            observations.append(_beacon_observation(_BEACON_BY_BANDS[bands], box, pose, camera, up))
         elif len(goal_colours) == 1 and PINK not in region:
             blob = region[goal_colours[0]]
             if blob.pixels >= 40 and (blob.colour not in goals or blob.pixels > goals[blob.colour].pixels):
@@ -294,21 +330,21 @@ def observe(
     for colour, blob in goals.items():
         if blob.top > 0 and blob.bottom < classes.shape[0] - 1:
             name = f"goal_{CLASS_NAMES[colour]}"
-            observations.append(_goal_observation(name, blob, where, camera, up))
+            observations.append(_goal_observation(name, blob, pose, camera, up))
     return observations
 
 
 def _locate(
-    blob: Blob, height_m: float, beyond_m: float, where: CameraPose, camera: CameraModel, up: np.ndarray
+    blob: Blob, height_m: float, beyond_m: float, pose: CameraPose, camera: CameraModel, up: np.ndarray
 ) -> tuple[float, float]:
     """Bearing (rad) and ground distance (m) from the body origin of a vertical landmark that fills the
-    blob's rows with ``height_m``, located ``beyond_m`` behind its visible face; ``where()`` gives the
+    blob's rows with ``height_m``, located ``beyond_m`` behind its visible face; ``pose`` is the
     camera's position and rotation in the body frame (CameraModel.camera_in_body).
 
     A vertical segment of height H at horizontal distance D from the camera spans elevations with
     tan(top) - tan(bottom) = H / D, whatever way the camera looks; elevations are taken against ``up``.
     """
-    pos, rotation = where()
+    pos, rotation = pose
     column, lens = (blob.left + blob.right + 1) / 2, (camera.cx, camera.cy, camera.focal_px)
     rows = (float(blob.top), float(blob.bottom + 1), (blob.top + blob.bottom + 1) / 2)
     return _locate_rays(column, rows, lens, pos, rotation, up, height_m, beyond_m)
@@ -344,16 +380,16 @@ def _locate_rays(column, rows, lens, pos, rotation, up, height_m, beyond_m) -> t
 
 
 def _beacon_observation(
-    name: str, box: Blob, where: CameraPose, camera: CameraModel, up: np.ndarray
+    name: str, box: Blob, pose: CameraPose, camera: CameraModel, up: np.ndarray
 ) -> Observation:
     # the two bands' height gives the distance to the facing surface, one radius more to the beacon's axis;
     # the width is not used: the cylinder's shaded flanks fall out of the colour table, so it reads small
-    bearing, distance = _locate(box, BEACON_COLOURED_HEIGHT_M, field.BEACON_RADIUS, where, camera, up)
+    bearing, distance = _locate(box, BEACON_COLOURED_HEIGHT_M, field.BEACON_RADIUS, pose, camera, up)
     return Observation(name, bearing, distance, math.radians(2.0), 0.05 * distance, box)
 
 
 def _goal_observation(
-    name: str, blob: Blob, where: CameraPose, camera: CameraModel, up: np.ndarray
+    name: str, blob: Blob, pose: CameraPose, camera: CameraModel, up: np.ndarray
 ) -> Observation:
-    bearing, distance = _locate(blob, GOAL_HEIGHT_M, 0.0, where, camera, up)
+    bearing, distance = _locate(blob, GOAL_HEIGHT_M, 0.0, pose, camera, up)
     return Observation(name, bearing, distance, math.radians(8.0), 3.0 * distance, blob)
