@@ -150,9 +150,9 @@ def _label(classes: np.ndarray, low: int, high: int) -> np.ndarray:
     One pass gives each pixel of those classes a provisional label, joined (union-find) with its
     labelled neighbours to the left and in the row above, and adds it to its label's statistics; the
     rows above are forgotten, two rows of labels are all it keeps. Then each label's statistics are
-    merged into its root's. The frame's other pixels (nearly all of it) cost a class test and a store:
-    labelling with a label per pixel of the frame cost three times as much (0.12 against 0.04 ms a
-    frame, benchmarks/trial_speed.py's vision frames)."""
+    merged into its root's. The frame's other pixels (nearly all of it) cost a class test and a store.
+    Labelling with a label per pixel of the frame cost three times as much on a vision trial's frames
+    timed alone (0.12 against 0.04 ms a frame), and 8% of the trial's CPU against 5% (py-spy)."""
     height, width = classes.shape
     columns = 1 + 5 * (high - low + 1)
     above = np.full(width, -1, np.int64)  # the labels of the row above (-1: not of those classes)
