@@ -10,7 +10,8 @@ benchmarks/in_process.py: basestation.evolution with an in-process evaluator), w
 this process (robot_agent.simulation.evaluate, the trial an agent walks, safety check included): it
 measures the algorithms, not the distribution. With ``--fitness vision`` the strategy learns from the
 robot's own measurement (head camera, about 0.45 s of CPU a trial against ground truth's few ms); the
-curves are read from the true speed either way. Runs go to a process pool (--workers).
+curves are read from the true speed either way. Runs go to a process pool (--workers), a line on
+stderr as each ends.
 
 The curve of a run is the true speed of the gait it would keep after its first e evaluations: the best walk
 by fitness so far (``outcomes.best_walk``, what summary.json reports as best_true_speed_m_s without a final
@@ -33,7 +34,9 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import in_process
@@ -158,6 +161,26 @@ def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int, fi
     fig.savefig(path, dpi=100)
 
 
+def run_all(jobs: list[tuple], workers: int) -> list[list[oc.Outcome]]:
+    """``evolve(*job)`` for every job on a pool of ``workers`` processes, in the jobs' order; a line on
+    stderr as each run ends (its seed, when its kept gait reached the target, the time so far)."""
+    started, runs = time.monotonic(), [None] * len(jobs)
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(evolve, *job): k for k, job in enumerate(jobs)}
+        for done, future in enumerate(as_completed(futures), 1):
+            k = futures[future]
+            runs[k] = future.result()
+            name, seed, budget = jobs[k][0], jobs[k][2], jobs[k][3]
+            reached = reach(curve(runs[k], budget), TARGET_M_S)
+            when = f"kept {100 * TARGET_M_S:.0f} cm/s at {reached}" if reached else f"not within {budget}"
+            print(
+                f"[{done}/{len(jobs)}] {name} seed {seed}: {when} ({time.monotonic() - started:.0f} s)",
+                file=sys.stderr,
+                flush=True,
+            )
+    return runs
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES), choices=list(STRATEGIES))
@@ -198,8 +221,7 @@ def main() -> None:
         for n in args.strategies
         for s in args.seeds
     ]
-    with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        runs = list(pool.map(evolve, *zip(*jobs, strict=True)))
+    runs = run_all(jobs, args.workers)
     by_name: dict[str, list[list[oc.Outcome]]] = {n: [] for n in args.strategies}
     for job, records in zip(jobs, runs, strict=True):
         by_name[job[0]].append(records)
@@ -207,7 +229,7 @@ def main() -> None:
     curves = {n: np.array([curve(r, args.budget) for r in rs]) for n, rs in by_name.items()}
     table = {n: {"options": options[n], **summarise(curves[n], by_name[n])} for n in args.strategies}
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    plot(table, curves, args.out.with_suffix(".png"), args.budget, args.fitness)
+    plot(table, curves, Path(f"{args.out}.png"), args.budget, args.fitness)
     report = {
         "budget": args.budget,
         "fitness": args.fitness,
@@ -224,7 +246,7 @@ def main() -> None:
         },
         "walks": {n: [[walk_row(r) for r in rs] for rs in runs] for n, runs in by_name.items()},
     }
-    args.out.with_suffix(".json").write_text(json.dumps(report, indent=1))
+    Path(f"{args.out}.json").write_text(json.dumps(report, indent=1))
 
     print(
         f"budget {args.budget} evaluations, fitness {args.fitness}, seeds {args.seeds}, "
@@ -240,7 +262,7 @@ def main() -> None:
         print(line + "".join(f" {100 * v['median']:>6.1f}cm" for v in row["best_at"].values()))
         walked_first = " ".join("-" if r is None else str(r) for r in row["evaluations_to_walk_target"])
         print(f"{'':<11} first walked a {100 * TARGET_M_S:.0f} cm/s gait: {walked_first}")
-    print(f"wrote {args.out.with_suffix('.png')} and {args.out.with_suffix('.json')}")
+    print(f"wrote {args.out}.png and {args.out}.json")
 
 
 if __name__ == "__main__":

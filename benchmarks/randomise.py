@@ -90,8 +90,8 @@ def main() -> None:
         "rows": rows,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.with_suffix(".json").write_text(json.dumps(report, indent=1) + "\n")
-    print(f"wrote {args.out.with_suffix('.json')}")
+    Path(f"{args.out}.json").write_text(json.dumps(report, indent=1) + "\n")
+    print(f"wrote {args.out}.json")
 
 
 if __name__ == "__main__":

@@ -223,7 +223,7 @@ def main() -> None:
             f"{100 * table[arm]['median_kept_m_s']:.1f} cm/s"
         )
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    plot(rows, args, args.out.with_suffix(".png"))
+    plot(rows, args, Path(f"{args.out}.png"))
     report = {
         "command": " ".join(["python", "benchmarks/relearn.py", *sys.argv[1:]]),
         "fitness": "true",
@@ -236,8 +236,8 @@ def main() -> None:
         "table": table,
         "rows": rows,
     }
-    args.out.with_suffix(".json").write_text(json.dumps(report, indent=1) + "\n")
-    print(f"wrote {args.out.with_suffix('.json')} and {args.out.with_suffix('.png')}")
+    Path(f"{args.out}.json").write_text(json.dumps(report, indent=1) + "\n")
+    print(f"wrote {args.out}.json and {args.out}.png")
 
 
 if __name__ == "__main__":

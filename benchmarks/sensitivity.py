@@ -117,11 +117,11 @@ def main() -> None:
         ],
     }
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.with_suffix(".json").write_text(json.dumps(report, indent=1) + "\n")
+    Path(f"{out}.json").write_text(json.dumps(report, indent=1) + "\n")
     print(f"default {100 * base_mean:.1f} cm/s; step factors (root mean square 1, floor {args.floor}):")
     print(" ".join(f"{n} {f:.2f}" for n, f in report["stds"].items()))
     print(f"sensitive (at least {SENSITIVE} of the largest): {json.dumps(report['sensitive'])}")
-    print(f"wrote {out.with_suffix('.json')}")
+    print(f"wrote {out}.json")
 
 
 if __name__ == "__main__":
