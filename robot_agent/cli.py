@@ -260,7 +260,7 @@ def _walk(
         result = runner.run(
             engine,
             settings,
-            on_control_step=every_hook,
+            on_control_step=every_hook if hooks else None,  # no hook: the engine rolls, compiled
             keep_frames=camera_video is not None,
             sensor_latency_steps=sensor_latency_steps,
         )

@@ -156,3 +156,21 @@ def test_a_broken_renderer_is_one_line_and_exit_1_and_debug_shows_the_traceback(
     assert line.startswith("error: RenderError: offscreen rendering failed") and "MUJOCO_GL=egl" in line
     debug = subprocess.run([*AGENT, "trial", "--debug"], capture_output=True, text=True, timeout=120, env=env)
     assert debug.returncode == 1 and "Traceback" in debug.stderr and "RenderError" in debug.stderr
+
+
+def test_a_trial_without_videos_rolls_its_engine_compiled(monkeypatch):
+    """Only a video needs the step-by-step loop (its per-step hook); without one the trial is the walk an
+    evolution's agent walks, rolled in compiled chunks, which a hook would prevent."""
+    from robot_agent.trial import Trial
+
+    hooks = []
+    run = Trial.run
+
+    def spy(self, engine, settings, on_control_step=None, **kwargs):
+        hooks.append(on_control_step)
+        return run(self, engine, settings, on_control_step=on_control_step, **kwargs)
+
+    monkeypatch.setattr(Trial, "run", spy)
+    result = CliRunner().invoke(app, ["trial", "--json", "--fitness", "true", "--time-limit-s", "1"])
+    assert result.exit_code == 0, result.output
+    assert hooks == [None]
