@@ -20,7 +20,8 @@ completed; with vision the run keeps what its eyes measured fastest, which may b
 another gait it walked, and that is what a user of the run gets.
 
 Writes OUT.png (median and interquartile band per strategy, in cm/s) and OUT.json (every curve and the
-table), and prints per strategy: evaluations until the kept gait's true speed reaches the target (0.43 m/s)
+table), keeps each finished run in OUT.runs/ (a stopped benchmark resumes from them: ``run_all``), and
+prints per strategy: evaluations until the kept gait's true speed reaches the target (0.43 m/s)
 per seed and their median, the share of seeds that reach it within 125 evaluations, and the median true
 speed of the kept gait at 60, 125 and 250 evaluations; and per seed when a gait truly that fast was first
 walked (a completed walk), whether kept or not: where a slower kept gait's lucky measurement costs
@@ -32,6 +33,8 @@ it completed. ``--course-m`` walks another course (ground truth over the vision 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import hashlib
 import json
 import multiprocessing
 import sys
@@ -161,24 +164,41 @@ def plot(table: dict, curves: dict[str, np.ndarray], path: Path, budget: int, fi
     fig.savefig(path, dpi=100)
 
 
-def run_all(jobs: list[tuple], workers: int) -> list[list[oc.Outcome]]:
+def run_all(jobs: list[tuple], workers: int, kept: Path) -> list[list[oc.Outcome]]:
     """``evolve(*job)`` for every job on a pool of ``workers`` processes, in the jobs' order; a line on
-    stderr as each run ends (its seed, when its kept gait reached the target, the time so far)."""
-    started, runs = time.monotonic(), [None] * len(jobs)
+    stderr as each run ends (its seed, when its kept gait reached the target, the time so far).
+
+    Each finished run's records are kept in the directory ``kept`` (OUT.runs), one file a job named by
+    a hash of its arguments, and a job found there is not walked again: a benchmark stopped part way
+    (a vision row of 20 seeds is CPU-hours) resumes where it was. They are the code's results at the
+    time they were walked: delete the directory after changing what a trial or a strategy does."""
+    kept.mkdir(parents=True, exist_ok=True)
+    paths = [kept / f"{hashlib.sha256(json.dumps(job, sort_keys=True).encode()).hexdigest()[:16]}.json" for job in jobs]
+    runs: list[list[oc.Outcome] | None] = [
+        [oc.Outcome(**r) for r in json.loads(path.read_text())["records"]] if path.exists() else None
+        for path in paths
+    ]
+    todo = [k for k, run in enumerate(runs) if run is None]
+    if len(todo) < len(jobs):
+        print(f"{len(jobs) - len(todo)} of {len(jobs)} runs read from {kept}", file=sys.stderr, flush=True)
+    started = time.monotonic()
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(evolve, *job): k for k, job in enumerate(jobs)}
+        futures = {pool.submit(evolve, *jobs[k]): k for k in todo}
         for done, future in enumerate(as_completed(futures), 1):
             k = futures[future]
-            runs[k] = future.result()
+            runs[k] = records = future.result()
+            run = {"job": jobs[k], "records": [dataclasses.asdict(r) for r in records]}
+            paths[k].with_suffix(".tmp").write_text(json.dumps(run))
+            paths[k].with_suffix(".tmp").replace(paths[k])  # whole or not at all
             name, seed, budget = jobs[k][0], jobs[k][2], jobs[k][3]
-            reached = reach(curve(runs[k], budget), TARGET_M_S)
+            reached = reach(curve(records, budget), TARGET_M_S)
             when = f"kept {100 * TARGET_M_S:.0f} cm/s at {reached}" if reached else f"not within {budget}"
             print(
-                f"[{done}/{len(jobs)}] {name} seed {seed}: {when} ({time.monotonic() - started:.0f} s)",
+                f"[{done}/{len(todo)}] {name} seed {seed}: {when} ({time.monotonic() - started:.0f} s)",
                 file=sys.stderr,
                 flush=True,
             )
-    return runs
+    return runs  # type: ignore[return-value]
 
 
 def main() -> None:
@@ -221,7 +241,7 @@ def main() -> None:
         for n in args.strategies
         for s in args.seeds
     ]
-    runs = run_all(jobs, args.workers)
+    runs = run_all(jobs, args.workers, Path(f"{args.out}.runs"))
     by_name: dict[str, list[list[oc.Outcome]]] = {n: [] for n in args.strategies}
     for job, records in zip(jobs, runs, strict=True):
         by_name[job[0]].append(records)

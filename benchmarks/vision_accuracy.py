@@ -102,15 +102,17 @@ def main() -> None:
             if result.true_speed_m_s
             else 0.0
         )
-        errors.append(abs(error))
+        errors.append(error)
         print(
             f"{label:36} {100 * result.speed_m_s:11.1f} {100 * result.true_speed_m_s:10.1f} "
             f"{100 * error:6.1f}% {100 * (drift[-1] - drift[0]):8.1f}  {outcome}"
         )
+    absolute = [abs(e) for e in errors]
     print(
         f"\n{len(GAITS)} gaits; absolute error: median "
-        f"{100 * statistics.median(errors):.1f}% (target <= 3%), "
-        f"worst {100 * max(errors):.1f}% (target <= 8%)"
+        f"{100 * statistics.median(absolute):.1f}% (target <= 3%), "
+        f"worst {100 * max(absolute):.1f}% (target <= 8%); signed error (vision's bias): median "
+        f"{100 * statistics.median(errors):+.1f}%, mean {100 * statistics.mean(errors):+.1f}%"
     )
 
 
