@@ -152,7 +152,8 @@ def _label(classes: np.ndarray, low: int, high: int) -> np.ndarray:
     rows above are forgotten, two rows of labels are all it keeps. Then each label's statistics are
     merged into its root's. The frame's other pixels (nearly all of it) cost a class test and a store.
     Labelling with a label per pixel of the frame cost three times as much on a vision trial's frames
-    timed alone (0.12 against 0.04 ms a frame), and 8% of the trial's CPU against 5% (py-spy)."""
+    timed alone (0.12 against 0.04 ms a frame); in the trial, right after each frame's render has been
+    through the caches, the change saves about 4% of a vision trial's CPU (paired trials)."""
     height, width = classes.shape
     columns = 1 + 5 * (high - low + 1)
     above = np.full(width, -1, np.int64)  # the labels of the row above (-1: not of those classes)
