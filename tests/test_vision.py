@@ -78,6 +78,20 @@ def test_landmark_regions_are_scipys_8_connected_regions_in_raster_order(classes
     assert vision.landmark_regions(classes) == _regions_by_scipy(classes)
 
 
+def test_landmark_regions_hold_past_a_hundred_regions_and_combs_joined_at_their_foot():
+    """More provisional labels than the labelling's first allocation (64), and regions whose pixels
+    carry many labels until a last row joins them (combs of teeth joined at the bottom, in two colours)."""
+    classes = np.zeros((60, 80), np.uint8)
+    rows, columns = np.indices((30, 80))
+    blocks = (rows % 3 < 2) & (columns % 4 < 3)  # 10 x 20 blocks of 2 x 3 pixels, one pixel apart
+    classes[:30][blocks] = np.where((columns // 4) % 2, vision.YELLOW, vision.SKYBLUE)[blocks]
+    classes[32:58, 2:78:2] = vision.PINK  # a comb: 38 teeth ...
+    classes[58, 2:78] = vision.YELLOW  # ... joined at their foot
+    regions = vision.landmark_regions(classes)
+    assert len(regions) > 64
+    assert regions == _regions_by_scipy(classes)
+
+
 def test_segment_reads_the_colour_table_for_every_pixel():
     rgb = np.random.default_rng(3).integers(0, 256, (40, 50, 3), dtype=np.uint8)
     r, g, b = (rgb[..., channel].astype(int) >> 3 for channel in range(3))
