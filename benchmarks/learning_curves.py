@@ -173,7 +173,10 @@ def run_all(jobs: list[tuple], workers: int, kept: Path) -> list[list[oc.Outcome
     (a vision row of 20 seeds is CPU-hours) resumes where it was. They are the code's results at the
     time they were walked: delete the directory after changing what a trial or a strategy does."""
     kept.mkdir(parents=True, exist_ok=True)
-    paths = [kept / f"{hashlib.sha256(json.dumps(job, sort_keys=True).encode()).hexdigest()[:16]}.json" for job in jobs]
+    paths = [
+        kept / f"{hashlib.sha256(json.dumps(job, sort_keys=True).encode()).hexdigest()[:16]}.json"
+        for job in jobs
+    ]
     runs: list[list[oc.Outcome] | None] = [
         [oc.Outcome(**r) for r in json.loads(path.read_text())["records"]] if path.exists() else None
         for path in paths

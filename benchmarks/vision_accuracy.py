@@ -8,7 +8,8 @@ trial, and prints per gait the speed the robot measured from its own position es
 speed over the same interval, the error, and how far the robot drifted sideways. The time limit and the
 course width are generous (40 s, 1.2 m either side) so that the slow and the crabbing gaits walk the whole
 course too: every gait counts. Targets (issue "vision based speed"): median absolute error <= 3%,
-worst <= 8%.
+worst <= 8%. The signed error's median and mean are printed too: vision's bias, which the absolute
+error hides.
 """
 
 from __future__ import annotations
