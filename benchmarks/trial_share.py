@@ -12,6 +12,11 @@ agents leave one agent idle for one trial). The bound is the trials' CPU time ov
 the sum of those best splits. Also printed: every process's CPU time (base station and agents, from
 getrusage of the children) against the wall time, the machine's load, and where the agents' core-seconds
 went (``where_time_went``: from the agents' logs, each walk's start and end, and the run's events.log).
+
+On a virtual machine the host may not run a vCPU that wants to run: /proc/stat's steal time, printed
+for each run ("stolen s", the machine's over the run, both CPUs), and the share of what was left
+("share of the unstolen": the trials' CPU over the agents' core-seconds less the stolen ones). Stolen
+time shows in a run as walks without CPU, so it lowers the share by what the run could not use.
 """
 
 from __future__ import annotations
@@ -51,6 +56,19 @@ def best_split_s(trials_s: list[float], agents: int) -> float:
             loads[agent] += t
         best = min(best, max(loads))
     return best
+
+
+def stolen_s() -> float:
+    """The CPU time the hypervisor has stolen from this machine's CPUs so far (s, all of them together:
+    /proc/stat's steal), or NaN where there is no /proc/stat. A virtual machine's vCPU that wants to run
+    and is not run by its host shows as wall time without CPU time: in a run, as walks with no CPU."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()
+    except OSError:
+        return float("nan")
+    if fields[0] != "cpu" or len(fields) < 9:
+        return float("nan")
+    return int(fields[8]) / os.sysconf("SC_CLK_TCK")
 
 
 def in_order_s(trials_s: list[float], agents: int) -> float:
@@ -119,7 +137,7 @@ def where_time_went(run_dir: Path, summary: dict) -> dict[str, float]:
 def run(seed: int, generations: int, agents: int, runs_dir: Path) -> dict:
     run_dir = runs_dir / f"seed{seed}"
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    started = time.monotonic()
+    started, stolen = time.monotonic(), stolen_s()
     proc = subprocess.run(
         [
             str(BIN / "basestation"),
@@ -137,7 +155,7 @@ def run(seed: int, generations: int, agents: int, runs_dir: Path) -> dict:
         text=True,
         check=False,
     )
-    wall_s = time.monotonic() - started
+    wall_s, stolen = time.monotonic() - started, stolen_s() - stolen
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise SystemExit(f"seed {seed}: basestation exited {proc.returncode}:\n{proc.stdout}\n{proc.stderr}")
@@ -151,10 +169,13 @@ def run(seed: int, generations: int, agents: int, runs_dir: Path) -> dict:
     in_order = sum(in_order_s(v, agents_n) for v in by_generation.values())
     best = sum(best_split_s(v, agents_n) for v in by_generation.values())
     all_cpu_s = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    stolen *= summary["wall_time_s"] / wall_s  # the run's part of the process's time
     return {
         "seed": seed,
         "parts": where_time_went(run_dir, summary),
         "share": summary["trial_share"],
+        "stolen_s": stolen,
+        "share_unstolen": summary["trial_cpu_s"] / (summary["agent_core_s"] - stolen),
         "in_order": summary["trial_cpu_s"] / (agents_n * in_order),
         "best": summary["trial_cpu_s"] / (agents_n * best),
         "trial_cpu_s": summary["trial_cpu_s"],
@@ -174,7 +195,7 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(
         f"{'seed':>4} {'share':>6} {'in order':>8} {'best':>5} {'trial CPU s':>11} {'wall s':>7} "
-        f"{'cores':>5} {'all CPU s':>9}"
+        f"{'cores':>5} {'all CPU s':>9} {'stolen s':>8} {'share of the unstolen':>21}"
     )
     results = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -183,7 +204,8 @@ def main() -> None:
             results.append(r)
             print(
                 f"{r['seed']:>4} {r['share']:6.2f} {r['in_order']:8.2f} {r['best']:5.2f} "
-                f"{r['trial_cpu_s']:11.1f} {r['wall_s']:7.1f} {r['cores']:5.2f} {r['all_cpu_s']:9.1f}"
+                f"{r['trial_cpu_s']:11.1f} {r['wall_s']:7.1f} {r['cores']:5.2f} {r['all_cpu_s']:9.1f} "
+                f"{r['stolen_s']:8.1f} {r['share_unstolen']:21.2f}"
             )
     print(f"load average {os.getloadavg()[0]:.1f} after")
     print("where the agents' core-seconds went, per seed:")
