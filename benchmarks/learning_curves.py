@@ -33,7 +33,6 @@ it completed. ``--course-m`` walks another course (ground truth over the vision 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import hashlib
 import json
 import multiprocessing
@@ -46,6 +45,7 @@ import in_process
 import numpy as np
 
 from basestation import outcomes as oc
+from basestation.run_dir import outcome_from_line, outcome_line
 from basestation.strategies import STRATEGIES, parse_options
 
 TARGET_M_S = 0.43
@@ -178,7 +178,12 @@ def run_all(jobs: list[tuple], workers: int, kept: Path) -> list[list[oc.Outcome
         for job in jobs
     ]
     runs: list[list[oc.Outcome] | None] = [
-        [oc.Outcome(**r) for r in json.loads(path.read_text())["records"]] if path.exists() else None
+        [
+            outcome_from_line(line, f"{path}, record {n}")
+            for n, line in enumerate(json.loads(path.read_text())["records"], 1)
+        ]
+        if path.exists()
+        else None
         for path in paths
     ]
     todo = [k for k, run in enumerate(runs) if run is None]
@@ -190,7 +195,7 @@ def run_all(jobs: list[tuple], workers: int, kept: Path) -> list[list[oc.Outcome
         for done, future in enumerate(as_completed(futures), 1):
             k = futures[future]
             runs[k] = records = future.result()
-            run = {"job": jobs[k], "records": [dataclasses.asdict(r) for r in records]}
+            run = {"job": jobs[k], "records": [outcome_line(r) for r in records]}  # results.jsonl's lines
             paths[k].with_suffix(".tmp").write_text(json.dumps(run))
             paths[k].with_suffix(".tmp").replace(paths[k])  # whole or not at all
             name, seed, budget = jobs[k][0], jobs[k][2], jobs[k][3]
